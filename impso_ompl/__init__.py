@@ -1,0 +1,34 @@
+"""impso_ompl: the IMPSO path planner (Kumar & Sikander 2022) for the Open Motion Planning Library.
+
+Public names are imported lazily so that ``import impso_ompl`` stays cheap and the pure
+numpy parts (worlds, geometry, the swarm core) can be used without loading OMPL.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "World": "impso_ompl.world",
+    "Rectangle": "impso_ompl.world",
+    "WorldError": "impso_ompl.world",
+    "load_world": "impso_ompl.world",
+    "random_world": "impso_ompl.world",
+    "make_setup": "impso_ompl.problem",
+    "IMPSO": "impso_ompl.planner",
+    "shortest_path": "impso_ompl.optimal",
+    "path_metrics": "impso_ompl.metrics",
+    "smooth": "impso_ompl.smoothing",
+}
+
+__all__ = [*sorted(_EXPORTS), "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'impso_ompl' has no attribute {name!r}")
+    return getattr(importlib.import_module(module), name)
