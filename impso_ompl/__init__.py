@@ -20,6 +20,9 @@ _EXPORTS = {
     "make_setup": "impso_ompl.problem",
     "IMPSO": "impso_ompl.planner",
     "shortest_path": "impso_ompl.optimal",
+    "OptimalPath": "impso_ompl.optimal",
+    "NoPathError": "impso_ompl.optimal",
+    "gap_percent": "impso_ompl.optimal",
     "path_metrics": "impso_ompl.metrics",
     "smooth": "impso_ompl.smoothing",
 }
