@@ -25,6 +25,10 @@ _EXPORTS = {
     "gap_percent": "impso_ompl.optimal",
     "path_metrics": "impso_ompl.metrics",
     "smooth": "impso_ompl.smoothing",
+    "hypocycloid_smooth": "impso_ompl.smoothing",
+    "ompl_simplify": "impso_ompl.smoothing",
+    "improvement": "impso_ompl.metrics",
+    "plot_world_paths": "impso_ompl.plotting",
 }
 
 __all__ = [*sorted(_EXPORTS), "__version__"]
