@@ -1,0 +1,174 @@
+"""Graded path violation measured through any OMPL ``SpaceInformation`` (the fallback objective).
+
+IMPSO's fitness needs, for a batch of candidate paths, a violation that is 0 exactly when a
+path is valid and grows with how badly it is not. In worlds built by
+:func:`impso_ompl.problem.make_setup` the project's own motion validator answers that in one
+vectorised call (``CapsuleMotionValidator.batch.path_violation``). Any other OMPL setup (a
+3-D space, a plain Python validity function, a C++ motion validator) only offers per-state
+and per-motion queries; :class:`SpaceInformationViolation` builds the same kind of graded
+violation from them:
+
+* a segment ``a -> b`` that ``si.checkMotion(a, b)`` accepts, with ``a`` and ``b`` valid and
+  inside the bounds, contributes 0;
+* a rejected segment contributes its length times the fraction of states, sampled along it
+  at the space information's validity-checking resolution (at most :data:`GRADE_SAMPLES`
+  of them), that are invalid (or out of bounds), and at least its length divided by the
+  sample count, so that every segment OMPL rejects counts even when the samples miss the
+  obstacle. This approximates the length of the segment that lies in collision.
+
+So ``violation == 0`` agrees with OMPL's own motion checking segment by segment, which is
+what :class:`impso_ompl.planner.IMPSO` re-verifies before it reports an exact solution.
+
+The queries are OMPL calls, one state at a time, so this path is much slower than the
+vectorised one (each ``isValid`` may be a Python callback); the sample points themselves are
+computed with numpy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+from ompl import base as ob
+
+FloatArray = NDArray[np.float64]
+
+#: Most states sampled along a rejected segment to grade it (the verdict itself is OMPL's).
+GRADE_SAMPLES = 16
+#: Most segment verdicts remembered (the memo is emptied when full).
+CACHE_SIZE = 1 << 16
+
+__all__ = ["SpaceInformationViolation"]
+
+
+class SpaceInformationViolation:
+    """Graded violation of paths in a ``RealVectorStateSpace`` through OMPL's checkers.
+
+    Args:
+        si: a ``SpaceInformation`` over a ``RealVectorStateSpace`` of any dimension D. It is
+            set up on the first call if it was not yet.
+
+    Calling the object with paths ``(N, L, D)`` returns violations ``(N,) >= 0`` in the
+    state space's length unit; 0 iff every vertex is valid and inside the bounds and every
+    segment passes ``si.checkMotion`` (the first vertex is checked too).
+    """
+
+    def __init__(self, si: ob.SpaceInformation) -> None:
+        space = si.getStateSpace()
+        if not isinstance(space, ob.RealVectorStateSpace):
+            raise TypeError(
+                "SpaceInformationViolation: needs a RealVectorStateSpace, "
+                f"got {type(space).__name__}"
+            )
+        self._si = si
+        self._dim = int(space.getDimension())
+        # Two scratch states reused for every query (si.allocState frees itself; no leak).
+        self._a = si.allocState()
+        self._b = si.allocState()
+        self._queries = 0
+        self._cache: dict[bytes, float] = {}
+        self._resolution: float | None = None
+
+    @property
+    def dimension(self) -> int:
+        """Dimension D of the state space."""
+        return self._dim
+
+    @property
+    def queries(self) -> int:
+        """Number of OMPL validity/motion queries made so far (for profiling)."""
+        return self._queries
+
+    def _load(self, state: ob.State, xy: FloatArray) -> None:
+        for i, v in enumerate(xy.tolist()):
+            state[i] = v
+
+    def _state_ok(self, point: FloatArray) -> bool:
+        """Vertex check: inside the bounds and valid. point: (D,)."""
+        self._load(self._a, point)
+        self._queries += 1
+        return bool(self._si.satisfiesBounds(self._a) and self._si.isValid(self._a))
+
+    def _step(self) -> float:
+        """Sampling distance along a segment, the one OMPL's discrete checking uses."""
+        if self._resolution is None:
+            si = self._si
+            if not si.isSetup():
+                si.setup()
+            extent = si.getStateSpace().getMaximumExtent()
+            self._resolution = float(si.getStateValidityCheckingResolution() * extent)
+        return self._resolution
+
+    def segment_violation(self, a: FloatArray, b: FloatArray) -> FloatArray:
+        """Violation of segments ``a[s] -> b[s]``.
+
+        Args:
+            a, b: (S, D) segment end points.
+
+        Returns:
+            (S,) violations >= 0; 0 iff ``b`` is valid and in bounds and ``si.checkMotion``
+            accepts the segment (``a`` is assumed checked as the end of the previous segment
+            or as the path's first vertex).
+
+        Each distinct segment is queried once per batch and remembered (up to
+        :data:`CACHE_SIZE` segments): the swarm's refinement re-evaluates the same segments
+        many times. This assumes the validity checker does not change while this object is
+        in use (the planner builds a new one for every new swarm).
+        """
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        rows = np.ascontiguousarray(np.concatenate((a, b), axis=1))  # (S, 2D)
+        unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+        values = np.empty(len(unique), dtype=np.float64)
+        for u, row in enumerate(unique):
+            key = row.tobytes()
+            value = self._cache.get(key)
+            if value is None:
+                value = self._query_segment(row[: self._dim], row[self._dim :])
+                if len(self._cache) >= CACHE_SIZE:
+                    self._cache.clear()
+                self._cache[key] = value
+            values[u] = value
+        return values[inverse.reshape(-1)]
+
+    def _query_segment(self, a: FloatArray, b: FloatArray) -> float:
+        """One segment through OMPL: 0 if accepted, else the sampled graded violation."""
+        si = self._si
+        self._load(self._a, a)
+        self._load(self._b, b)
+        self._queries += 1
+        if si.satisfiesBounds(self._b) and si.checkMotion(self._a, self._b):
+            return 0.0
+        length = float(np.linalg.norm(b - a))
+        step = self._step()
+        n = min(max(1, math.ceil(length / step)), GRADE_SAMPLES) if step > 0.0 else 1
+        fractions = np.arange(1, n + 1, dtype=np.float64) / n  # (n,) samples, end included
+        points = a + fractions[:, None] * (b - a)  # (n, D)
+        invalid = sum(1 for p in points if not self._state_ok(p))
+        return max(length * invalid / n, length / n, float(np.finfo(np.float64).tiny))
+
+    def __call__(self, paths: FloatArray) -> FloatArray:
+        """Violation of whole paths.
+
+        Args:
+            paths: (N, L, D) vertices, L >= 1.
+
+        Returns:
+            (N,) sum over segments of :meth:`segment_violation`, plus 1 for a first vertex
+            that is invalid or out of bounds.
+        """
+        paths = np.asarray(paths, dtype=np.float64)
+        if paths.ndim != 3 or paths.shape[2] != self._dim:
+            raise ValueError(f"paths: expected shape (N, L, {self._dim}), got {paths.shape}")
+        n, length, dim = paths.shape
+        # Full paths all begin at the start: check each distinct first vertex once.
+        firsts, inverse = np.unique(paths[:, 0], axis=0, return_inverse=True)
+        first_ok = np.array([self._state_ok(p) for p in firsts])
+        first_bad = np.where(first_ok[inverse.reshape(-1)], 0.0, 1.0)
+        if length < 2:
+            return first_bad
+        seg = self.segment_violation(
+            paths[:, :-1].reshape(-1, dim), paths[:, 1:].reshape(-1, dim)
+        ).reshape(n, length - 1)
+        return seg.sum(axis=1) + first_bad

@@ -1,0 +1,437 @@
+"""IMPSO as an OMPL planner: a thin ``ompl.base.Planner`` adapter over the numpy swarm core.
+
+The search itself is :class:`impso_ompl.swarm.SwarmOptimizer` (pure numpy, tested without
+OMPL). This module only does what ties it to OMPL, in the shape of OMPL's ``RRT.cpp``:
+
+* ``setup()`` and ``clear()`` chain to ``ob.Planner`` (``clear`` also forgets the swarm, so
+  every run of an ``ompl.tools.Benchmark`` starts afresh); a second ``solve()`` continues
+  the current swarm.
+* ``solve(ptc)``: ``checkValidity()``; the start from the planner input states
+  (``nextStart()``: the first valid one; a start in collision or out of bounds gives
+  ``INVALID_START``); the goal must be a ``GoalSampleableRegion`` (``GoalState``,
+  ``GoalStates``, ...; anything else gives ``UNRECOGNIZED_GOAL_TYPE``) and the swarm aims
+  at its first valid sample (``nextGoal()``, which checks bounds and validity as OMPL does;
+  none gives ``INVALID_GOAL``). The swarm runs one iteration after another, checking
+  ``ptc`` before each, until ``iterations`` are done (per ``solve`` call; 0 = until ``ptc``)
+  or ``ptc`` fires; the core's final refinement runs when the iterations were completed
+  (not once ``ptc`` has fired: ``solve`` then returns at once).
+* The best path is re-verified with OMPL's own checkers (``si.satisfiesBounds`` and
+  ``si.isValid`` on every vertex, ``si.checkMotion`` on every segment). Only a path that
+  passes all of them and ends in the goal is an ``EXACT_SOLUTION``. Otherwise the longest
+  valid prefix, cut at its vertex closest to the goal, is an ``APPROXIMATE_SOLUTION``
+  (difference = that vertex's distance to the goal), or ``TIMEOUT`` when no vertex beyond
+  the start gets closer. Every path goes to ``pdef.addSolutionPath(path, approximate,
+  difference, getName())``.
+* As with OMPL's planners, call ``clear()`` (``ss.clear()``) after changing the start or the
+  goal: the start and goal are read once per run from the planner input states.
+* No exception escapes ``solve`` (it would abort a whole Benchmark): it is logged with
+  ``OMPL_ERROR`` and ``CRASH`` is returned.
+
+Fitness: when the motion validator is the project's own
+(:class:`impso_ompl.collision.CapsuleMotionValidator`) the swarm uses its vectorised
+``batch`` checker; with any other OMPL setup (any dimension, a Python validity function, a
+C++ motion validator) it falls back to :class:`impso_ompl.ompl_objective.SpaceInformationViolation`.
+
+Parameters: one ``setX``/``getX`` pair per row of :data:`IMPSO.PARAMS` (the core's table),
+generated from it (``swarm_size`` -> ``setSwarmSize``/``getSwarmSize``), plus
+``setSeed``/``getSeed``; keyword arguments of the constructor take the same names. A bad
+value raises ``ValueError`` naming the parameter and the value. The planner's name encodes
+the non-default settings (``IMPSO[N=80,vrs=off]``) so Benchmark configurations stay apart.
+
+Randomness: one ``numpy.random.Generator`` per swarm, seeded with the planner's seed. When no
+seed is set, each new swarm draws its seed from an ``ompl.util.RNG`` created with the
+planner, so ``ompl.util.RNG.setSeed(s)`` (called before any planner exists) makes IMPSO
+reproducible too; :meth:`IMPSO.getSeed` then tells the seed of the current swarm.
+"""
+
+from __future__ import annotations
+
+import numbers
+import time
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from impso_ompl.collision import CapsuleMotionValidator
+from impso_ompl.ompl_objective import SpaceInformationViolation
+from impso_ompl.swarm.objective import PathObjective
+from impso_ompl.swarm.optimizer import SwarmOptimizer
+from impso_ompl.swarm.params import PARAMS, IMPSOParams, ParamSpec
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["IMPSO", "accessor_names", "configuration_name"]
+
+#: Name of the planner with every parameter at its default.
+BASE_NAME = "IMPSO"
+#: Short labels used in the configuration name (other parameters appear under their name).
+SHORT_LABELS = {"swarm_size": "N", "waypoints": "K", "iterations": "it"}
+#: Largest seed drawn from ``ompl.util.RNG`` when no seed is set (C++ ``int`` range).
+MAX_DRAWN_SEED = 2**31 - 1
+
+
+def accessor_names(name: str) -> tuple[str, str]:
+    """``("setX", "getX")`` for a parameter name: ``swarm_size`` -> ``setSwarmSize``."""
+    suffix = "".join(part[:1].upper() + part[1:] for part in name.split("_"))
+    return f"set{suffix}", f"get{suffix}"
+
+
+def _label_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, (tuple, list)):
+        return "/".join(_label_value(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def configuration_name(params: IMPSOParams, base: str = BASE_NAME) -> str:
+    """``base`` plus the non-default settings, e.g. ``IMPSO[N=80,vrs=off]``."""
+    changed = params.non_default()
+    if not changed:
+        return base
+    parts = [f"{SHORT_LABELS.get(k, k)}={_label_value(v)}" for k, v in changed.items()]
+    return f"{base}[{','.join(parts)}]"
+
+
+def _check_seed(seed: object) -> int | None:
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ValueError(f"IMPSO.seed: must be None or an int >= 0, got {seed!r}")
+    return int(seed)
+
+
+def _status(kind: Any) -> ob.PlannerStatus:
+    return ob.PlannerStatus(kind)
+
+
+class IMPSO(ob.Planner):
+    """The IMPSO path planner (Kumar & Sikander 2022) for a ``RealVectorStateSpace``.
+
+    Args:
+        si: space information over a ``RealVectorStateSpace`` of any dimension D with
+            finite bounds (the waypoints' search box).
+        seed: seed of the swarm's random generator (None: drawn from ``ompl.util.RNG``).
+        **params: any :class:`~impso_ompl.swarm.params.IMPSOParams` field, e.g.
+            ``swarm_size=80, vrs=False``.
+
+    Raises:
+        TypeError: the state space is not a ``RealVectorStateSpace``.
+        ValueError: a parameter or the seed is impossible (message names it and its value).
+    """
+
+    #: The parameter table (name, default, range, equation, source, doc) of the core.
+    PARAMS: ClassVar[tuple[ParamSpec, ...]] = PARAMS
+
+    def __init__(self, si: ob.SpaceInformation, seed: int | None = None, **params: Any) -> None:
+        super().__init__(si, BASE_NAME)
+        space = si.getStateSpace()
+        if not isinstance(space, ob.RealVectorStateSpace):
+            raise TypeError(
+                f"IMPSO: needs a RealVectorStateSpace, got {type(space).__name__} "
+                f"(state space {space.getName()!r})"
+            )
+        self._params = IMPSOParams().replace(**params)
+        self._seed = _check_seed(seed)
+        # Created now, like RRT's rng_: its seed comes from OMPL's global seed sequence.
+        self._ompl_rng = ou.RNG()
+        self._auto_name = True
+        self._forget_problem()
+        self._rename()
+
+    # ------------------------------------------------------------------ OMPL lifecycle
+
+    def setup(self) -> None:
+        """Chain to ``ob.Planner.setup`` (sets the space information up if needed)."""
+        ob.Planner.setup(self)
+
+    def clear(self) -> None:
+        """Forget the swarm, start and goal (chains to ``ob.Planner.clear``)."""
+        ob.Planner.clear(self)
+        self._forget_problem()
+
+    def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
+        """Run (or continue) the swarm until ``iterations`` are done or ``ptc`` fires.
+
+        Returns ``EXACT_SOLUTION``, ``APPROXIMATE_SOLUTION``, ``TIMEOUT``, ``INVALID_START``,
+        ``INVALID_GOAL``, ``UNRECOGNIZED_GOAL_TYPE`` or ``CRASH`` (an exception, logged).
+        """
+        try:
+            return self._solve(ptc)
+        except Exception as exc:  # an exception escaping solve aborts a whole Benchmark
+            ou.OMPL_ERROR(f"{self.getName()}: solve failed: {type(exc).__name__}: {exc}")
+            return _status(ob.PlannerStatus.CRASH)
+
+    def setName(self, name: str) -> None:
+        """Set a fixed name (parameter changes no longer rename the planner)."""
+        self._auto_name = False
+        ob.Planner.setName(self, name)
+
+    # ------------------------------------------------------------------ parameters
+
+    @property
+    def params(self) -> IMPSOParams:
+        """The current (validated, frozen) parameters."""
+        return self._params
+
+    def setParams(self, **changes: Any) -> None:
+        """Set several parameters at once (validated together)."""
+        new = self._params.replace(**changes)
+        if new != self._params:
+            budget_only = set(changes) <= {"iterations"}
+            self._params = new
+            if not budget_only:
+                self._optimizer = None  # takes effect with a fresh swarm
+            self._rename()
+
+    def setSeed(self, seed: int | None) -> None:
+        """Seed of the swarm's generator; None draws one from ``ompl.util.RNG`` per swarm.
+        The next ``solve`` starts a fresh swarm from it."""
+        self._seed = _check_seed(seed)
+        self._optimizer = None
+        self._swarm_seed = None
+
+    def getSeed(self) -> int | None:
+        """The seed set, or (none set) the seed drawn for the current swarm, else None."""
+        return self._seed if self._seed is not None else self._swarm_seed
+
+    # ------------------------------------------------------------------ results
+
+    @property
+    def optimizer(self) -> SwarmOptimizer | None:
+        """The current swarm (None before the first ``solve`` and after ``clear``)."""
+        return self._optimizer
+
+    @property
+    def objective_kind(self) -> str | None:
+        """``"batch"`` (the project's vectorised checker) or ``"ompl"`` (per-query fallback)."""
+        return self._objective_kind
+
+    @property
+    def history(self) -> dict[str, FloatArray]:
+        """Per-iteration arrays of the current swarm (``iteration``, ``time``, ``best_cost``,
+        ``best_violation``, ``feasible``, ``mean_cost``); empty before the first ``solve``."""
+        return {} if self._optimizer is None else self._optimizer.history
+
+    def convergence_iteration(self, rel_tol: float = 1e-3) -> int:
+        """First iteration after which the best cost stays within ``rel_tol`` (relative) of
+        its final value (see ``SwarmOptimizer.convergence_iteration``)."""
+        if self._optimizer is None:
+            raise RuntimeError(f"{self.getName()}: convergence_iteration needs a solve() first")
+        return self._optimizer.convergence_iteration(rel_tol)
+
+    @property
+    def iterations_last_solve(self) -> int:
+        """Swarm iterations run by the last ``solve`` call."""
+        return self._last_iterations
+
+    @property
+    def last_solve_profile(self) -> dict[str, float]:
+        """Seconds of the last ``solve`` that got to the swarm: ``total``, ``swarm`` (the
+        core's iterations and refinement) and ``verify`` (OMPL re-check and path output);
+        the rest of ``total`` is the adapter's own set-up."""
+        return dict(self._last_profile)
+
+    # ------------------------------------------------------------------ internals
+
+    def _forget_problem(self) -> None:
+        self._optimizer: SwarmOptimizer | None = None
+        self._objective_kind: str | None = None
+        self._start: FloatArray | None = None
+        self._goal: FloatArray | None = None
+        self._swarm_seed: int | None = None
+        self._last_iterations = 0
+        self._last_profile: dict[str, float] = {}
+
+    def _rename(self) -> None:
+        if self._auto_name:
+            ob.Planner.setName(self, configuration_name(self._params))
+
+    def _set_param(self, name: str, value: Any) -> None:
+        self.setParams(**{name: value})
+
+    def _dimension(self) -> int:
+        return int(self.getSpaceInformation().getStateSpace().getDimension())
+
+    def _bounds(self) -> tuple[FloatArray, FloatArray]:
+        b = self.getSpaceInformation().getStateSpace().getBounds()
+        lower = np.array(list(b.low), dtype=np.float64)
+        upper = np.array(list(b.high), dtype=np.float64)
+        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+            raise ValueError(f"state space bounds must be finite, got {lower} .. {upper}")
+        return lower, upper
+
+    def _read(self, state: ob.State) -> FloatArray:
+        return np.array([state[i] for i in range(self._dimension())], dtype=np.float64)
+
+    def _take_start(self, pis: ob.PlannerInputStates) -> FloatArray | None:
+        """First valid start not yet seen (OMPL checks bounds and validity); the rest are
+        consumed. The state is borrowed: its numbers are copied out at once."""
+        first = None
+        st = pis.nextStart()
+        while st is not None:
+            if first is None:
+                first = self._read(st)
+            else:
+                ou.OMPL_WARN(f"{self.getName()}: uses the first valid start state only")
+            st = pis.nextStart()
+        return first
+
+    def _take_goal(
+        self, pis: ob.PlannerInputStates, goal: ob.Goal, ptc: ob.PlannerTerminationCondition
+    ) -> FloatArray | None:
+        """First valid goal sample. ``nextGoal()`` without ``ptc`` never waits; only a goal
+        that samples lazily in the background is waited for (until ``ptc``)."""
+        st = pis.nextGoal()
+        while st is None and pis.haveMoreGoalStates() and not ptc():
+            st = pis.nextGoal()
+        if st is None and goal.hasType(ob.GOAL_LAZY_SAMPLES):
+            st = pis.nextGoal(ptc)
+        return None if st is None else self._read(st)
+
+    def _make_objective(self, start: FloatArray, goal: FloatArray) -> PathObjective:
+        si = self.getSpaceInformation()
+        mv = si.getMotionValidator()
+        if isinstance(mv, CapsuleMotionValidator) and start.shape == (2,):
+            self._objective_kind = "batch"
+            return PathObjective.from_checker(mv.batch, start, goal)
+        self._objective_kind = "ompl"
+        return PathObjective(start, goal, SpaceInformationViolation(si))
+
+    def _new_optimizer(self) -> SwarmOptimizer:
+        assert self._start is not None and self._goal is not None
+        seed = self._seed
+        if seed is None:
+            seed = int(self._ompl_rng.uniformInt(0, MAX_DRAWN_SEED))
+        self._swarm_seed = seed
+        lower, upper = self._bounds()
+        objective = self._make_objective(self._start, self._goal)
+        rng = np.random.default_rng(seed)
+        return SwarmOptimizer(objective, self._start, self._goal, lower, upper, self._params, rng)
+
+    def _solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
+        t_begin = time.perf_counter()
+        self.checkValidity()
+        name = self.getName()
+        pdef = self.getProblemDefinition()
+        pis = self.getPlannerInputStates()
+
+        start = self._take_start(pis)
+        if start is not None and (self._start is None or not np.array_equal(start, self._start)):
+            self._start, self._optimizer = start, None
+        if self._start is None:
+            ou.OMPL_ERROR(f"{name}: There are no valid initial states!")
+            return _status(ob.PlannerStatus.INVALID_START)
+
+        goal = pdef.getGoal()
+        if not goal.hasType(ob.GOAL_SAMPLEABLE_REGION):
+            ou.OMPL_ERROR(f"{name}: Unknown type of goal (needs a GoalSampleableRegion)")
+            return _status(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
+        if self._goal is None:
+            self._goal = self._take_goal(pis, goal, ptc)
+            self._optimizer = None
+            if self._goal is None:
+                ou.OMPL_ERROR(f"{name}: There are no valid goal states!")
+                return _status(ob.PlannerStatus.INVALID_GOAL)
+
+        if self._optimizer is None:
+            self._optimizer = self._new_optimizer()
+        opt = self._optimizer
+        t_swarm = time.perf_counter()
+        budget = self._params.iterations
+        done = 0
+        interrupted = False
+        while budget == 0 or done < budget:
+            # The first iteration (it initialises the swarm) always runs: without it there
+            # is no path at all. After that, ptc is checked before every iteration.
+            if opt.iteration > 0 and ptc():
+                interrupted = True
+                break
+            opt.step()
+            done += 1
+        if not interrupted:
+            opt.finish()  # the core's final refinement (idempotent); skipped once ptc fired
+        self._last_iterations = done
+        t_verify = time.perf_counter()
+        status = self._report(opt.best_path(), goal)
+        t_end = time.perf_counter()
+        self._last_profile = {
+            "total": t_end - t_begin,
+            "swarm": t_verify - t_swarm,
+            "verify": t_end - t_verify,
+        }
+        return status
+
+    def _report(self, path: FloatArray, goal: ob.Goal) -> ob.PlannerStatus:
+        """Verify ``path`` (L, D) with OMPL's checkers and add it (or its valid prefix)."""
+        si = self.getSpaceInformation()
+        states = [si.allocState(), si.allocState()]
+        dim = path.shape[1]
+
+        def load(k: int) -> ob.State:
+            s = states[k % 2]
+            for i in range(dim):
+                s[i] = float(path[k, i])
+            return s
+
+        valid = 0  # number of leading vertices forming a valid path
+        for k in range(path.shape[0]):
+            s = load(k)
+            if not (si.satisfiesBounds(s) and si.isValid(s)):
+                break
+            if k > 0 and not si.checkMotion(load(k - 1), load(k)):
+                break
+            valid = k + 1
+
+        distances = [goal.distanceGoal(load(k)) for k in range(valid)]
+        exact = valid == path.shape[0] and goal.isSatisfied(load(valid - 1))
+        if exact:
+            keep, approximate = valid, False
+        else:
+            best = int(np.argmin(distances)) if distances else 0
+            if best == 0:  # no vertex beyond the start gets closer to the goal
+                return _status(ob.PlannerStatus.TIMEOUT)
+            keep, approximate = best + 1, True
+        solution = og.PathGeometric(si)
+        for k in range(keep):
+            solution.append(load(k))  # append copies the state
+        difference = float(distances[keep - 1])
+        self.getProblemDefinition().addSolutionPath(
+            solution, approximate, difference, self.getName()
+        )
+        kind = (
+            ob.PlannerStatus.APPROXIMATE_SOLUTION
+            if approximate
+            else ob.PlannerStatus.EXACT_SOLUTION
+        )
+        return _status(kind)
+
+
+def _install_accessors(cls: type[IMPSO]) -> None:
+    """Add ``setX``/``getX`` for every row of ``cls.PARAMS``."""
+    for spec in cls.PARAMS:
+        set_name, get_name = accessor_names(spec.name)
+
+        def getter(self: IMPSO, _name: str = spec.name) -> Any:
+            return getattr(self._params, _name)
+
+        def setter(self: IMPSO, value: Any, _name: str = spec.name) -> None:
+            self._set_param(_name, value)
+
+        for fn, fname, doc in (
+            (getter, get_name, f"{spec.doc} (default {spec.default!r}; {spec.equation})."),
+            (setter, set_name, f"Set {spec.doc} (range {spec.range}); ValueError if impossible."),
+        ):
+            fn.__name__ = fname
+            fn.__qualname__ = f"{cls.__name__}.{fname}"
+            fn.__doc__ = doc
+            setattr(cls, fname, fn)
+
+
+_install_accessors(IMPSO)

@@ -1,0 +1,277 @@
+"""Bad requests to IMPSO: invalid start or goal, unreachable goal, tiny time limits, bad
+parameters, foreign goal types and failures inside ``solve``. Where OMPL's own planners have
+an answer (RRT, RRTConnect), IMPSO must give the same status.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from impso_ompl.planner import IMPSO, accessor_names
+from impso_ompl.problem import make_setup
+from impso_ompl.world import World, load_world
+
+ou.setLogLevel(ou.LOG_NONE)  # the statuses are asserted; OMPL's messages are expected noise
+
+ROOT = Path(__file__).resolve().parents[1]
+TERRAIN1 = ROOT / "worlds" / "terrain1.toml"
+S = ob.PlannerStatus
+#: The contract: a 1 ms limit returns within this many seconds.
+SHORT_RETURN = 0.05
+
+
+def impso(si: ob.SpaceInformation) -> ob.Planner:
+    return IMPSO(si, seed=1, swarm_size=20, iterations=20)
+
+
+def setup_with(
+    world: World, start: tuple[float, float], goal: tuple[float, float]
+) -> og.SimpleSetup:
+    """``make_setup(world)`` with start and goal replaced (they may be invalid)."""
+    ss = make_setup(world)
+    si = ss.getSpaceInformation()
+    s, g = si.allocState(), si.allocState()
+    s[0], s[1] = start
+    g[0], g[1] = goal
+    ss.setStartAndGoalStates(s, g)
+    return ss
+
+
+def solve_timed(ss: og.SimpleSetup, planner: ob.Planner, limit: float) -> tuple[object, float]:
+    ss.setPlanner(planner)
+    ss.setup()
+    t0 = time.perf_counter()
+    status = ss.solve(limit).getStatus()
+    return status, time.perf_counter() - t0
+
+
+# terrain1: rectangle 0 is centred at (17.5, 25) with size 4 x 24; bounds [0, 100]^2.
+INSIDE_OBSTACLE = (17.5, 25.0)
+OUT_OF_BOUNDS = (-5.0, 50.0)
+
+
+@pytest.mark.parametrize("where", [INSIDE_OBSTACLE, OUT_OF_BOUNDS], ids=["collision", "bounds"])
+@pytest.mark.parametrize("factory", [impso, og.RRT], ids=["IMPSO", "RRT"])
+def test_invalid_start_is_invalid_start(factory: Callable, where: tuple[float, float]) -> None:
+    world = load_world(TERRAIN1)
+    ss = setup_with(world, where, world.goal)
+    status, elapsed = solve_timed(ss, factory(ss.getSpaceInformation()), 1.0)
+    assert status == S.INVALID_START
+    assert elapsed < SHORT_RETURN
+
+
+@pytest.mark.parametrize("where", [INSIDE_OBSTACLE, OUT_OF_BOUNDS], ids=["collision", "bounds"])
+@pytest.mark.parametrize("factory", [impso, og.RRTConnect], ids=["IMPSO", "RRTConnect"])
+def test_invalid_goal_is_invalid_goal(factory: Callable, where: tuple[float, float]) -> None:
+    world = load_world(TERRAIN1)
+    ss = setup_with(world, world.start, where)
+    planner = factory(ss.getSpaceInformation())
+    status, elapsed = solve_timed(ss, planner, 0.1)
+    assert status == S.INVALID_GOAL
+    if isinstance(planner, IMPSO):  # RRTConnect waits for goal samples until the limit
+        assert elapsed < SHORT_RETURN
+
+
+class NorthEdge(ob.GoalRegion):
+    """Goal region y >= 95 (not sampleable)."""
+
+    def __init__(self, si: ob.SpaceInformation) -> None:
+        super().__init__(si)
+        self.setThreshold(0.0)
+
+    def distanceGoal(self, state: ob.State) -> float:
+        return max(95.0 - state[1], 0.0)
+
+
+@pytest.mark.parametrize("factory", [impso, og.RRTConnect], ids=["IMPSO", "RRTConnect"])
+def test_goal_region_without_sampling_is_unrecognized(factory: Callable) -> None:
+    ss = make_setup(load_world(TERRAIN1))
+    si = ss.getSpaceInformation()
+    goal = NorthEdge(si)
+    ss.setGoal(goal)
+    status, _ = solve_timed(ss, factory(si), 0.1)
+    assert status == S.UNRECOGNIZED_GOAL_TYPE
+
+
+def test_goal_states_use_the_first_valid_one() -> None:
+    world = load_world(TERRAIN1)
+    ss = make_setup(world)
+    si = ss.getSpaceInformation()
+    goals = ob.GoalStates(si)
+    x = si.allocState()
+    for xy in (INSIDE_OBSTACLE, world.goal):
+        x[0], x[1] = xy
+        goals.addState(x)
+    ss.setGoal(goals)
+    status, _ = solve_timed(ss, impso(si), 10.0)
+    assert status == S.EXACT_SOLUTION
+    path = ss.getSolutionPath()
+    last = path.getState(path.getStateCount() - 1)
+    assert (last[0], last[1]) == world.goal
+
+
+def test_unreachable_goal_gives_an_approximate_path_or_timeout() -> None:
+    # Goal (80, 80) enclosed by walls whose inner faces are 5 away; robot radius 0.5.
+    world = World.from_dict(
+        {
+            "name": "pocket",
+            "description": "goal inside a closed box",
+            "bounds": [0.0, 0.0, 100.0, 100.0],
+            "robot_radius": 0.5,
+            "start": [10.0, 10.0],
+            "goal": [80.0, 80.0],
+            "rectangles": [
+                {"center": [80.0, 86.0], "size": [14.0, 2.0]},
+                {"center": [80.0, 74.0], "size": [14.0, 2.0]},
+                {"center": [74.0, 80.0], "size": [2.0, 14.0]},
+                {"center": [86.0, 80.0], "size": [2.0, 14.0]},
+            ],
+        }
+    )
+    ss = make_setup(world)
+    status, _ = solve_timed(ss, impso(ss.getSpaceInformation()), 10.0)
+    assert status in (S.APPROXIMATE_SOLUTION, S.TIMEOUT)
+    pdef = ss.getProblemDefinition()
+    assert not pdef.hasExactSolution()
+    if status == S.APPROXIMATE_SOLUTION:
+        path = og.PathGeometric(ss.getSolutionPath())
+        assert path.check()
+        last = path.getState(path.getStateCount() - 1)
+        distance = math.hypot(last[0] - 80.0, last[1] - 80.0)
+        # outside the box: beyond the outer wall faces at 80 +- 7 plus the radius
+        assert distance >= 7.5 - 1e-9
+        assert math.isclose(pdef.getSolutionDifference(), distance, rel_tol=1e-12)
+        assert distance < math.hypot(10.0 - 80.0, 10.0 - 80.0)
+
+
+def fastest_of_three(ss: og.SimpleSetup, planner: IMPSO, limit: float) -> tuple[float, float]:
+    """Best wall time of 3 fresh solves (``clear`` before each) and of 3 continuing solves.
+
+    The best of three measures the planner's own cost; single runs on this shared 2-core
+    machine also measure whatever else is running.
+    """
+    ss.setPlanner(planner)
+    ss.setup()
+    fresh, again = [], []
+    for _ in range(3):
+        ss.clear()
+        t0 = time.perf_counter()
+        status = ss.solve(limit).getStatus()
+        fresh.append(time.perf_counter() - t0)
+        assert status in (S.EXACT_SOLUTION, S.APPROXIMATE_SOLUTION, S.TIMEOUT)
+        t0 = time.perf_counter()
+        status = ss.solve(limit).getStatus()  # continuing the swarm
+        again.append(time.perf_counter() - t0)
+        assert status in (S.EXACT_SOLUTION, S.APPROXIMATE_SOLUTION, S.TIMEOUT)
+    return min(fresh), min(again)
+
+
+@pytest.mark.parametrize(
+    "terrain", sorted((ROOT / "worlds").glob("terrain*.toml")), ids=lambda p: p.stem
+)
+def test_one_millisecond_returns_within_50_ms(terrain: Path) -> None:
+    ss = make_setup(load_world(terrain))
+    fresh, again = fastest_of_three(ss, IMPSO(ss.getSpaceInformation(), seed=0), 0.001)
+    assert fresh < SHORT_RETURN and again < SHORT_RETURN, (fresh, again)
+
+
+BAD_PARAMS = [
+    ("swarm_size", 0),
+    ("swarm_size", -4),
+    ("swarm_size", 2.5),
+    ("iterations", -1),
+    ("waypoints", 0),
+    ("p_a", (0.5, 0.5, 0.5, 0.5)),
+    ("p_a", (0.2, 0.2, 0.4)),
+    ("eta1", float("nan")),
+    ("eta2", float("inf")),
+    ("inertia", float("nan")),
+    ("inertia", -0.1),
+    ("rings", (0.3, 0.2, 0.1, 0.05)),
+    ("vrs", "yes"),
+    ("neighbourhood", 1),
+    ("init", "bogus"),
+]
+
+
+@pytest.mark.parametrize(("name", "value"), BAD_PARAMS, ids=[f"{n}={v!r}" for n, v in BAD_PARAMS])
+def test_bad_parameter_raises_naming_it(name: str, value: object) -> None:
+    si = make_setup(load_world(TERRAIN1)).getSpaceInformation()
+    with pytest.raises(ValueError, match=name) as info:
+        IMPSO(si, **{name: value})
+    assert repr(value) in str(info.value)
+    planner = IMPSO(si)
+    set_name, get_name = accessor_names(name)
+    before = getattr(planner, get_name)()
+    with pytest.raises(ValueError, match=name) as info:
+        getattr(planner, set_name)(value)
+    assert repr(value) in str(info.value)
+    assert getattr(planner, get_name)() == before  # nothing changed
+    assert planner.getName() == "IMPSO"
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "7"])
+def test_bad_seed_raises_naming_it(seed: object) -> None:
+    si = make_setup(load_world(TERRAIN1)).getSpaceInformation()
+    with pytest.raises(ValueError, match="seed") as info:
+        IMPSO(si, seed=seed)
+    assert repr(seed) in str(info.value)
+    with pytest.raises(ValueError, match="seed"):
+        IMPSO(si).setSeed(seed)
+
+
+def test_unknown_parameter_and_foreign_space_are_refused() -> None:
+    si = make_setup(load_world(TERRAIN1)).getSpaceInformation()
+    with pytest.raises(ValueError, match="swarm"):
+        IMPSO(si, swarm=3)
+    se2 = og.SimpleSetup(ob.SE2StateSpace())
+    with pytest.raises(TypeError, match="SE2StateSpace"):
+        IMPSO(se2.getSpaceInformation())
+
+
+def test_exceptions_inside_solve_become_crash() -> None:
+    space = ob.RealVectorStateSpace(2)
+    space.setBounds(0.0, 1.0)
+    ss = og.SimpleSetup(space)
+
+    def broken(state: ob.State) -> bool:
+        raise ZeroDivisionError("validity checker failed")
+
+    ss.setStateValidityChecker(broken)
+    si = ss.getSpaceInformation()
+    s, g = si.allocState(), si.allocState()
+    s[0], s[1], g[0], g[1] = 0.1, 0.1, 0.9, 0.9
+    ss.setStartAndGoalStates(s, g)
+    planner = IMPSO(si, seed=0)
+    assert solve_timed(ss, planner, 1.0)[0] == S.CRASH
+
+    # no start state at all: OMPL's checkValidity throws; still no exception out of solve
+    pdef = ob.ProblemDefinition(si)
+    pdef.setGoalState(g)
+    planner = IMPSO(si, seed=0)
+    planner.setProblemDefinition(pdef)
+    assert planner.solve(0.1).getStatus() == S.CRASH
+
+
+def test_a_changed_parameter_starts_a_fresh_swarm_but_iterations_do_not() -> None:
+    ss = make_setup(load_world(TERRAIN1))
+    planner = IMPSO(ss.getSpaceInformation(), seed=2, swarm_size=10, iterations=5)
+    ss.setPlanner(planner)
+    ss.solve(10.0)
+    swarm = planner.optimizer
+    planner.setIterations(3)  # a budget per solve: the swarm goes on
+    ss.solve(10.0)
+    assert planner.optimizer is swarm and swarm.iteration == 8
+    planner.setSwarmSize(12)
+    ss.solve(10.0)
+    assert planner.optimizer is not swarm and planner.optimizer.iteration == 3
+    assert np.asarray(planner.optimizer.x).shape[0] == 12
