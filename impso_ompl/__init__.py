@@ -18,6 +18,8 @@ _EXPORTS = {
     "load_world": "impso_ompl.world",
     "random_world": "impso_ompl.world",
     "make_setup": "impso_ompl.problem",
+    "BatchChecker": "impso_ompl.geometry",
+    "FCLWorld": "impso_ompl.collision",
     "IMPSO": "impso_ompl.planner",
     "shortest_path": "impso_ompl.optimal",
     "OptimalPath": "impso_ompl.optimal",
