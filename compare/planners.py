@@ -1,0 +1,316 @@
+"""Planners by name for the benchmark scripts: OMPL's geometric planners and IMPSO configurations.
+
+A planner is named on the command line as
+
+* an OMPL planner exposed by ``ompl.geometric`` (``PRM``, ``RRT``, ``RRTstar``, ``BITstar``, ...;
+  case-insensitive), or
+* ``IMPSO`` optionally followed by a configuration, ``IMPSO:N=80`` or
+  ``IMPSO:N=40,vrs=off,eta1=2.05``. Keys are the names in ``IMPSO.PARAMS`` plus the short
+  aliases of :data:`ALIASES`; values are parsed by the type of the parameter's default
+  (``on``/``off`` for switches, ``a/b/c/d`` for 4-tuples) and validated by ``IMPSOParams``.
+
+A list of planners is comma separated; a ``key=value`` item belongs to the IMPSO
+configuration before it, so ``IMPSO:N=40,vrs=off,RRT`` is two planners. Every problem raises
+:class:`PlannerSpecError` naming the planner text, the key and the value.
+
+Python planners (IMPSO, the test planners) are wrapped so that an exception escaping
+``solve`` becomes a ``CRASH`` status of that run instead of aborting the whole
+``ompl.tools.Benchmark`` (a Python exception is no ``std::runtime_error``; see
+``OMPL_NOTES.md``). The last such error is kept on the planner as ``last_error``.
+
+Setting the environment variable :data:`TEST_PLANNERS_ENV` to ``1`` registers two planners that
+exist only to test the benchmark machinery: ``TestRaise`` (``solve`` raises) and
+``TestSegfault`` (``solve`` kills its process with SIGSEGV).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import os
+import signal
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+__all__ = [
+    "ALIASES",
+    "TEST_PLANNERS_ENV",
+    "PlannerSpec",
+    "PlannerSpecError",
+    "available_planners",
+    "parse_planner",
+    "parse_planner_list",
+]
+
+#: Short names accepted in IMPSO configurations.
+ALIASES: Mapping[str, str] = {"N": "swarm_size", "K": "waypoints", "it": "iterations"}
+
+#: Environment variable that registers the test-only planners when set to ``1``.
+TEST_PLANNERS_ENV = "IMPSO_COMPARE_TEST_PLANNERS"
+
+#: IMPSO parameters the benchmark sets itself (per run, from ``--seed``).
+RESERVED_PARAMS: Mapping[str, str] = {"seed": "set per run from the benchmark's --seed"}
+
+_TRUE = {"on", "true", "yes", "1"}
+_FALSE = {"off", "false", "no", "0"}
+
+
+class PlannerSpecError(ValueError):
+    """A planner name or configuration that cannot be used; the message names it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerSpec:
+    """One planner to benchmark.
+
+    Attributes:
+        text: the planner as written (``"IMPSO:N=80"``).
+        base: the canonical planner name (``"IMPSO"``, ``"RRTstar"``, ``"TestRaise"``).
+        params: parsed IMPSO parameters (full names), empty for other planners.
+    """
+
+    text: str
+    base: str
+    params: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def is_impso(self) -> bool:
+        return self.base == "IMPSO"
+
+    @property
+    def key(self) -> tuple[str, tuple[tuple[str, str], ...]]:
+        """Identity of the configuration (two specs with equal keys are duplicates)."""
+        return self.base, tuple(sorted((k, repr(v)) for k, v in self.params.items()))
+
+    def create(self, si: ob.SpaceInformation) -> ob.Planner:
+        """A new planner on ``si``. Python planners come wrapped (see the module docstring)."""
+        return _factories()[self.base](si, dict(self.params))
+
+
+# ---------------------------------------------------------------------------------------------
+# Registry.
+
+
+def _ompl_planner_names() -> tuple[str, ...]:
+    names = []
+    for name in dir(og):
+        cls = getattr(og, name)
+        if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner:
+            names.append(name)
+    return tuple(sorted(names))
+
+
+def _guarded(cls: type) -> type:
+    """A subclass of the Python planner ``cls`` whose ``solve`` never raises."""
+
+    def solve(self: Any, ptc: Any) -> ob.PlannerStatus:
+        try:
+            return cls.solve(self, ptc)
+        except Exception as exc:  # any escaping exception would abort the Benchmark
+            self.last_error = f"{type(exc).__name__}: {exc}"
+            ou.OMPL_ERROR(f"{self.getName()}: solve raised {self.last_error}")
+            return ob.PlannerStatus(ob.PlannerStatus.CRASH)
+
+    return type(cls.__name__, (cls,), {"solve": solve, "last_error": None, "__doc__": cls.__doc__})
+
+
+def _impso_factory(si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
+    return _guarded_impso()(si, **params)
+
+
+_GUARDED_CACHE: dict[str, type] = {}
+
+
+def _guarded_impso() -> type:
+    if "IMPSO" not in _GUARDED_CACHE:
+        from impso_ompl.planner import IMPSO
+
+        _GUARDED_CACHE["IMPSO"] = _guarded(IMPSO)
+    return _GUARDED_CACHE["IMPSO"]
+
+
+class _TestRaise(ob.Planner):
+    """Test-only planner: every ``solve`` raises ``RuntimeError``."""
+
+    def __init__(self, si: ob.SpaceInformation) -> None:
+        super().__init__(si, "TestRaise")
+
+    def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
+        raise RuntimeError("TestRaise fails on purpose")
+
+    def clear(self) -> None:
+        ob.Planner.clear(self)
+
+
+class _TestSegfault(ob.Planner):
+    """Test-only planner: ``solve`` kills its own process with SIGSEGV."""
+
+    def __init__(self, si: ob.SpaceInformation) -> None:
+        super().__init__(si, "TestSegfault")
+
+    def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
+        os.kill(os.getpid(), signal.SIGSEGV)
+        return ob.PlannerStatus(ob.PlannerStatus.CRASH)  # not reached
+
+    def clear(self) -> None:
+        ob.Planner.clear(self)
+
+
+Factory = Callable[[ob.SpaceInformation, dict[str, Any]], ob.Planner]
+
+
+def _plain_factory(cls: type, si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
+    return cls(si)
+
+
+def _factories() -> dict[str, Factory]:
+    table: dict[str, Factory] = {}
+    for name in _ompl_planner_names():
+        table[name] = functools.partial(_plain_factory, getattr(og, name))
+    table["IMPSO"] = _impso_factory
+    if os.environ.get(TEST_PLANNERS_ENV) == "1":
+        for cls in (_TestRaise, _TestSegfault):
+            table[cls.__name__.lstrip("_")] = functools.partial(_plain_factory, _guarded(cls))
+    return table
+
+
+def available_planners() -> tuple[str, ...]:
+    """Names accepted by :func:`parse_planner` (IMPSO first, then OMPL's planners)."""
+    return ("IMPSO", *(name for name in _factories() if name != "IMPSO"))
+
+
+# ---------------------------------------------------------------------------------------------
+# Parsing.
+
+
+def _impso_table() -> Mapping[str, Any]:
+    from impso_ompl.planner import IMPSO
+
+    return {row.name: row for row in IMPSO.PARAMS}
+
+
+def _parse_value(planner: str, key: str, default: Any, text: str) -> Any:
+    def bad(why: str) -> PlannerSpecError:
+        return PlannerSpecError(f"planner {planner!r}: parameter {key!r}: {why}, got {text!r}")
+
+    if isinstance(default, bool):
+        low = text.lower()
+        if low in _TRUE:
+            return True
+        if low in _FALSE:
+            return False
+        raise bad("expected on/off")
+    if isinstance(default, int):
+        try:
+            return int(text)
+        except ValueError:
+            raise bad("expected an integer") from None
+    if isinstance(default, float):
+        try:
+            value = float(text)
+        except ValueError:
+            raise bad("expected a number") from None
+        if not math.isfinite(value):
+            raise bad("expected a finite number")
+        return value
+    if isinstance(default, tuple):
+        items = text.split("/")
+        if len(items) != len(default):
+            raise bad(f"expected {len(default)} numbers separated by '/'")
+        try:
+            return tuple(float(item) for item in items)
+        except ValueError:
+            raise bad(f"expected {len(default)} numbers separated by '/'") from None
+    return text
+
+
+def _parse_impso(text: str, config: str) -> PlannerSpec:
+    table = _impso_table()
+    params: dict[str, Any] = {}
+    if config.strip():
+        for item in config.split(","):
+            key, eq, value = (part.strip() for part in item.partition("="))
+            if not eq or not key or not value:
+                raise PlannerSpecError(f"planner {text!r}: expected key=value, got {item!r}")
+            name = ALIASES.get(key, key)
+            if name in RESERVED_PARAMS:
+                raise PlannerSpecError(
+                    f"planner {text!r}: parameter {key!r} is {RESERVED_PARAMS[name]}"
+                )
+            if name not in table:
+                known = ", ".join([*ALIASES, *sorted(set(table) - set(RESERVED_PARAMS))])
+                raise PlannerSpecError(
+                    f"planner {text!r}: unknown IMPSO parameter {key!r} (known: {known})"
+                )
+            if name in params:
+                raise PlannerSpecError(f"planner {text!r}: parameter {name!r} given twice")
+            params[name] = _parse_value(text, key, table[name].default, value)
+    from impso_ompl.swarm.params import IMPSOParams
+
+    try:
+        IMPSOParams(**params)
+    except (ValueError, TypeError) as exc:
+        raise PlannerSpecError(f"planner {text!r}: {exc}") from None
+    return PlannerSpec(text=text, base="IMPSO", params=params)
+
+
+def parse_planner(text: str) -> PlannerSpec:
+    """Parse one planner (``"RRTstar"``, ``"IMPSO:N=80,vrs=off"``).
+
+    Raises:
+        PlannerSpecError: unknown planner, a configuration on a planner that takes none, an
+            unknown IMPSO parameter or a bad value (the message names them).
+    """
+    text = text.strip()
+    name, colon, config = text.partition(":")
+    name = name.strip()
+    by_lower = {n.lower(): n for n in available_planners()}
+    base = by_lower.get(name.lower())
+    if base is None:
+        raise PlannerSpecError(
+            f"unknown planner {name!r} (available: {', '.join(available_planners())})"
+        )
+    if base == "IMPSO":
+        return _parse_impso(text, config)
+    if colon:
+        raise PlannerSpecError(f"planner {text!r}: only IMPSO takes a configuration")
+    return PlannerSpec(text=text, base=base)
+
+
+def parse_planner_list(texts: str | Sequence[str]) -> list[PlannerSpec]:
+    """Parse comma-separated planner lists (one string or several); see the module docstring.
+
+    Raises:
+        PlannerSpecError: as :func:`parse_planner`, for an empty list, or for a planner
+            configuration given twice.
+    """
+    items: list[str] = []
+    for text in [texts] if isinstance(texts, str) else list(texts):
+        for token in text.split(","):
+            token = token.strip()
+            if not token:
+                continue
+            if "=" in token and ":" not in token.split("=", 1)[0]:
+                if not items or ":" not in items[-1]:
+                    after = f" follows {items[-1]!r}, which" if items else ""
+                    raise PlannerSpecError(
+                        f"planner list item {token!r}{after} is not part of an IMPSO "
+                        "configuration (write IMPSO:key=value,key=value)"
+                    )
+                items[-1] = f"{items[-1]},{token}"
+            else:
+                items.append(token)
+    if not items:
+        raise PlannerSpecError("no planner given")
+    specs = [parse_planner(item) for item in items]
+    seen: dict[Any, str] = {}
+    for spec in specs:
+        if spec.key in seen:
+            raise PlannerSpecError(f"planner {spec.text!r} repeats {seen[spec.key]!r}")
+        seen[spec.key] = spec.text
+    return specs

@@ -1,0 +1,643 @@
+"""Figures of a benchmark database: ``python -m compare.plot DB [--out DIR]``.
+
+Reads only the SQLite database (:func:`compare.benchdb.read_results`), its best-path sidecar
+and the world files named in the experiments table; OMPL is not needed. For every experiment
+(world) it writes, as PNG and PDF:
+
+* ``<world>_time`` -- boxplots of planning time per planner (s);
+* ``<world>_length`` -- boxplots of path length, raw solution beside smoothed path (m), with
+  the exact optimum's lower bound;
+* ``<world>_gap`` -- boxplots of the optimality gap of the smoothed path (%);
+* ``<world>_turning`` -- boxplots of the turning-angle sum and maximum, raw beside smoothed
+  (degrees);
+* ``<world>_success`` -- bar chart of the fraction of runs with an exact solution;
+* ``<world>_convergence`` -- best cost against iteration (IMPSO) and against time (IMPSO and
+  every planner that reports ``best cost`` progress, such as RRTstar): median over runs with
+  the interquartile band; a run without a feasible solution yet counts as infinitely bad, so
+  the median exists once half of the runs have one;
+* ``<world>_paths`` -- each planner's best smoothed path (its raw solution faint) on the world.
+
+Boxplots and medians use the runs with an exact solution. Each planner keeps one colour in
+every figure. Drawing functions take arrays only; :func:`plot_database` ties them together.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import ParamSpec
+
+import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+from numpy.typing import NDArray
+
+from compare.benchdb import ExperimentResults, PlannerResults, read_results
+
+FloatArray = NDArray[np.float64]
+P = ParamSpec("P")
+
+__all__ = [
+    "boxplot_figure",
+    "convergence_figure",
+    "main",
+    "paired_boxplot_figure",
+    "paths_figure",
+    "planner_colors",
+    "plot_database",
+    "success_figure",
+]
+
+#: Colours of OMPL's planners and of IMPSO; IMPSO configurations get :data:`_IMPSO_SHADES`.
+_FIXED_COLORS = {
+    "IMPSO": "#d62728",
+    "PRM": "#1f77b4",
+    "RRT": "#2ca02c",
+    "RRTstar": "#ff7f0e",
+    "PRMstar": "#9467bd",
+    "RRTConnect": "#8c564b",
+    "InformedRRTstar": "#e377c2",
+    "BITstar": "#17becf",
+    "SORRTstar": "#bcbd22",
+    "AORRTC": "#7f7f7f",
+}
+_IMPSO_SHADES = ("#a50f15", "#fb6a4a", "#67000d", "#f768a1", "#cb181d", "#fcae91")
+_OTHER_COLORS = ("#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd")
+
+_FONT = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 9}
+
+
+def planner_colors(labels: Sequence[str]) -> dict[str, str]:
+    """One colour per planner label, stable for a given list of labels."""
+    colors: dict[str, str] = {}
+    impso = other = 0
+    for label in labels:
+        if label in colors:
+            continue
+        if label in _FIXED_COLORS:
+            colors[label] = _FIXED_COLORS[label]
+        elif label.startswith("IMPSO"):
+            colors[label] = _IMPSO_SHADES[impso % len(_IMPSO_SHADES)]
+            impso += 1
+        else:
+            colors[label] = _OTHER_COLORS[other % len(_OTHER_COLORS)]
+            other += 1
+    return colors
+
+
+def _styled(draw: Callable[P, Figure]) -> Callable[P, Figure]:
+    """Run a figure function under the module's font sizes (text takes them when created)."""
+
+    @functools.wraps(draw)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> Figure:
+        with matplotlib.rc_context(_FONT):
+            return draw(*args, **kwargs)
+
+    return wrapper
+
+
+def _figure(width: float, height: float, ncols: int = 1) -> tuple[Figure, list[Axes]]:
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
+
+
+def _style_labels(ax: Axes, labels: Sequence[str]) -> None:
+    long = max((len(t) for t in labels), default=0) > 9 or len(labels) > 6
+    ax.set_xticks(range(1, len(labels) + 1))
+    ax.set_xticklabels(labels, rotation=30 if long else 0, ha="right" if long else "center")
+    ax.grid(axis="y", alpha=0.3)
+
+
+def _finite(values: FloatArray) -> FloatArray:
+    values = np.asarray(values, dtype=np.float64)
+    return values[np.isfinite(values)]
+
+
+def _draw_boxes(
+    ax: Axes,
+    data: Sequence[FloatArray],
+    positions: Sequence[float],
+    colors: Sequence[str],
+    width: float,
+    light: bool = False,
+) -> None:
+    for values, x, color in zip(data, positions, colors, strict=True):
+        finite = _finite(values)
+        if finite.size == 0:
+            ax.text(
+                x,
+                0.5,
+                "no data",
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                va="center",
+                rotation=90,
+                fontsize=8,
+                color="#666666",
+            )
+            continue
+        box = ax.boxplot(
+            [finite],
+            positions=[x],
+            widths=width,
+            patch_artist=True,
+            showfliers=True,
+            manage_ticks=False,
+            flierprops={"marker": ".", "markersize": 4, "markeredgecolor": color},
+            medianprops={"color": "black", "linewidth": 1.2},
+        )
+        for patch in box["boxes"]:
+            patch.set_facecolor(color)
+            patch.set_alpha(0.35 if light else 0.8)
+            patch.set_edgecolor(color)
+            if light:
+                patch.set_hatch("///")
+
+
+@_styled
+def boxplot_figure(
+    labels: Sequence[str],
+    data: Sequence[FloatArray],
+    colors: Mapping[str, str],
+    ylabel: str,
+    title: str,
+    *,
+    reference: tuple[float, str] | None = None,
+    log_scale: bool | None = None,
+) -> Figure:
+    """One box per planner.
+
+    Args:
+        labels: planner labels (P,); data: P arrays of values (NaN ignored).
+        colors: label -> colour.
+        ylabel, title: texts (the y label carries the unit).
+        reference: optional (y value, legend text) drawn as a dashed line.
+        log_scale: None picks a log axis when the positive values span more than 30x.
+    """
+    fig, (ax,) = _figure(max(4.0, 1.0 + 0.9 * len(labels)), 3.4)
+    _draw_boxes(ax, data, range(1, len(labels) + 1), [colors[t] for t in labels], 0.6)
+    values = np.concatenate([_finite(d) for d in data]) if data else np.zeros(0)
+    if log_scale is None:
+        positive = values[values > 0]
+        log_scale = positive.size > 0 and positive.max() / positive.min() > 30.0
+    if log_scale:
+        ax.set_yscale("log")
+    if reference is not None and math.isfinite(reference[0]):
+        ax.axhline(reference[0], color="black", linestyle="--", linewidth=0.9, label=reference[1])
+        ax.legend(loc="best", frameon=False)
+    _style_labels(ax, labels)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    return fig
+
+
+@_styled
+def paired_boxplot_figure(
+    labels: Sequence[str],
+    panels: Sequence[tuple[Sequence[FloatArray], Sequence[FloatArray], str]],
+    colors: Mapping[str, str],
+    title: str,
+    *,
+    pair_names: tuple[str, str] = ("raw", "smoothed"),
+    reference: tuple[float, str] | None = None,
+) -> Figure:
+    """Panels of two boxes per planner (hatched: first of the pair, solid: second).
+
+    Args:
+        labels: planner labels (P,).
+        panels: per panel (first arrays (P,), second arrays (P,), y label with unit).
+        colors: label -> colour.
+        title: figure title.
+        pair_names: legend names of the two boxes.
+        reference: optional (y value, legend text) dashed line on every panel.
+    """
+    fig, axes = _figure(max(4.5, 1.2 + 1.1 * len(labels)) * len(panels), 3.6, ncols=len(panels))
+    x = np.arange(1, len(labels) + 1, dtype=np.float64)
+    cols = [colors[t] for t in labels]
+    for ax, (first, second, ylabel) in zip(axes, panels, strict=True):
+        _draw_boxes(ax, first, x - 0.2, cols, 0.36, light=True)
+        _draw_boxes(ax, second, x + 0.2, cols, 0.36)
+        handles = [
+            Patch(facecolor="#999999", alpha=0.35, hatch="///", label=pair_names[0]),
+            Patch(facecolor="#999999", alpha=0.8, label=pair_names[1]),
+        ]
+        if reference is not None and math.isfinite(reference[0]):
+            handles.append(
+                ax.axhline(
+                    reference[0], color="black", linestyle="--", linewidth=0.9, label=reference[1]
+                )
+            )
+        ax.legend(handles=handles, loc="best", frameon=False)
+        _style_labels(ax, labels)
+        ax.set_xlim(0.4, len(labels) + 0.6)
+        ax.set_ylabel(ylabel)
+    fig.suptitle(title)
+    return fig
+
+
+@_styled
+def success_figure(
+    labels: Sequence[str],
+    solved: Sequence[int],
+    runs: Sequence[int],
+    colors: Mapping[str, str],
+    title: str,
+) -> Figure:
+    """Bars of the fraction of runs with an exact solution (%), annotated ``solved/runs``."""
+    fig, (ax,) = _figure(max(4.0, 1.0 + 0.9 * len(labels)), 3.2)
+    rate = [100.0 * s / r if r else 0.0 for s, r in zip(solved, runs, strict=True)]
+    x = np.arange(1, len(labels) + 1)
+    ax.bar(x, rate, width=0.6, color=[colors[t] for t in labels], alpha=0.85)
+    for xi, r, s, n in zip(x, rate, solved, runs, strict=True):
+        ax.text(xi, r + 2.0, f"{s}/{n}", ha="center", va="bottom", fontsize=8)
+    ax.set_ylim(0, 112)
+    _style_labels(ax, labels)
+    ax.set_ylabel("runs with an exact solution (%)")
+    ax.set_title(title)
+    return fig
+
+
+def _quantiles(matrix: FloatArray) -> FloatArray:
+    """(3, T) 25/50/75 % quantiles over the rows of (R, T); NaN counts as +inf (not solved)."""
+    filled = np.where(np.isnan(matrix), np.inf, matrix)
+    q = np.quantile(filled, [0.25, 0.5, 0.75], axis=0, method="inverted_cdf")
+    return np.where(np.isfinite(q), q, np.nan)
+
+
+def step_matrix(series: Sequence[tuple[FloatArray, FloatArray]], grid: FloatArray) -> FloatArray:
+    """(R, G) value of each run's step function (x (T,), y (T,)) at ``grid`` (G,).
+
+    The value at g is y at the last x <= g (NaN before the first sample); after the run's last
+    sample the last value holds (a run that stopped keeps its final best cost).
+    """
+    out = np.full((len(series), grid.size), np.nan)
+    for r, (x, y) in enumerate(series):
+        order = np.argsort(x, kind="stable")
+        x, y = x[order], y[order]
+        k = np.searchsorted(x, grid, side="right") - 1
+        valid = k >= 0
+        out[r, valid] = y[k[valid]]
+    return out
+
+
+@_styled
+def convergence_figure(
+    by_iteration: Mapping[str, Sequence[tuple[FloatArray, FloatArray]]],
+    by_time: Mapping[str, Sequence[tuple[FloatArray, FloatArray]]],
+    colors: Mapping[str, str],
+    title: str,
+    *,
+    optimum: float = math.nan,
+    finals: Mapping[str, tuple[float, float, float]] | None = None,
+) -> Figure:
+    """Best cost vs iteration (left) and vs time (right): median line, interquartile band.
+
+    Each curve ends where the planner's longest run ends (a run that stopped earlier keeps its
+    last value).
+
+    Args:
+        by_iteration: label -> runs of (iterations (T,), best cost (T,)); NaN = infeasible.
+        by_time: label -> runs of (time (T,) s, best cost (T,)).
+        colors: label -> colour.
+        title: figure title.
+        optimum: lower bound of the optimum (dashed line), world units.
+        finals: label -> (iterations, time s, length m) medians of the solutions the planner
+            reported, drawn as a diamond on both panels (IMPSO reports its swarm's best after
+            a final refinement, which the per-iteration history does not include).
+    """
+    fig, axes = _figure(10.0, 3.8, ncols=2)
+    panels = ((0, axes[0], by_iteration, "iteration"), (1, axes[1], by_time, "time (s)"))
+    for k, ax, data, xlabel in panels:
+        for label, runs in data.items():
+            tops = [float(np.nanmax(x)) for x, _y in runs if x.size]
+            if not tops:
+                continue
+            if k == 0:
+                grid = np.arange(0.0, max(tops) + 1.0)
+            else:
+                grid = np.linspace(0.0, max(tops), 400)
+            q = _quantiles(step_matrix(runs, grid))
+            color = colors[label]
+            ax.plot(grid, q[1], color=color, linewidth=1.6, label=f"{label} (n={len(runs)})")
+            ax.fill_between(grid, q[0], q[2], color=color, alpha=0.2, linewidth=0)
+        for label, final in (finals or {}).items():
+            if all(math.isfinite(v) for v in final):
+                ax.plot(
+                    [final[k]], [final[2]], marker="D", ms=6, color=colors[label], ls="none",
+                    markeredgecolor="black", label=f"{label}: reported solution (median)",
+                )  # fmt: skip
+        if math.isfinite(optimum):
+            ax.axhline(
+                optimum, color="black", linestyle="--", linewidth=0.9, label="optimum (lower bound)"
+            )
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("best path length (m)")
+        ax.grid(alpha=0.3)
+        if ax.has_data():
+            ax.legend(loc="best", frameon=False)
+        else:
+            ax.text(0.5, 0.5, "no progress data", transform=ax.transAxes, ha="center")
+    axes[0].set_title("IMPSO: best cost per iteration")
+    axes[1].set_title("best cost over time")
+    fig.suptitle(title)
+    return fig
+
+
+@_styled
+def paths_figure(
+    world: object,
+    paths: Mapping[str, tuple[FloatArray, FloatArray]],
+    colors: Mapping[str, str],
+    title: str,
+) -> Figure:
+    """The world with each planner's best smoothed path (solid) and its raw solution (faint).
+
+    Args:
+        world: an :class:`impso_ompl.world.World`.
+        paths: label -> (raw (L, 2), smoothed (L', 2)).
+        colors: label -> colour.
+        title: axes title.
+    """
+    from impso_ompl.plotting import draw_world
+
+    xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)  # type: ignore[attr-defined]
+    aspect = float(np.clip((ymax - ymin) / (xmax - xmin), 0.3, 3.0))
+    fig, (ax,) = _figure(7.0, 5.6 * aspect)
+    draw_world(ax, world)  # type: ignore[arg-type]
+    for label, (raw, smoothed) in paths.items():
+        color = colors[label]
+        ax.plot(raw[:, 0], raw[:, 1], color=color, linewidth=0.8, alpha=0.35, zorder=4)
+        ax.plot(smoothed[:, 0], smoothed[:, 1], color=color, linewidth=1.6, zorder=5, label=label)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    ax.set_title(title)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# The database's figures.
+
+
+def _progress_runs(planner: PlannerResults, x_column: str) -> list[tuple[FloatArray, FloatArray]]:
+    runs = []
+    for series in planner.progress:
+        if x_column not in series or "best_cost" not in series:
+            continue
+        x, cost = series[x_column], series["best_cost"].copy()
+        if "best_violation" in series:
+            cost[series["best_violation"] > 0.0] = np.nan  # infeasible: not a solution yet
+        keep = np.isfinite(x)
+        runs.append((x[keep], cost[keep]))
+    return runs
+
+
+def _final_point(
+    planner: PlannerResults, runs: Sequence[tuple[FloatArray, FloatArray]], ok: NDArray[np.bool_]
+) -> tuple[float, float, float]:
+    """Medians of (last iteration, planning time, raw length) over the solved runs."""
+    if not ok.any():
+        return (math.nan, math.nan, math.nan)
+    last = np.array([float(np.nanmax(x)) if x.size else np.nan for x, _y in runs])
+    return (
+        float(np.nanmedian(last)) if np.isfinite(last).any() else math.nan,
+        float(np.median(planner.column("time")[ok])),
+        float(np.median(planner.column("raw_length")[ok])),
+    )
+
+
+def _world_of(exp: ExperimentResults, db: Path) -> object | None:
+    from impso_ompl.world import WorldError, load_world
+
+    file = exp.parameters.get("world_file")
+    if not file:
+        return None
+    candidates = [Path(file), db.parent / Path(file).name]
+    for candidate in candidates:
+        if candidate.is_file():
+            try:
+                return load_world(candidate)
+            except WorldError as exc:
+                print(f"warning: {exc}", file=sys.stderr)
+                return None
+    print(f"warning: world file {file} of {exp.name!r} not found: no path figure", file=sys.stderr)
+    return None
+
+
+def _save(fig: Figure, stem: Path, formats: Sequence[str], dpi: int, tight: bool) -> list[Path]:
+    """Write ``fig`` once per format. ``tight`` crops to the drawn extent (needed where an
+    equal-aspect axes has its legend outside; the constrained layout handles the rest)."""
+    written = []
+    for fmt in formats:
+        target = stem.with_suffix(f".{fmt}")
+        fig.savefig(target, format=fmt, dpi=dpi, bbox_inches="tight" if tight else None)
+        written.append(target)
+    return written
+
+
+def plot_database(
+    db: str | Path,
+    out_dir: str | Path | None = None,
+    *,
+    formats: Sequence[str] = ("png", "pdf"),
+    dpi: int = 150,
+) -> list[Path]:
+    """Write every figure of :mod:`compare.plot` for the database ``db``; return the files.
+
+    Args:
+        db: an OMPL benchmark database (with the benchmark's extra columns for the length,
+            gap and turning figures; plain OMPL databases give the time and success ones).
+        out_dir: directory of the figures (default: ``plots`` beside ``db``).
+        formats: file formats (matplotlib names).
+        dpi: raster resolution.
+    """
+    db = Path(db)
+    out = Path(out_dir) if out_dir is not None else db.parent / "plots"
+    out.mkdir(parents=True, exist_ok=True)
+    experiments = read_results(db)
+    colors = planner_colors([p.label for exp in experiments for p in exp.planners])
+    written: list[Path] = []
+    for exp in experiments:
+        stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in exp.name)
+        labels = [p.label for p in exp.planners]
+        solved = [p.success for p in exp.planners]
+        runs = int(max((p.run_count for p in exp.planners), default=0))
+        limit = float(exp.parameters.get("timelimit") or math.nan)
+        smoother = exp.parameters.get("smoother") or "smoother"
+        lower = exp.optimal_lower
+        sub = f"{runs} runs per planner, {limit:g} s per run"
+
+        def title(what: str, _name: str = exp.name, _sub: str = sub) -> str:
+            return f"{_name}: {what}\n{_sub}"
+
+        def exact(p: PlannerResults, column: str, ok: NDArray[np.bool_]) -> FloatArray:
+            return p.column(column)[ok]
+
+        figures: list[tuple[str, Figure]] = [
+            (
+                "time",
+                boxplot_figure(
+                    labels,
+                    [p.column("time") for p in exp.planners],
+                    colors,
+                    "planning time (s)",
+                    title("planning time"),
+                    reference=(limit, "time limit"),
+                ),
+            ),
+            (
+                "success",
+                success_figure(
+                    labels,
+                    [int(s.sum()) for s in solved],
+                    [p.run_count for p in exp.planners],
+                    colors,
+                    title("success rate"),
+                ),
+            ),
+        ]
+        if any("smoothed_length" in p.runs for p in exp.planners):
+            figures += [
+                (
+                    "length",
+                    paired_boxplot_figure(
+                        labels,
+                        [
+                            (
+                                [
+                                    exact(p, "raw_length", s)
+                                    for p, s in zip(exp.planners, solved, strict=True)
+                                ],
+                                [
+                                    exact(p, "smoothed_length", s)
+                                    for p, s in zip(exp.planners, solved, strict=True)
+                                ],
+                                "path length (m)",
+                            )
+                        ],
+                        colors,
+                        title(f"path length, raw and after {smoother}"),
+                        reference=(lower, "optimum (lower bound)"),
+                    ),
+                ),
+                (
+                    "gap",
+                    boxplot_figure(
+                        labels,
+                        [
+                            exact(p, "optimality_gap_percent", s)
+                            for p, s in zip(exp.planners, solved, strict=True)
+                        ],
+                        colors,
+                        "optimality gap (%)",
+                        title(f"gap of the {smoother} path to the optimum"),
+                        log_scale=False,
+                    ),
+                ),
+                (
+                    "turning",
+                    paired_boxplot_figure(
+                        labels,
+                        [
+                            (
+                                [
+                                    np.degrees(exact(p, "raw_turning_angle_sum", s))
+                                    for p, s in zip(exp.planners, solved, strict=True)
+                                ],
+                                [
+                                    np.degrees(exact(p, "turning_angle_sum", s))
+                                    for p, s in zip(exp.planners, solved, strict=True)
+                                ],
+                                "sum of turning angles (deg)",
+                            ),
+                            (
+                                [
+                                    np.degrees(exact(p, "raw_turning_angle_max", s))
+                                    for p, s in zip(exp.planners, solved, strict=True)
+                                ],
+                                [
+                                    np.degrees(exact(p, "turning_angle_max", s))
+                                    for p, s in zip(exp.planners, solved, strict=True)
+                                ],
+                                "largest turning angle (deg)",
+                            ),
+                        ],
+                        colors,
+                        title(f"turning angles, raw and after {smoother}"),
+                    ),
+                ),
+            ]
+        by_iteration = {
+            p.label: r
+            for p in exp.planners
+            if p.label.startswith("IMPSO") and (r := _progress_runs(p, "iterations"))
+        }
+        by_time = {p.label: r for p in exp.planners if (r := _progress_runs(p, "time"))}
+        finals = {
+            p.label: _final_point(p, by_iteration[p.label], ok)
+            for p, ok in zip(exp.planners, solved, strict=True)
+            if p.label in by_iteration
+        }
+        if by_iteration or by_time:
+            figures.append(
+                (
+                    "convergence",
+                    convergence_figure(
+                        by_iteration,
+                        by_time,
+                        colors,
+                        title("convergence"),
+                        optimum=lower,
+                        finals=finals,
+                    ),
+                )
+            )
+        best = {p.label: (p.best["raw"], p.best["smoothed"]) for p in exp.planners if p.best}
+        if best:
+            world = _world_of(exp, db)
+            if world is not None:
+                figures.append(
+                    (
+                        "paths",
+                        paths_figure(
+                            world,
+                            best,
+                            colors,
+                            f"{exp.name}: best {smoother} path of each planner (raw faint)",
+                        ),
+                    )
+                )
+        for kind, fig in figures:
+            written += _save(fig, out / f"{stem}_{kind}", formats, dpi, tight=kind == "paths")
+    return written
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m compare.plot",
+        description="Figures (PNG and PDF) of an OMPL benchmark database written by "
+        "compare.bench; needs only the database, its .paths.json sidecar and the world files.",
+    )
+    parser.add_argument("db", type=Path, help="benchmark database (.db)")
+    parser.add_argument("--out", type=Path, help="output directory (default: plots/ beside DB)")
+    parser.add_argument("--dpi", type=int, default=150, help="PNG resolution (default 150)")
+    parser.add_argument("--formats", default="png,pdf", help="comma-separated (default png,pdf)")
+    args = parser.parse_args(argv)
+    formats = [f.strip() for f in args.formats.split(",") if f.strip()]
+    try:
+        written = plot_database(args.db, args.out, formats=formats, dpi=args.dpi)
+    except (FileNotFoundError, ValueError) as exc:
+        parser.error(str(exc))
+    for path in written:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
