@@ -187,6 +187,7 @@ def test_five_benchmark_runs_record_exact_solutions(factory: Factory) -> None:
     req.runCount = 5
     req.displayProgress = False
     req.simplify = False
+    req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
     bench.benchmark(req)
     runs = [r.to_dict() for r in bench.getRecordedExperimentData().planners[0].runs]
     assert len(runs) == 5
@@ -328,6 +329,7 @@ def test_impso_explicit_seed_same_path_in_process_new_process_and_benchmark() ->
     req.runCount = 3
     req.displayProgress = False
     req.simplify = False
+    req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
     bench.benchmark(req)
     bench.setPostRunEvent(lambda _p, _run: None)
     assert len(paths) == 3

@@ -1,0 +1,203 @@
+"""Measure the IMPSO swarm core against the exact optimum (no OMPL involved).
+
+For every configuration (the defaults and named alternatives) and every world (the four
+terrains in ``worlds/`` when present, plus random worlds of each kind from
+``impso_ompl.world_gen.random_world``), run the swarm ``--runs`` times with seeds 0..runs-1
+and print: success rate (feasible path found), median and worst gap of the path length
+(before smoothing) to the exact optimum's certain lower bound (``optimal.gap_percent``),
+median wall time per solve (collision checks included) and median convergence iteration.
+
+Random-world seeds: ``--seed-base`` (default 5000) is the hold-out set; the defaults were
+chosen on seeds 1000.. and checked on the hold-out only (``docs/algorithm.md``).
+
+Examples::
+
+    python -m compare.tune_swarm                      # defaults + standard alternatives
+    python -m compare.tune_swarm --runs 10 --only default clerc
+    python -m compare.tune_swarm --alt "k16:waypoints=16" --alt "n160:swarm_size=160"
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from impso_ompl.optimal import OptimalPath, gap_percent, shortest_path
+from impso_ompl.swarm import IMPSOParams, PathObjective, SwarmOptimizer
+from impso_ompl.world import World, load_world
+from impso_ompl.world_gen import KINDS, random_world
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Named alternatives to the defaults: name -> parameter overrides.
+ALTERNATIVES: dict[str, dict[str, Any]] = {
+    "default": {},
+    "paper_eta": {"eta1": 1.5, "eta2": 1.5},
+    "clerc_w1": {"inertia": 1.0},
+    "no_vrs": {"vrs": False},
+    "no_neighbourhood": {"neighbourhood": False},
+    "standard_pso": {"vrs": False, "neighbourhood": False},
+    "paper_init": {"init": "uniform", "init_oversample": 1},
+    "no_roadmap": {"init_roadmap": 0.0},
+    "gbest": {"topology": "gbest"},
+    "no_oversample": {"init_oversample": 1},
+    "no_refine": {"refine": False},
+    "inside_violation": {"violation": "inside"},
+    "no_ring_adapt": {"ring_adapt": False},
+    "swarm_only": {"init_roadmap": 0.0, "refine": False},
+    "paper": {
+        "eta1": 1.5,
+        "eta2": 1.5,
+        "topology": "gbest",
+        "init": "uniform",
+        "init_oversample": 1,
+        "init_roadmap": 0.0,
+        "refine": False,
+        "violation": "inside",
+        "ring_adapt": False,
+        "waypoints_auto": False,
+    },
+    "roadmap_only": {"iterations": 0},
+    "rings_diagonal": {"ring_unit": "diagonal"},
+}
+#: Run by default (the rest with --only).
+DEFAULT_SET = (
+    "default",
+    "paper_eta",
+    "no_vrs",
+    "no_neighbourhood",
+    "standard_pso",
+    "no_roadmap",
+    "no_refine",
+    "swarm_only",
+    "roadmap_only",
+    "paper",
+)
+
+
+def parse_alt(text: str) -> tuple[str, dict[str, Any]]:
+    """``"name:field=value,field=value"`` -> (name, overrides); values are Python literals."""
+    name, _, body = text.partition(":")
+    overrides: dict[str, Any] = {}
+    for item in filter(None, body.split(",")):
+        key, _, value = item.partition("=")
+        try:
+            overrides[key.strip()] = ast.literal_eval(value.strip())
+        except (ValueError, SyntaxError):
+            overrides[key.strip()] = value.strip()
+    return name.strip(), overrides
+
+
+def load_worlds(n_random: int, seed_base: int, size: float, n_obstacles: int) -> list[World]:
+    """Terrains found in ``worlds/`` plus ``n_random`` random worlds of each kind."""
+    worlds = [load_world(p) for p in sorted((ROOT / "worlds").glob("terrain*.toml"))]
+    for kind in KINDS:
+        for k in range(n_random):
+            worlds.append(random_world(seed_base + k, size, n_obstacles, kind))
+    return worlds
+
+
+def solve_once(
+    world: World, params: IMPSOParams, seed: int
+) -> tuple[bool, float, float, float, int]:
+    """One solve: (feasible, length, wall s, CPU s (both including the collision checks and
+    building the objective), convergence iteration)."""
+    t = time.perf_counter()
+    c = time.process_time()
+    objective = PathObjective.from_world(world, violation=params.violation)
+    b = np.asarray(world.bounds, dtype=np.float64)
+    opt = SwarmOptimizer(
+        objective, world.start, world.goal, b[:2], b[2:], params, np.random.default_rng(seed)
+    )
+    opt.run()
+    seconds = time.perf_counter() - t
+    cpu = time.process_time() - c
+    return opt.best_violation <= 0.0, opt.best_cost, seconds, cpu, opt.convergence_iteration()
+
+
+def group_of(world: World) -> str:
+    """Report group: a terrain's own name, or ``random-<kind>``."""
+    return world.name if not world.name.startswith("random-") else world.name.rsplit("-", 1)[0]
+
+
+def measure(
+    worlds: Sequence[World], optima: dict[str, OptimalPath], params: IMPSOParams, runs: int
+) -> dict[str, dict[str, float]]:
+    """Per group: success, median/worst gap (%), median time (s), median convergence."""
+    rows: dict[str, list[tuple[bool, float, float, float, int]]] = {}
+    for world in worlds:
+        opt = optima[world.name]
+        for seed in range(runs):
+            ok, length, sec, cpu, conv = solve_once(world, params, seed)
+            gap = gap_percent(length, opt) if ok else float("nan")
+            rows.setdefault(group_of(world), []).append((ok, gap, sec, cpu, conv))
+    out = {}
+    for group, r in rows.items():
+        gaps = [g for ok, g, *_ in r if ok]
+        out[group] = {
+            "success": sum(ok for ok, *_ in r) / len(r),
+            "median_gap": statistics.median(gaps) if gaps else float("nan"),
+            "worst_gap": max(gaps) if gaps else float("nan"),
+            "within3": sum(g <= 3.0 for g in gaps) / len(r),
+            "time": statistics.median(row[2] for row in r),
+            "cpu": statistics.median(row[3] for row in r),
+            "cpu_max": max(row[3] for row in r),
+            "conv": statistics.median(row[4] for row in r),
+            "n": len(r),
+        }
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--runs", type=int, default=5, help="seeds per world (default 5)")
+    ap.add_argument("--random", type=int, default=3, help="random worlds per kind (default 3)")
+    ap.add_argument("--seed-base", type=int, default=5000, help="first random-world seed")
+    ap.add_argument("--size", type=float, default=100.0, help="random world side")
+    ap.add_argument("--obstacles", type=int, default=15, help="rectangles per random world")
+    ap.add_argument("--only", nargs="*", default=None, help="names from ALTERNATIVES / --alt")
+    ap.add_argument("--alt", action="append", default=[], help='"name:field=value,..."')
+    ap.add_argument("--set", action="append", default=[], help='base overrides "field=value,..."')
+    args = ap.parse_args(argv)
+
+    alts = dict(ALTERNATIVES)
+    for text in args.alt:
+        name, over = parse_alt(text)
+        alts[name] = over
+    names = args.only if args.only else [*DEFAULT_SET, *(parse_alt(t)[0] for t in args.alt)]
+    base_over: dict[str, Any] = {}
+    for text in args.set:
+        base_over.update(parse_alt("base:" + text)[1])
+    base = IMPSOParams().replace(**base_over)
+
+    worlds = load_worlds(args.random, args.seed_base, args.size, args.obstacles)
+    optima = {w.name: shortest_path(w) for w in worlds}
+    print(f"# {len(worlds)} worlds, {args.runs} runs each; base overrides {base_over or 'none'}")
+    header = f"{'config':18s} {'group':22s} {'ok%':>5s} {'<=3%':>5s} {'med gap%':>9s} "
+    header += f"{'worst%':>8s} {'wall s':>7s} {'cpu s':>6s} {'max':>6s} {'conv':>5s}"
+    print(header)
+    for name in names:
+        params = base.replace(**alts[name])
+        res = measure(worlds, optima, params, args.runs)
+        for group, m in res.items():
+            print(
+                f"{name:18s} {group:22s} {100 * m['success']:5.0f} {100 * m['within3']:5.0f} "
+                f"{m['median_gap']:9.2f} {m['worst_gap']:8.2f} {m['time']:7.3f} "
+                f"{m['cpu']:6.3f} {m['cpu_max']:6.3f} {m['conv']:5.0f}"
+            )
+        sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,172 @@
+"""Local refinement of feasible paths (an addition to the paper; switch ``refine``).
+
+Two moves, both of which never lengthen a path and never make it infeasible (each candidate
+is checked with the violation function before it is taken):
+
+1. **Shortcut** (once): for every pair of vertices ``i < j`` whose straight segment is
+   collision-free, the path may jump from ``i`` to ``j``; greedily from the start, jump to the
+   farthest visible vertex and spread the skipped waypoints evenly on the new segment (the
+   waypoint count stays K, the redundant ones become collinear and cost nothing).
+2. **Pulls** (sweeps): each interior waypoint moves toward the foot of its perpendicular on
+   the chord of its two neighbours, toward the chord's midpoint, or slides toward either
+   neighbour, by the largest of ``1, 1/2, ..., 1/32`` of the way for which its two segments
+   stay free (bisection by halving); the shortest such local sub-path wins. Waypoints of
+   even and odd index alternate (each move changes only its own two segments, so a whole
+   parity class moves at once). Each target lies on a line along which the two-segment
+   length is convex and no longer at the target than at the start, so every step shortens.
+
+Sweeps stop when a sweep shortens the paths by less than ``tol`` (relative) or after
+``sweeps``. All arrays are (B, L, D) batches; loops run over sweeps and greedy jumps only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from impso_ompl.swarm.operators import norms
+
+FloatArray = NDArray[np.float64]
+ViolationFn = Callable[[FloatArray], FloatArray]
+
+#: Pull targets of a waypoint: the foot on its neighbours' chord, the chord's midpoint,
+#: and the two neighbours (sliding along either segment).
+PULL_TARGETS = ("foot", "mid", "prev", "next")
+#: Fractions of the way to a pull target that are tried (largest feasible wins).
+PULL_FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
+#: A waypoint counts as a bend when its two segments exceed its neighbours' chord by this
+#: (relative); only bends are pulled.
+BEND_TOL = 1e-9
+#: A path stops being pulled once a sweep shortens it by less than this (relative).
+PULL_TOL = 1e-5
+
+
+def _length(paths: FloatArray) -> FloatArray:
+    return norms(np.diff(paths, axis=1)).sum(axis=1)
+
+
+def shortcut(paths: FloatArray, violation: ViolationFn, window: int | None = None) -> FloatArray:
+    """Greedy farthest-visible shortcut of feasible (B, L, D) paths; returns a new array.
+
+    ``window``: only jumps of at most this many vertices are tried (``O(L window)``
+    segment checks instead of ``O(L^2)``, for long paths); ``None`` tries every pair.
+    """
+    paths, _ = shortcut_anchors(paths, violation, window)
+    return paths
+
+
+def shortcut_anchors(
+    paths: FloatArray, violation: ViolationFn, window: int | None = None
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """:func:`shortcut`, also returning the (B, L) mask of the vertices kept as corners."""
+    b, n_v, d = paths.shape
+    if n_v < 3:
+        return paths.copy(), np.ones((b, n_v), dtype=bool)
+    i_idx, j_idx = np.triu_indices(n_v, k=2)
+    if window is not None:
+        close = j_idx - i_idx <= window
+        i_idx, j_idx = i_idx[close], j_idx[close]
+    segs = np.stack((paths[:, i_idx], paths[:, j_idx]), axis=2)  # (B, P, 2, D)
+    free = violation(segs.reshape(-1, 2, d)).reshape(b, -1) <= 0.0
+    visible = np.zeros((b, n_v, n_v), dtype=bool)
+    visible[:, np.arange(n_v - 1), np.arange(1, n_v)] = True  # the path's own segments
+    visible[:, i_idx, j_idx] = free
+    cols = np.arange(n_v)
+    far = np.max(np.where(visible, cols[None, None, :], -1), axis=2)  # (B, L) farthest j
+    anchor = np.zeros((b, n_v), dtype=bool)
+    anchor[:, 0] = True
+    cur = np.zeros(b, dtype=np.int64)
+    rows = np.arange(b)
+    for _ in range(n_v):
+        active = cur < n_v - 1
+        if not active.any():
+            break
+        nxt = np.where(active, far[rows, np.minimum(cur, n_v - 1)], cur)
+        anchor[rows, nxt] = True
+        cur = nxt
+    # left/right anchors of every vertex, then linear placement between them
+    left = np.maximum.accumulate(np.where(anchor, cols, 0), axis=1)
+    right = np.flip(
+        np.minimum.accumulate(np.flip(np.where(anchor, cols, n_v - 1), axis=1), axis=1), axis=1
+    )
+    pa = paths[rows[:, None], left]
+    pb = paths[rows[:, None], right]
+    span = np.maximum(right - left, 1)
+    t = ((cols[None, :] - left) / span)[:, :, None]
+    return np.where(anchor[:, :, None], paths, pa + t * (pb - pa)), anchor
+
+
+def _pull_half_sweep(paths: FloatArray, parity: int, violation: ViolationFn) -> FloatArray:
+    n_v, d = paths.shape[1:]
+    m = np.arange(1 + parity, n_v - 1, 2)
+    if m.size == 0:
+        return paths
+    prev, cur, nxt = paths[:, m - 1], paths[:, m], paths[:, m + 1]  # (B, M, D)
+    chord = nxt - prev
+    now = norms(cur - prev) + norms(nxt - cur)  # (B, M)
+    # Only bends can get shorter: a waypoint on its neighbours' chord is left alone.
+    pb, pm = np.nonzero(now - norms(chord) > BEND_TOL * np.maximum(now, 1e-300))
+    if pb.size == 0:
+        return paths
+    prev, cur, nxt, chord, now = prev[pb, pm], cur[pb, pm], nxt[pb, pm], chord[pb, pm], now[pb, pm]
+    cc = np.sum(chord * chord, axis=1, keepdims=True)
+    u = np.clip(np.sum((cur - prev) * chord, axis=1, keepdims=True) / np.maximum(cc, 1e-300), 0, 1)
+    options = {"foot": prev + u * chord, "mid": 0.5 * (prev + nxt), "prev": prev, "next": nxt}
+    targets = np.stack([options[t] for t in PULL_TARGETS], axis=1)  # (P, T, D)
+    frac = np.asarray(PULL_FRACTIONS)[None, None, :, None]
+    cand = cur[:, None, None, :] + frac * (targets[:, :, None, :] - cur[:, None, None, :])
+    cand = cand.reshape(pb.size, -1, d)  # (P, C, D)
+    p3 = np.broadcast_to(prev[:, None, :], cand.shape)
+    n3 = np.broadcast_to(nxt[:, None, :], cand.shape)
+    sub = np.stack((p3, cand, n3), axis=2).reshape(-1, 3, d)
+    free = violation(sub).reshape(pb.size, -1) <= 0.0
+    local = norms(cand - p3) + norms(n3 - cand)
+    local = np.where(free, local, np.inf)
+    best = np.argmin(local, axis=1)
+    best_len = local[np.arange(pb.size), best]
+    take = best_len < now - 1e-12 * np.maximum(now, 1.0)
+    out = paths.copy()
+    out[pb[take], m[pm[take]]] = cand[np.arange(pb.size)[take], best[take]]
+    return out
+
+
+def pull(
+    paths: FloatArray, violation: ViolationFn, sweeps: int, tol: float = PULL_TOL
+) -> FloatArray:
+    """Chord-pull sweeps over feasible (B, L, D) paths (see the module docstring).
+
+    A path leaves the batch once a sweep shortens it by less than ``tol`` (relative).
+    """
+    out = paths.copy()
+    active = np.arange(out.shape[0])
+    before = _length(out)
+    for _ in range(sweeps):
+        if active.size == 0:
+            break
+        work = _pull_half_sweep(out[active], 0, violation)
+        work = _pull_half_sweep(work, 1, violation)
+        out[active] = work
+        after = _length(work)
+        going = before - after > tol * np.maximum(before, 1e-300)
+        active, before = active[going], after[going]
+    return out
+
+
+def refine_paths(paths: FloatArray, violation: ViolationFn, sweeps: int) -> FloatArray:
+    """Shortcut, then pull; (B, L, D) feasible paths in, shorter-or-equal feasible paths out.
+
+    The end vertices never move. A path that is infeasible on entry is returned unchanged.
+    """
+    paths = np.asarray(paths, dtype=np.float64)
+    ok = violation(paths) <= 0.0
+    if not ok.any():
+        return paths.copy()
+    work = paths[ok]
+    work = shortcut(work, violation)
+    if sweeps > 0:
+        work = pull(work, violation, sweeps)
+    out = paths.copy()
+    out[ok] = work
+    return out
