@@ -26,6 +26,7 @@ _EXPORTS = {
     "NoPathError": "impso_ompl.optimal",
     "gap_percent": "impso_ompl.optimal",
     "path_metrics": "impso_ompl.metrics",
+    "verify_path": "impso_ompl.verify",
     "smooth": "impso_ompl.smoothing",
     "hypocycloid_smooth": "impso_ompl.smoothing",
     "ompl_simplify": "impso_ompl.smoothing",

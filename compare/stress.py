@@ -1,0 +1,410 @@
+"""Stress run: many IMPSO solves on random worlds, every exact solution re-verified.
+
+    python -m compare.stress --solves 10000 --seed 0 --jobs 2
+
+Worlds cycle through :data:`SPECS` (kinds ``clutter``, ``corridor``, ``maze-like`` at several
+sizes and densities, from :func:`impso_ompl.world_gen.random_world`) after the four terrain
+files; each world gets ``--per-world`` solves with distinct planner seeds and its exact optimum
+is computed once (:func:`impso_ompl.optimal.shortest_path`). IMPSO runs with its default
+parameters (what users get). Every exact solution is checked twice, by the independent
+:func:`impso_ompl.verify.verify_path` and by OMPL's own ``PathGeometric.check()`` (the
+project's validity checker and motion validator); the optimality gap is
+:func:`impso_ompl.optimal.gap_percent` of the raw (unsmoothed) path.
+
+Prints solves, exact, approximate, failed, colliding (must be 0), median and worst gap, median
+time, and a per-kind breakdown; exits 1 if any exact solution collides (or a solve raised).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import statistics
+import sys
+import time
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+TERRAINS = tuple(ROOT / "worlds" / f"terrain{i}.toml" for i in range(1, 5))
+
+#: (kind, size, n_obstacles) of the random worlds, cycled in this order.
+SPECS: tuple[tuple[str, float, int], ...] = (
+    ("clutter", 20.0, 5),
+    ("clutter", 50.0, 10),
+    ("clutter", 100.0, 15),
+    ("clutter", 100.0, 30),
+    ("clutter", 400.0, 40),
+    ("corridor", 50.0, 4),
+    ("corridor", 100.0, 6),
+    ("corridor", 100.0, 10),
+    ("corridor", 400.0, 8),
+    ("maze-like", 50.0, 8),
+    ("maze-like", 100.0, 15),
+    ("maze-like", 100.0, 30),
+)
+
+
+@dataclass(frozen=True)
+class WorldTask:
+    """One world to generate (or load) and solve ``solves`` times."""
+
+    index: int
+    kind: str  # "terrain" or a random_world kind
+    size: float
+    n_obstacles: int
+    world_seed: int
+    file: str | None
+    solves: int
+    first_planner_seed: int
+    time_limit: float
+    params: tuple[tuple[str, Any], ...] = ()  # IMPSO parameters; () = the defaults
+
+
+@dataclass(frozen=True)
+class SolveRecord:
+    """Outcome of one solve (``gap`` in percent, ``seconds`` of planning)."""
+
+    world: str
+    kind: str
+    size: float
+    n_obstacles: int
+    planner_seed: int
+    status: str
+    exact: bool
+    approximate: bool
+    length: float
+    gap: float  # NaN without an exact solution or an optimum
+    seconds: float
+    verify_ok: bool  # verify.py accepts the path (True when there is no exact path)
+    ompl_ok: bool  # PathGeometric.check() accepts it (likewise)
+    min_clearance: float
+    error: str = ""
+
+
+def make_tasks(
+    solves: int,
+    seed: int,
+    per_world: int,
+    time_limit: float,
+    *,
+    terrains: bool = True,
+    specs: Sequence[tuple[str, float, int]] = SPECS,
+    params: dict[str, Any] | None = None,
+) -> list[WorldTask]:
+    """Split ``solves`` into worlds of ``per_world`` solves: terrains first, then ``specs``
+    (kind, size, n_obstacles) cycled; ``params`` are IMPSO parameters (None: defaults).
+
+    World ``k`` of spec ``s`` gets ``random_world`` seed ``seed * 1_000_003 + k``; planner seeds
+    are consecutive from ``seed * 100_000_007`` so that every solve has its own seed.
+    """
+    if solves < 1 or per_world < 1:
+        raise ValueError(f"solves and per_world must be >= 1, got {solves!r}, {per_world!r}")
+    tasks: list[WorldTask] = []
+    left, k = solves, 0
+    planner_seed = seed * 100_000_007
+    files = [p for p in TERRAINS if p.exists()] if terrains else []
+    while left > 0:
+        n = min(per_world, left)
+        if k < len(files):
+            kind, size, n_obs, file = "terrain", 0.0, 0, str(files[k])
+        else:
+            kind, size, n_obs = specs[(k - len(files)) % len(specs)]
+            file = None
+        tasks.append(
+            WorldTask(
+                k,
+                kind,
+                size,
+                n_obs,
+                seed * 1_000_003 + k,
+                file,
+                n,
+                planner_seed,
+                time_limit,
+                tuple(sorted((params or {}).items())),
+            )
+        )
+        planner_seed += n
+        left -= n
+        k += 1
+    return tasks
+
+
+def _world_of(task: WorldTask) -> Any:
+    if task.file is not None:
+        from impso_ompl.world import load_world
+
+        return load_world(task.file)
+    from impso_ompl.world_gen import random_world
+
+    return random_world(
+        task.world_seed, size=task.size, n_obstacles=task.n_obstacles, kind=task.kind
+    )
+
+
+def run_world(task: WorldTask) -> list[SolveRecord]:
+    """Generate the world of ``task``, compute its optimum once, and solve it ``task.solves``
+    times with fresh IMPSO planners (``ss.clear()`` between solves)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    from impso_ompl.optimal import NoPathError, gap_percent, shortest_path
+    from impso_ompl.planner import IMPSO
+    from impso_ompl.problem import make_setup, path_to_array
+    from impso_ompl.verify import verify_path
+
+    ou.setLogLevel(ou.LOG_ERROR)
+    world = _world_of(task)
+    try:
+        optimum = shortest_path(world)
+    except NoPathError:
+        optimum = None
+    kind = task.kind
+    size = float(world.bounds[2] - world.bounds[0])
+    n_obs = len(world.rectangles)
+    ss = make_setup(world)
+    si = ss.getSpaceInformation()
+    records: list[SolveRecord] = []
+    for j in range(task.solves):
+        pseed = task.first_planner_seed + j
+        ss.clear()
+        planner = IMPSO(si, seed=pseed, **dict(task.params))
+        ss.setPlanner(planner)
+        try:
+            status = ss.solve(task.time_limit)
+        except Exception as exc:  # a solve that raises is a failure worth reporting
+            records.append(
+                SolveRecord(
+                    world.name,
+                    kind,
+                    size,
+                    n_obs,
+                    pseed,
+                    "EXCEPTION",
+                    False,
+                    False,
+                    math.nan,
+                    math.nan,
+                    math.nan,
+                    True,
+                    True,
+                    math.nan,
+                    f"{type(exc).__name__}: {exc}",
+                )
+            )
+            continue
+        seconds = float(ss.getLastPlanComputationTime())
+        code = status.getStatus()
+        exact = bool(ss.haveExactSolutionPath())
+        approx = code == ob.PlannerStatus.APPROXIMATE_SOLUTION
+        length, gap, verify_ok, ompl_ok, clearance = math.nan, math.nan, True, True, math.nan
+        if exact:
+            path = og.PathGeometric(ss.getSolutionPath())
+            xy = path_to_array(path)
+            verdict = verify_path(xy, world)
+            verify_ok, clearance = verdict.valid, verdict.min_clearance
+            ompl_ok = bool(path.check())
+            length = float(path.length())
+            if optimum is not None:
+                gap = gap_percent(length, optimum)
+            del path
+        crashed = "planner returned CRASH" if code == ob.PlannerStatus.CRASH else ""
+        records.append(
+            SolveRecord(
+                world.name,
+                kind,
+                size,
+                n_obs,
+                pseed,
+                status.asString(),
+                exact,
+                bool(approx),
+                length,
+                gap,
+                seconds,
+                verify_ok,
+                ompl_ok,
+                clearance,
+                crashed,
+            )
+        )
+    ss.clear()
+    del ss, si
+    return records
+
+
+def run_stress(
+    tasks: Sequence[WorldTask], jobs: int = 1, progress: bool = False
+) -> list[SolveRecord]:
+    """Run every task, in ``jobs`` worker processes when ``jobs > 1``."""
+    records: list[SolveRecord] = []
+    done, total, t0 = 0, sum(t.solves for t in tasks), time.perf_counter()
+
+    def note(batch: list[SolveRecord]) -> None:
+        nonlocal done
+        records.extend(batch)
+        done += len(batch)
+        if progress:
+            rate = done / max(time.perf_counter() - t0, 1e-9)
+            print(f"  {done}/{total} solves, {rate:.1f}/s", file=sys.stderr, flush=True)
+
+    if jobs <= 1:
+        for task in tasks:
+            note(run_world(task))
+    else:
+        ctx = multiprocessing.get_context("spawn")  # no OMPL state is forked
+        with ctx.Pool(jobs, maxtasksperchild=50) as pool:
+            for batch in pool.imap_unordered(run_world, tasks, chunksize=1):
+                note(batch)
+    return records
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Figures of a group of solves (gaps in percent, times in seconds)."""
+
+    solves: int
+    exact: int
+    approximate: int
+    failed: int
+    colliding: int  # exact solutions that verify.py rejects
+    ompl_rejected: int  # exact solutions that PathGeometric.check() rejects
+    errors: int
+    success_rate: float
+    median_gap: float
+    worst_gap: float
+    median_time: float
+    worlds: int
+
+
+def summarize(records: Iterable[SolveRecord]) -> Summary:
+    """Count outcomes and take the median / worst gap and median time of ``records``."""
+    recs = list(records)
+    exact = [r for r in recs if r.exact]
+    gaps = [r.gap for r in exact if not math.isnan(r.gap)]
+    times = [r.seconds for r in recs if not math.isnan(r.seconds)]
+    return Summary(
+        solves=len(recs),
+        exact=len(exact),
+        approximate=sum(r.approximate and not r.exact for r in recs),
+        failed=sum(not r.exact and not r.approximate for r in recs),
+        colliding=sum(not r.verify_ok for r in exact),
+        ompl_rejected=sum(not r.ompl_ok for r in exact),
+        errors=sum(bool(r.error) for r in recs),
+        success_rate=len(exact) / len(recs) if recs else math.nan,
+        median_gap=statistics.median(gaps) if gaps else math.nan,
+        worst_gap=max(gaps) if gaps else math.nan,
+        median_time=statistics.median(times) if times else math.nan,
+        worlds=len({r.world for r in recs}),
+    )
+
+
+def report(records: Sequence[SolveRecord], wall: float | None = None) -> str:
+    """The printed figures: totals, then one line per world kind and per (kind, size, M)."""
+    total = summarize(records)
+    lines = [
+        f"solves      {total.solves} on {total.worlds} worlds"
+        + ("" if wall is None else f" in {wall:.0f} s wall"),
+        f"exact       {total.exact} ({100 * total.success_rate:.2f} %)",
+        f"approximate {total.approximate}",
+        f"failed      {total.failed}" + (f" ({total.errors} raised)" if total.errors else ""),
+        f"colliding   {total.colliding} (verify.py), {total.ompl_rejected} (OMPL check())",
+        f"gap         median {total.median_gap:.3f} %, worst {total.worst_gap:.3f} % "
+        "(vs the exact optimum's lower bound)",
+        f"time        median {total.median_time:.3f} s per solve",
+        "",
+        f"{'group':<28}{'worlds':>7}{'solves':>8}{'exact %':>9}{'approx':>8}{'failed':>8}"
+        f"{'collide':>8}{'gap med %':>11}{'gap max %':>11}{'t med s':>9}",
+    ]
+    groups: dict[str, list[SolveRecord]] = defaultdict(list)
+    for r in records:
+        groups[r.kind].append(r)
+        if r.kind != "terrain":
+            groups[f"  {r.kind} {r.size:g} M={r.n_obstacles}"].append(r)
+        else:
+            groups[f"  {r.world}"].append(r)
+    order = sorted(
+        groups,
+        key=lambda g: (g.strip().split()[0] if g.startswith("  ") else g, g.startswith("  "), g),
+    )
+    for name in order:
+        s = summarize(groups[name])
+        lines.append(
+            f"{name:<28}{s.worlds:>7}{s.solves:>8}{100 * s.success_rate:>9.2f}{s.approximate:>8}"
+            f"{s.failed:>8}{s.colliding + s.ompl_rejected:>8}{s.median_gap:>11.3f}"
+            f"{s.worst_gap:>11.3f}{s.median_time:>9.3f}"
+        )
+    return "\n".join(lines)
+
+
+def write_csv(records: Sequence[SolveRecord], out: Path) -> None:
+    """One row per solve."""
+    import csv
+
+    with out.open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(SolveRecord.__dataclass_fields__))
+        writer.writeheader()
+        for r in records:
+            writer.writerow(asdict(r))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line; returns 1 if any exact solution collides or a solve raised."""
+    parser = argparse.ArgumentParser(
+        prog="python -m compare.stress", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument("--solves", type=int, default=10_000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
+    parser.add_argument("--per-world", type=int, default=10, help="solves per world")
+    parser.add_argument("--time", type=float, default=10.0, help="time limit per solve, seconds")
+    parser.add_argument("--no-terrains", action="store_true", help="random worlds only")
+    parser.add_argument("--csv", type=Path, default=None, help="write one row per solve")
+    parser.add_argument("--progress", action="store_true", help="progress lines on stderr")
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="IMPSO parameter (default: IMPSO's defaults, what users get)",
+    )
+    args = parser.parse_args(argv)
+    from impso_ompl.cli import UsageError, parse_params
+
+    try:
+        params = parse_params(args.param)
+        tasks = make_tasks(
+            args.solves,
+            args.seed,
+            args.per_world,
+            args.time,
+            terrains=not args.no_terrains,
+            params=params,
+        )
+    except (UsageError, ValueError) as exc:
+        parser.error(str(exc))
+    print(
+        f"IMPSO parameters: {params or 'defaults'}; {len(tasks)} worlds, "
+        f"{args.per_world} solves each, time limit {args.time:g} s, jobs {args.jobs}"
+    )
+    t0 = time.perf_counter()
+    records = run_stress(tasks, jobs=args.jobs, progress=args.progress)
+    wall = time.perf_counter() - t0
+    print(report(records, wall))
+    if args.csv is not None:
+        write_csv(records, args.csv)
+    total = summarize(records)
+    for r in records:
+        if r.error:
+            print(f"error: {r.world} seed {r.planner_seed}: {r.error}", file=sys.stderr)
+    return 1 if (total.colliding or total.ompl_rejected or total.errors) else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
