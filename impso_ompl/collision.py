@@ -112,6 +112,8 @@ class FCLWorld:
                 _rotation_z(math.radians(float(rect.rotation_deg))), np.array([cx, cy, 0.0])
             )
             self._boxes.append(fcl.CollisionObject(fcl.Box(w, h, height), tf))
+        self._discs: dict[float, fcl.CollisionObject] = {}
+        self._capsules: dict[float, tuple[fcl.Capsule, fcl.CollisionObject]] = {}
         self._manager = fcl.DynamicAABBTreeCollisionManager()
         if self._boxes:
             self._manager.registerObjects(self._boxes)
@@ -129,9 +131,17 @@ class FCLWorld:
         return b[0] <= x <= b[2] and b[1] <= y <= b[3]
 
     def _disc(self, x: float, y: float, radius: float) -> fcl.CollisionObject:
-        return fcl.CollisionObject(
-            fcl.Sphere(radius), fcl.Transform(np.array([float(x), float(y), 0.0]))
-        )
+        """The disc of ``radius`` centred at (x, y): one cached FCL object per radius, moved.
+
+        python-fcl 0.7 leaks ~32 bytes per ``CollisionObject`` built, so queries reuse a few
+        objects instead of building one per call (regression: tests/test_collision.py).
+        """
+        obj = self._discs.get(radius)
+        if obj is None:
+            obj = fcl.CollisionObject(fcl.Sphere(radius), fcl.Transform())
+            self._discs[radius] = obj
+        obj.setTranslation(np.array([float(x), float(y), 0.0]))
+        return obj
 
     def _swept_disc(
         self, a: Sequence[float], b: Sequence[float], radius: float
@@ -146,7 +156,16 @@ class FCLWorld:
             _capsule_rotation(dx / length, dy / length),
             np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.0]),
         )
-        return fcl.CollisionObject(fcl.Capsule(radius, length), tf)
+        cached = self._capsules.get(radius)
+        if cached is None:
+            capsule = fcl.Capsule(radius, length)
+            cached = (capsule, fcl.CollisionObject(capsule, tf))
+            self._capsules[radius] = cached
+        capsule, obj = cached
+        capsule.lz = length
+        capsule.computeLocalAABB()  # the object's AABB follows the new length
+        obj.setTransform(tf)  # recomputes the world AABB
+        return obj
 
     def _collides(self, obj: fcl.CollisionObject) -> bool:
         """True iff ``obj`` is at negative FCL distance from some box."""

@@ -103,6 +103,21 @@ def test_thin_wall_is_caught() -> None:
     assert fw.segment_valid(a, (5.0, 9.2)) and fw.segment_valid((5.0, 9.2), b)
 
 
+def test_reused_fcl_objects_follow_each_query() -> None:
+    # Regression: FCLWorld reuses one disc and one capsule object (python-fcl leaks ~32 B per
+    # CollisionObject built). A long capsule after a short one, and a far disc after a near
+    # one, must still see the obstacle: stale lengths or AABBs would miss it.
+    world = FakeWorld((Rect((8.0, 0.0), (1.0, 1.0)),), 0.25)
+    fw = FCLWorld(world)
+    assert fw.segment_valid((0.0, 0.0), (1.0, 0.0))  # short capsule, far from the box
+    assert not fw.segment_valid((0.0, 0.0), (12.0, 0.0))  # long one crosses it
+    assert fw.segment_valid((0.0, 0.0), (1.0, 0.0))  # and short again is free
+    assert fw.state_valid((0.0, 0.0)) and not fw.state_valid((8.0, 0.6))
+    assert fw.clearance((6.0, 0.0)) == pytest.approx(1.5 - 0.25, abs=1e-6)
+    assert fw._disc(0.0, 0.0, 0.25) is fw._disc(3.0, 3.0, 0.25)
+    assert fw._swept_disc((0, 0), (1, 0), 0.25) is fw._swept_disc((0, 0), (5, 5), 0.25)
+
+
 def test_bounds_closed() -> None:
     fw = FCLWorld(FakeWorld((), 0.5, bounds=(0.0, 0.0, 10.0, 10.0)))
     assert fw.state_valid((0.0, 10.0)) and fw.state_valid((10.0, 0.0))
