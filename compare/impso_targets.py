@@ -10,9 +10,11 @@ Prints, over ``--seeds`` seeds (median and 90th percentile):
   path length and the gap to the exact optimum's lower bound
   (:func:`impso_ompl.optimal.shortest_path`; target <= 3 %).
 
-Wall times depend on the machine and on what else runs on it: the load average is printed,
-and the median process CPU time per solve (``cpu``) next to the wall time; ``swarm`` and
-``verify`` are the wall-time shares of :attr:`IMPSO.last_solve_profile`.
+Wall times depend on the machine and on what else runs on it: the load average is printed
+at the start and after each row (``load1``, 1-minute load when the row finished), with the
+median process CPU time per solve (``cpu``) next to the wall time; ``swarm`` and
+``verify`` are the wall-time shares of :attr:`IMPSO.last_solve_profile`. The exact-solution
+rate counts ``EXACT_SOLUTION`` statuses (target: every seed).
 """
 
 from __future__ import annotations
@@ -99,7 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("\n## Solve time on terrain1 (ss.solve wall time, seconds)")
     print(
         f"{'N':>5} {'median':>8} {'p90':>8} {'cpu':>8} {'swarm':>8} {'verify':>8} "
-        f"{'target':>8}  verdict (on the wall-time median)"
+        f"{'target':>8} {'load1':>6}  verdict (on the wall-time median)"
     )
     for n, target in TIME_TARGETS.items():
         runs = run_seeds(terrains[0], n, args.iterations, args.seeds)
@@ -107,14 +109,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         med = _q(runs.times, 0.5)
         print(
             f"{n:>5} {med:8.3f} {_q(runs.times, 0.9):8.3f} {_q(runs.cpu, 0.5):8.3f} "
-            f"{_q(runs.swarm, 0.5):8.3f} "
-            f"{_q(runs.verify, 0.5):8.4f} {target:8.2f}  {'ok' if med <= target else 'MISSED'}"
+            f"{_q(runs.swarm, 0.5):8.3f} {_q(runs.verify, 0.5):8.4f} {target:8.2f} "
+            f"{os.getloadavg()[0]:6.2f}  {'ok' if med <= target else 'MISSED'}"
         )
 
     print("\n## Quality per terrain (N = 40; terrain1/160: N = 160)")
     print(
         f"{'terrain':<12} {'exact':>7} {'median L':>10} {'L* lower':>10} {'gap %':>7} "
-        f"{'p90 gap %':>9} {'target':>7}  verdict"
+        f"{'p90 gap %':>9} {'target':>7} {'wall s':>7} {'cpu s':>6} {'load1':>6}  verdict"
     )
     rows = [(t, 40) for t in terrains] + [(terrains[0], 160)]
     for terrain, n in rows:
@@ -126,7 +128,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(
             f"{label:<12} {sum(runs.exact):>3}/{len(runs.exact):<3} "
             f"{_q(runs.lengths, 0.5):10.3f} {optimum.lower:10.3f} {med_gap:7.2f} "
-            f"{_q(gaps, 0.9):9.2f} {GAP_TARGET:7.1f}  {'ok' if med_gap <= GAP_TARGET else 'MISSED'}"
+            f"{_q(gaps, 0.9):9.2f} {GAP_TARGET:7.1f} {_q(runs.times, 0.5):7.3f} "
+            f"{_q(runs.cpu, 0.5):6.3f} {os.getloadavg()[0]:6.2f}  "
+            f"{'ok' if med_gap <= GAP_TARGET else 'MISSED'}"
         )
     return 0
 

@@ -8,19 +8,30 @@ and print: success rate (feasible path found), median and worst gap of the path 
 median wall time per solve (collision checks included) and median convergence iteration.
 
 Random-world seeds: ``--seed-base`` (default 5000) is the hold-out set; the defaults were
-chosen on seeds 1000.. and checked on the hold-out only (``docs/algorithm.md``).
+chosen on seeds 1000.. and checked on the hold-out only (``docs/algorithm.md``). Seeds
+9000.. are a second hold-out, never used for tuning (the persistence check below).
+
+``--time-limit S`` gives every solve a stop condition (``should_stop``: wall-clock deadline
+S seconds after the solve began), as the OMPL adapter's ``ptc`` does: the search then
+persists (``IMPSOParams.persist``) until a path is feasible or the limit, and a failed solve
+costs the whole limit. ``roadmap_only`` is the initialisation and the final refinement
+without a single iteration (``initialise()`` + ``finish()``).
 
 Examples::
 
     python -m compare.tune_swarm                      # defaults + standard alternatives
     python -m compare.tune_swarm --runs 10 --only default clerc
     python -m compare.tune_swarm --alt "k16:waypoints=16" --alt "n160:swarm_size=160"
+    # persistence on unseen maps: 30 hold-out worlds, 5 s limit, before / after
+    python -m compare.tune_swarm --no-terrains --random 10 --seed-base 9000 --runs 3 \
+        --time-limit 5 --only no_persist default
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import os
 import statistics
 import sys
 import time
@@ -65,9 +76,12 @@ ALTERNATIVES: dict[str, dict[str, Any]] = {
         "ring_adapt": False,
         "waypoints_auto": False,
     },
-    "roadmap_only": {"iterations": 0},
+    "roadmap_only": {},  # no iterations: see INIT_ONLY
     "rings_diagonal": {"ring_unit": "diagonal"},
+    "no_persist": {"persist": False},
 }
+#: Alternatives run as initialisation + final refinement only (no swarm iteration).
+INIT_ONLY = frozenset({"roadmap_only"})
 #: Run by default (the rest with --only).
 DEFAULT_SET = (
     "default",
@@ -96,28 +110,56 @@ def parse_alt(text: str) -> tuple[str, dict[str, Any]]:
     return name.strip(), overrides
 
 
-def load_worlds(n_random: int, seed_base: int, size: float, n_obstacles: int) -> list[World]:
-    """Terrains found in ``worlds/`` plus ``n_random`` random worlds of each kind."""
-    worlds = [load_world(p) for p in sorted((ROOT / "worlds").glob("terrain*.toml"))]
-    for kind in KINDS:
+def load_worlds(
+    n_random: int,
+    seed_base: int,
+    size: float,
+    n_obstacles: int,
+    terrains: bool = True,
+    kinds: Sequence[str] = KINDS,
+) -> list[World]:
+    """Terrains found in ``worlds/`` (if ``terrains``) plus ``n_random`` random worlds of
+    each of ``kinds``."""
+    worlds = []
+    if terrains:
+        worlds = [load_world(p) for p in sorted((ROOT / "worlds").glob("terrain*.toml"))]
+    for kind in kinds:
         for k in range(n_random):
             worlds.append(random_world(seed_base + k, size, n_obstacles, kind))
     return worlds
 
 
 def solve_once(
-    world: World, params: IMPSOParams, seed: int
+    world: World,
+    params: IMPSOParams,
+    seed: int,
+    time_limit: float | None = None,
+    init_only: bool = False,
 ) -> tuple[bool, float, float, float, int]:
     """One solve: (feasible, length, wall s, CPU s (both including the collision checks and
-    building the objective), convergence iteration)."""
+    building the objective), convergence iteration).
+
+    ``time_limit``: seconds, a stop condition for the whole solve (None: none).
+    ``init_only``: initialisation and final refinement, no iteration."""
     t = time.perf_counter()
     c = time.process_time()
+    should_stop = None
+    if time_limit is not None:
+        deadline = t + time_limit
+
+        def should_stop() -> bool:
+            return time.perf_counter() >= deadline
+
     objective = PathObjective.from_world(world, violation=params.violation)
     b = np.asarray(world.bounds, dtype=np.float64)
     opt = SwarmOptimizer(
         objective, world.start, world.goal, b[:2], b[2:], params, np.random.default_rng(seed)
     )
-    opt.run()
+    if init_only:
+        opt.initialise(should_stop)
+        opt.finish(should_stop)
+    else:
+        opt.run(should_stop)
     seconds = time.perf_counter() - t
     cpu = time.process_time() - c
     return opt.best_violation <= 0.0, opt.best_cost, seconds, cpu, opt.convergence_iteration()
@@ -129,16 +171,22 @@ def group_of(world: World) -> str:
 
 
 def measure(
-    worlds: Sequence[World], optima: dict[str, OptimalPath], params: IMPSOParams, runs: int
+    worlds: Sequence[World],
+    optima: dict[str, OptimalPath],
+    params: IMPSOParams,
+    runs: int,
+    time_limit: float | None = None,
+    init_only: bool = False,
 ) -> dict[str, dict[str, float]]:
     """Per group: success, median/worst gap (%), median time (s), median convergence."""
     rows: dict[str, list[tuple[bool, float, float, float, int]]] = {}
     for world in worlds:
         opt = optima[world.name]
         for seed in range(runs):
-            ok, length, sec, cpu, conv = solve_once(world, params, seed)
+            ok, length, sec, cpu, conv = solve_once(world, params, seed, time_limit, init_only)
             gap = gap_percent(length, opt) if ok else float("nan")
             rows.setdefault(group_of(world), []).append((ok, gap, sec, cpu, conv))
+    rows["all"] = [row for group in list(rows) for row in rows[group]]
     out = {}
     for group, r in rows.items():
         gaps = [g for ok, g, *_ in r if ok]
@@ -168,7 +216,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--only", nargs="*", default=None, help="names from ALTERNATIVES / --alt")
     ap.add_argument("--alt", action="append", default=[], help='"name:field=value,..."')
     ap.add_argument("--set", action="append", default=[], help='base overrides "field=value,..."')
+    ap.add_argument("--time-limit", type=float, default=None, help="stop condition, s per solve")
+    ap.add_argument("--no-terrains", action="store_true", help="random worlds only")
+    ap.add_argument("--kinds", nargs="*", default=list(KINDS), help="random world kinds")
     args = ap.parse_args(argv)
+    if args.time_limit is not None and not args.time_limit > 0:
+        ap.error(f"--time-limit: must be > 0, got {args.time_limit}")
+    unknown = [k for k in args.kinds if k not in KINDS]
+    if unknown:
+        ap.error(f"--kinds: unknown {unknown}; choose from {', '.join(KINDS)}")
 
     alts = dict(ALTERNATIVES)
     for text in args.alt:
@@ -180,15 +236,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         base_over.update(parse_alt("base:" + text)[1])
     base = IMPSOParams().replace(**base_over)
 
-    worlds = load_worlds(args.random, args.seed_base, args.size, args.obstacles)
+    worlds = load_worlds(
+        args.random, args.seed_base, args.size, args.obstacles, not args.no_terrains, args.kinds
+    )
     optima = {w.name: shortest_path(w) for w in worlds}
-    print(f"# {len(worlds)} worlds, {args.runs} runs each; base overrides {base_over or 'none'}")
+    load = os.getloadavg()
+    limit = "none" if args.time_limit is None else f"{args.time_limit:g} s"
+    print(
+        f"# {len(worlds)} worlds, {args.runs} runs each; base overrides {base_over or 'none'}; "
+        f"time limit {limit}; random seeds {args.seed_base}..{args.seed_base + args.random - 1}; "
+        f"load average {load[0]:.2f} {load[1]:.2f} ({os.cpu_count()} CPUs)"
+    )
     header = f"{'config':18s} {'group':22s} {'ok%':>5s} {'<=3%':>5s} {'med gap%':>9s} "
     header += f"{'worst%':>8s} {'wall s':>7s} {'cpu s':>6s} {'max':>6s} {'conv':>5s}"
     print(header)
     for name in names:
         params = base.replace(**alts[name])
-        res = measure(worlds, optima, params, args.runs)
+        res = measure(worlds, optima, params, args.runs, args.time_limit, name in INIT_ONLY)
         for group, m in res.items():
             print(
                 f"{name:18s} {group:22s} {100 * m['success']:5.0f} {100 * m['within3']:5.0f} "

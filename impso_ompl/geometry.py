@@ -290,12 +290,19 @@ def triangle_distances(tri: ArrayLike, obs: Obstacles) -> FloatArray:
 
 
 @dataclass(frozen=True)
-class _NearPairs:
+class NearPairs:
     """The C (segment, rectangle) pairs of a polyline batch that survive the pre-filter.
 
-    ``rect`` (C,) rectangle index; ``segment`` (C,) segment number ``j N + n`` (segment j of
-    polyline n); ``dist`` (C,) exact distance; ``a``, ``b`` (2, C) local endpoints; ``h``
-    (2, C) half sizes.
+    Returned by :meth:`BatchChecker.near_pairs`. Every pair left out is valid (its distance
+    exceeds the radius); a pair is in collision iff ``dist < radius``.
+
+    Attributes:
+        rect: (C,) rectangle index.
+        segment: (C,) segment number ``j N + n`` (segment j of polyline n of N).
+        dist: (C,) exact distance segment-rectangle, world units (0 where they meet).
+        a, b: (2, C) segment endpoints in the rectangle's local frame (centre at the
+            origin, axes along its sides).
+        h: (2, C) the rectangle's half sizes.
     """
 
     rect: IndexArray
@@ -434,9 +441,23 @@ class BatchChecker:
             )
         return out
 
+    def near_pairs(self, paths: ArrayLike) -> NearPairs:
+        """Candidate (segment, rectangle) pairs of (N, L >= 2, 2) polylines with exact distances.
+
+        The pairs whose world bounding boxes (the rectangle's grown by ``radius``) overlap,
+        i.e. every pair that can be in collision, and exact distances for them: the same
+        pre-filter and distances :meth:`paths_valid` and :meth:`path_violation` use, so a
+        graded violation built on them (``swarm.violation.PenetrationViolation``) agrees with
+        this checker on validity. Segment ``j`` of polyline ``n`` is numbered ``j N + n``.
+        """
+        v = self._as_paths(paths)
+        if v.shape[1] < 2:
+            raise ValueError(f"paths: near_pairs needs L >= 2 vertices, got shape {v.shape}")
+        return self._near_pairs(v)
+
     # -- internals ----------------------------------------------------------------------
 
-    def _near_pairs(self, v: FloatArray) -> _NearPairs:
+    def _near_pairs(self, v: FloatArray) -> NearPairs:
         """Exact distances of the (segment, rectangle) pairs that survive the pre-filter.
 
         Args:
@@ -466,9 +487,9 @@ class BatchChecker:
         h = tab[5:7]
         f = _box_distance(local, h)
         a, b, h = local[:, :c], local[:, c:], h[:, :c]
-        return _NearPairs(m, k, _segment_box_distance(a, b, f[:c], f[c:], h), a, b, h)
+        return NearPairs(m, k, _segment_box_distance(a, b, f[:c], f[c:], h), a, b, h)
 
-    def _pair_violation(self, near: _NearPairs, hit: BoolArray) -> FloatArray:
+    def _pair_violation(self, near: NearPairs, hit: BoolArray) -> FloatArray:
         """(C,) obstacle violation of each candidate pair; 0 where ``hit`` is False.
 
         Depth ``r - d`` plus the length of the segment inside the rectangle grown by r along

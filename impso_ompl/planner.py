@@ -11,10 +11,20 @@ OMPL). This module only does what ties it to OMPL, in the shape of OMPL's ``RRT.
   ``INVALID_START``); the goal must be a ``GoalSampleableRegion`` (``GoalState``,
   ``GoalStates``, ...; anything else gives ``UNRECOGNIZED_GOAL_TYPE``) and the swarm aims
   at its first valid sample (``nextGoal()``, which checks bounds and validity as OMPL does;
-  none gives ``INVALID_GOAL``). The swarm runs one iteration after another, checking
-  ``ptc`` before each, until ``iterations`` are done (per ``solve`` call; 0 = until ``ptc``)
-  or ``ptc`` fires; the core's final refinement runs when the iterations were completed
-  (not once ``ptc`` has fired: ``solve`` then returns at once).
+  none gives ``INVALID_GOAL``). If ``ptc`` has already fired before a new swarm is
+  initialised, ``solve`` returns ``TIMEOUT`` at once. Otherwise the core
+  (``SwarmOptimizer.advance``) runs with ``should_stop = lambda: bool(ptc())``: the
+  initialisation (roadmap + particles), ``iterations`` iterations (per ``solve`` call;
+  0 = no limit, until ``ptc``), then, like OMPL's planners, it keeps working while no
+  feasible path is known (``persist``, default on): the roadmap doubles (bounded memory),
+  the worst particles are re-seeded from its paths and more iterations run, until a path is
+  feasible or ``ptc`` fires (so an unsolvable problem costs its whole time limit, as with
+  RRT); then the final refinement. Every stage checks ``ptc`` at least
+  every few milliseconds (roadmap growth batches, chunks of each batch evaluation,
+  refinement sweeps), so ``solve`` returns within a few ms of ``ptc`` firing, with the best
+  path found so far (an ``APPROXIMATE_SOLUTION`` if it is not valid, see below). With
+  ``iterations = 0`` the search only ends when ``ptc`` fires, so the refinement gets no
+  time: use an iteration budget for refined paths.
 * The best path is re-verified with OMPL's own checkers (``si.satisfiesBounds`` and
   ``si.isValid`` on every vertex, ``si.checkMotion`` on every segment). Only a path that
   passes all of them and ends in the goal is an ``EXACT_SOLUTION``. Otherwise the longest
@@ -29,8 +39,10 @@ OMPL). This module only does what ties it to OMPL, in the shape of OMPL's ``RRT.
 
 Fitness: when the motion validator is the project's own
 (:class:`impso_ompl.collision.CapsuleMotionValidator`) the swarm uses its vectorised
-``batch`` checker; with any other OMPL setup (any dimension, a Python validity function, a
-C++ motion validator) it falls back to :class:`impso_ompl.ompl_objective.SpaceInformationViolation`.
+``batch`` checker with the graded term the ``violation`` parameter names
+(``PathObjective.from_checker(batch, start, goal, violation=...)``); with any other OMPL
+setup (any dimension, a Python validity function, a C++ motion validator) it falls back
+to :class:`impso_ompl.ompl_objective.SpaceInformationViolation`.
 
 Parameters: one ``setX``/``getX`` pair per row of :data:`IMPSO.PARAMS` (the core's table),
 generated from it (``swarm_size`` -> ``setSwarmSize``/``getSwarmSize``), plus
@@ -157,7 +169,8 @@ class IMPSO(ob.Planner):
         self._forget_problem()
 
     def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
-        """Run (or continue) the swarm until ``iterations`` are done or ``ptc`` fires.
+        """Run (or continue) the swarm: ``iterations`` (0: until ``ptc``), more while nothing
+        is feasible (``persist``), the refinement; ``ptc`` interrupts any stage.
 
         Returns ``EXACT_SOLUTION``, ``APPROXIMATE_SOLUTION``, ``TIMEOUT``, ``INVALID_START``,
         ``INVALID_GOAL``, ``UNRECOGNIZED_GOAL_TYPE`` or ``CRASH`` (an exception, logged).
@@ -228,7 +241,7 @@ class IMPSO(ob.Planner):
 
     @property
     def iterations_last_solve(self) -> int:
-        """Swarm iterations run by the last ``solve`` call."""
+        """Swarm iterations run by the last ``solve`` call (persistence rounds' included)."""
         return self._last_iterations
 
     @property
@@ -300,7 +313,9 @@ class IMPSO(ob.Planner):
         mv = si.getMotionValidator()
         if isinstance(mv, CapsuleMotionValidator) and start.shape == (2,):
             self._objective_kind = "batch"
-            return PathObjective.from_checker(mv.batch, start, goal)
+            return PathObjective.from_checker(
+                mv.batch, start, goal, violation=self._params.violation
+            )
         self._objective_kind = "ompl"
         return PathObjective(start, goal, SpaceInformationViolation(si))
 
@@ -344,20 +359,17 @@ class IMPSO(ob.Planner):
             self._optimizer = self._new_optimizer()
         opt = self._optimizer
         t_swarm = time.perf_counter()
+        self._last_iterations = 0
+        if not opt.initialised and ptc():  # no time to build anything
+            elapsed = time.perf_counter() - t_begin
+            self._last_profile = {"total": elapsed, "swarm": 0.0, "verify": 0.0}
+            return _status(ob.PlannerStatus.TIMEOUT)
+
+        def should_stop() -> bool:
+            return bool(ptc())
+
         budget = self._params.iterations
-        done = 0
-        interrupted = False
-        while budget == 0 or done < budget:
-            # The first iteration (it initialises the swarm) always runs: without it there
-            # is no path at all. After that, ptc is checked before every iteration.
-            if opt.iteration > 0 and ptc():
-                interrupted = True
-                break
-            opt.step()
-            done += 1
-        if not interrupted:
-            opt.finish()  # the core's final refinement (idempotent); skipped once ptc fired
-        self._last_iterations = done
+        self._last_iterations = opt.advance(None if budget == 0 else budget, should_stop)
         t_verify = time.perf_counter()
         status = self._report(opt.best_path(), goal)
         t_end = time.perf_counter()

@@ -163,8 +163,8 @@ def test_respects_a_short_time_limit(factory: Factory) -> None:
         planner.setIterations(0)  # no iteration budget: only ptc stops it
     ss.setPlanner(planner)
     ss.setup()
-    # IMPSO's first iteration (the swarm's initialisation) runs whatever ptc says; in this
-    # unsolvable world it takes ~0.1 s of CPU, so the limit leaves room for it.
+    # IMPSO checks ptc in every stage (initialisation, iterations, persistence rounds,
+    # refinement), so it stops within a few ms of the limit.
     limit = 0.5
     t0 = time.perf_counter()
     status = ss.solve(limit)
@@ -337,16 +337,19 @@ def test_impso_explicit_seed_same_path_in_process_new_process_and_benchmark() ->
         np.testing.assert_array_equal(p, a)
 
 
-def test_impso_path_is_the_swarm_cores_path() -> None:
-    # The adapter adds nothing: same seed, bounds, start, goal and parameters as the core
-    # run directly on the same world gives the same vertices.
+@pytest.mark.parametrize("violation", ["penetration", "inside"])
+def test_impso_path_is_the_swarm_cores_path(violation: str) -> None:
+    # The adapter adds nothing: same seed, bounds, start, goal and parameters (violation
+    # included: the adapter used to ignore it) as the core run directly on the same world
+    # gives the same vertices, although the adapter passes ptc as should_stop (chunked
+    # evaluations) and the core runs without one.
     world = load_world(ROOT / "worlds" / "terrain2.toml")
-    params = IMPSOParams(swarm_size=20, iterations=30)
-    planner, _, arr = solve_impso(world, seed=9, swarm_size=20, iterations=30)
+    params = IMPSOParams(swarm_size=20, iterations=30, violation=violation)
+    planner, _, arr = solve_impso(world, seed=9, swarm_size=20, iterations=30, violation=violation)
     assert planner.objective_kind == "batch"
     b = world.bounds
     opt = SwarmOptimizer(
-        PathObjective.from_world(world),
+        PathObjective.from_world(world, violation=violation),
         world.start,
         world.goal,
         b[:2],

@@ -119,9 +119,9 @@ def test_goal_states_use_the_first_valid_one() -> None:
     assert (last[0], last[1]) == world.goal
 
 
-def test_unreachable_goal_gives_an_approximate_path_or_timeout() -> None:
-    # Goal (80, 80) enclosed by walls whose inner faces are 5 away; robot radius 0.5.
-    world = World.from_dict(
+def pocket_world() -> World:
+    """Goal (80, 80) enclosed by walls whose inner faces are 5 away; robot radius 0.5."""
+    return World.from_dict(
         {
             "name": "pocket",
             "description": "goal inside a closed box",
@@ -137,8 +137,13 @@ def test_unreachable_goal_gives_an_approximate_path_or_timeout() -> None:
             ],
         }
     )
-    ss = make_setup(world)
-    status, _ = solve_timed(ss, impso(ss.getSpaceInformation()), 10.0)
+
+
+def test_unreachable_goal_gives_an_approximate_path_or_timeout() -> None:
+    ss = make_setup(pocket_world())
+    # Like OMPL's planners, IMPSO keeps searching (persist) until the limit: keep it short.
+    status, elapsed = solve_timed(ss, impso(ss.getSpaceInformation()), 0.5)
+    assert elapsed >= 0.5  # it did not give up early
     assert status in (S.APPROXIMATE_SOLUTION, S.TIMEOUT)
     pdef = ss.getProblemDefinition()
     assert not pdef.hasExactSolution()
@@ -175,13 +180,66 @@ def fastest_of_three(ss: og.SimpleSetup, planner: IMPSO, limit: float) -> tuple[
     return min(fresh), min(again)
 
 
-@pytest.mark.parametrize(
-    "terrain", sorted((ROOT / "worlds").glob("terrain*.toml")), ids=lambda p: p.stem
-)
-def test_one_millisecond_returns_within_50_ms(terrain: Path) -> None:
-    ss = make_setup(load_world(terrain))
-    fresh, again = fastest_of_three(ss, IMPSO(ss.getSpaceInformation(), seed=0), 0.001)
+WORLDS = [*sorted((ROOT / "worlds").glob("terrain*.toml")), "pocket"]
+
+
+def world_named(which: Path | str) -> World:
+    return pocket_world() if which == "pocket" else load_world(which)
+
+
+@pytest.mark.parametrize("swarm_size", [40, 160])
+@pytest.mark.parametrize("which", WORLDS, ids=lambda p: getattr(p, "stem", p))
+def test_one_millisecond_returns_within_50_ms(which: Path | str, swarm_size: int) -> None:
+    # Regression: the initialisation (roadmap + particles, 30-70 ms at N = 160) and the
+    # final refinement ignored ptc. "pocket" is unsolvable (the goal is walled in).
+    ss = make_setup(world_named(which))
+    planner = IMPSO(ss.getSpaceInformation(), seed=0, swarm_size=swarm_size)
+    fresh, again = fastest_of_three(ss, planner, 0.001)
     assert fresh < SHORT_RETURN and again < SHORT_RETURN, (fresh, again)
+
+
+@pytest.mark.parametrize("iterations", [20, 0], ids=["budget", "until-ptc"])
+def test_unsolvable_world_returns_at_its_limit(iterations: int) -> None:
+    # Persistence (a growing roadmap, re-seeded particles) runs until ptc; every stage
+    # checks ptc, so 0.5 s returns by 0.55 s. Best of up to 3 attempts (shared machine).
+    ss = make_setup(pocket_world())
+    planner = IMPSO(ss.getSpaceInformation(), seed=0, iterations=iterations)
+    ss.setPlanner(planner)
+    ss.setup()
+    times: list[float] = []
+    for _ in range(3):
+        ss.clear()
+        t0 = time.perf_counter()
+        status = ss.solve(0.5).getStatus()
+        times.append(time.perf_counter() - t0)
+        assert status in (S.APPROXIMATE_SOLUTION, S.TIMEOUT)
+        if times[-1] <= 0.5 + SHORT_RETURN:
+            break
+    assert 0.5 <= min(times) <= 0.5 + SHORT_RETURN, times
+    assert planner.optimizer is not None and planner.optimizer.rounds >= 1
+
+
+def test_a_limit_inside_the_initialisation_still_returns_a_path() -> None:
+    # The 20 ms limit fires while the N = 160 swarm is being initialised (that takes longer
+    # here): the initialisation is cut short, the particles drawn so far are evaluated and
+    # the best of them comes back as an approximate (or exact) solution.
+    ss = make_setup(load_world(TERRAIN1))
+    planner = IMPSO(ss.getSpaceInformation(), seed=0, swarm_size=160)
+    ss.setPlanner(planner)
+    ss.setup()
+    times: list[float] = []
+    for _ in range(3):
+        ss.clear()
+        t0 = time.perf_counter()
+        status = ss.solve(0.02).getStatus()
+        times.append(time.perf_counter() - t0)
+        assert planner.optimizer is not None and planner.optimizer.initialised
+        if status == S.APPROXIMATE_SOLUTION:
+            path = og.PathGeometric(ss.getSolutionPath())
+            assert path.check() and path.getStateCount() >= 2
+        else:
+            assert status in (S.EXACT_SOLUTION, S.TIMEOUT)
+    assert min(times) < 0.02 + SHORT_RETURN, times
 
 
 BAD_PARAMS = [
@@ -275,3 +333,64 @@ def test_a_changed_parameter_starts_a_fresh_swarm_but_iterations_do_not() -> Non
     ss.solve(10.0)
     assert planner.optimizer is not swarm and planner.optimizer.iteration == 3
     assert np.asarray(planner.optimizer.x).shape[0] == 12
+
+
+def serpentine_world() -> World:
+    """20 x 20, walls at x = 4, 8, 12, 16 with their gaps alternately at the top and the
+    bottom: a zig-zag that a 40-draw roadmap does not connect."""
+    walls = [
+        {"center": [x, 9.0 if i % 2 == 0 else 11.0], "size": [0.6, 18.0]}
+        for i, x in enumerate((4.0, 8.0, 12.0, 16.0))
+    ]
+    return World.from_dict(
+        {
+            "name": "serpentine",
+            "description": "zig-zag",
+            "bounds": [0.0, 0.0, 20.0, 20.0],
+            "robot_radius": 0.25,
+            "start": [1.0, 10.0],
+            "goal": [19.0, 10.0],
+            "rectangles": walls,
+        }
+    )
+
+
+def test_keeps_searching_until_a_path_is_found() -> None:
+    # Regression (hold-out corridor worlds): when the first roadmap did not connect and the
+    # iterations found nothing, IMPSO gave up at once; OMPL planners go on until solved or
+    # ptc. With persist (default) it grows the roadmap and re-seeds until it has a path.
+    ss = make_setup(serpentine_world())
+    kw = {"swarm_size": 12, "iterations": 5, "roadmap_samples": 20}
+    gave_up = 0
+    for seed in range(3):
+        ss.clear()
+        planner = IMPSO(ss.getSpaceInformation(), seed=seed, **kw)
+        status, _ = solve_timed(ss, planner, 10.0)
+        assert status == S.EXACT_SOLUTION, seed
+        assert planner.optimizer.rounds >= 1
+        assert planner.iterations_last_solve == 5 + 20 * planner.optimizer.rounds
+        ss.clear()
+        status, _ = solve_timed(
+            ss, IMPSO(ss.getSpaceInformation(), seed=seed, persist=False, **kw), 10.0
+        )
+        gave_up += status != S.EXACT_SOLUTION
+    assert gave_up > 0  # the world needs it
+
+
+def test_the_violation_parameter_reaches_the_objective() -> None:
+    # Regression: the adapter built PathObjective.from_checker(...) without violation=, so
+    # setViolation("inside") had no effect.
+    ss = make_setup(load_world(TERRAIN1))
+    si = ss.getSpaceInformation()
+    batch = si.getMotionValidator().batch
+    crossing = np.array([[[2.0, 25.0], [30.0, 25.0]]])  # through rectangle 0 (hand: x 15.5-19.5)
+    values = {}
+    for mode in ("inside", "penetration"):
+        ss.clear()
+        planner = IMPSO(si, seed=1, swarm_size=10, iterations=2, violation=mode)
+        solve_timed(ss, planner, 10.0)
+        objective = planner.optimizer.objective
+        values[mode] = float(objective.path_violation(crossing)[0])
+        assert values[mode] > 0.0
+    np.testing.assert_allclose(values["inside"], batch.path_violation(crossing)[0])
+    assert values["inside"] != values["penetration"]

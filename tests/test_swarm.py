@@ -3,22 +3,44 @@ computation, invariants of the loop, agreement with the geometry checker, and va
 
 from __future__ import annotations
 
+import heapq
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from impso_ompl.geometry import BatchChecker
-from impso_ompl.swarm import PARAMS, IMPSOParams, PathObjective, SwarmOptimizer, path_lengths
+from impso_ompl.geometry import BatchChecker, Obstacles
+from impso_ompl.swarm import (
+    PARAMS,
+    IMPSOParams,
+    PathObjective,
+    SwarmOptimizer,
+    path_lengths,
+    stopping,
+)
 from impso_ompl.swarm import operators as op
-from impso_ompl.swarm.init import fit_waypoints, initial_positions, roadmap_paths
+from impso_ompl.swarm.init import fit_waypoints, initial_positions
+from impso_ompl.swarm.optimizer import UNSTOPPED_ROUNDS
 from impso_ompl.swarm.refine import pull, refine_paths, shortcut
+from impso_ompl.swarm.roadmap import (
+    GRID_MIN_NODES,
+    Graph,
+    Roadmap,
+    grid_nearest_pairs,
+    nearest_pairs,
+    roadmap_paths,
+    shortest_tree,
+)
+from impso_ompl.swarm.stopping import Interrupted, StoppableBatch
 from impso_ompl.swarm.violation import PenetrationViolation, penetration
-from impso_ompl.world import Rectangle, World
+from impso_ompl.world import Rectangle, World, load_world
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def small_world() -> World:
@@ -507,3 +529,336 @@ def test_swarm_core_does_not_import_ompl() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+# ------------------------------------------------------------------ stopping (should_stop)
+
+
+def serpentine_world() -> World:
+    """20 x 20, four walls at x = 4, 8, 12, 16 with their gaps alternately at the top and the
+    bottom: a long zig-zag that a 40-draw roadmap does not connect."""
+    walls = []
+    for i, x in enumerate((4.0, 8.0, 12.0, 16.0)):
+        lo, hi = (0.0, 18.0) if i % 2 == 0 else (2.0, 20.0)
+        walls.append(Rectangle(center=(x, (lo + hi) / 2), size=(0.6, hi - lo)))
+    return World(
+        name="serpentine",
+        description="zig-zag of four walls",
+        bounds=(0.0, 0.0, 20.0, 20.0),
+        robot_radius=0.25,
+        start=(1.0, 10.0),
+        goal=(19.0, 10.0),
+        rectangles=tuple(walls),
+    )
+
+
+def closed_world() -> World:
+    """20 x 20 with a full-height wall at x = 10: no path at all."""
+    return World(
+        name="closed",
+        description="a wall across the map",
+        bounds=(0.0, 0.0, 20.0, 20.0),
+        robot_radius=0.25,
+        start=(2.0, 10.0),
+        goal=(18.0, 10.0),
+        rectangles=(Rectangle(center=(10.0, 10.0), size=(1.0, 20.0)),),
+    )
+
+
+class StopAfter:
+    """``should_stop`` that answers True from its ``calls``-th call on; records the objective's
+    path evaluations at the moment it first fires."""
+
+    def __init__(self, calls: int, objective: PathObjective | None = None) -> None:
+        self.calls = calls
+        self.count = 0
+        self.objective = objective
+        self.evaluations_at_stop: int | None = None
+
+    def __call__(self) -> bool:
+        self.count += 1
+        fired = self.count >= self.calls
+        if fired and self.evaluations_at_stop is None and self.objective is not None:
+            self.evaluations_at_stop = self.objective.evaluations
+        return fired
+
+
+def test_stoppable_batch_equals_the_plain_call_and_stops(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Chunking must not change a single bit (the batch functions are row-independent), so
+    # a run that is not stopped is the same with or without should_stop.
+    monkeypatch.setattr(stopping, "CHUNK_SECONDS", 1e-12)  # one row per chunk
+    obj = PathObjective.from_world(small_world())
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.0, 20.0, (57, 6, 2))
+    calls = StopAfter(10**9)
+    batch = StoppableBatch(obj, calls)
+    batch(x[:2])  # learns the chunk size: one row
+    cost, viol = batch(x)
+    ref_cost, ref_viol = obj(x)
+    assert np.array_equal(cost, ref_cost) and np.array_equal(viol, ref_viol)
+    assert calls.count == 1 + 57  # it really was chunked, one check per chunk
+    paths = op.with_endpoints(obj.start, x, obj.goal)
+    pv = StoppableBatch(obj.path_violation, lambda: False)
+    pv(paths[:3])  # learns the (1-row) chunk size
+    assert np.array_equal(pv(paths), obj.path_violation(paths))
+    stop = StopAfter(3)
+    chunked = StoppableBatch(obj.path_violation, stop)
+    chunked(paths[:1])
+    with pytest.raises(Interrupted):
+        chunked(paths)
+    assert chunked.stopped and stop.count == 3  # one chunk before, one more, stopped
+    chunked.bind(lambda: False)  # a new stop condition: usable again
+    assert np.array_equal(chunked(paths), obj.path_violation(paths))
+
+
+def test_run_with_a_stop_that_never_fires_is_identical() -> None:
+    world = small_world()
+    a, _ = make(world, seed=5)
+    b, _ = make(world, seed=5)
+    a.run()
+    b.run(lambda: False)
+    assert np.array_equal(a.best_path(), b.best_path())
+    assert np.array_equal(a.history["best_cost"], b.history["best_cost"])
+
+
+def test_interrupted_initialisation_stops_promptly_and_leaves_a_swarm() -> None:
+    world = load_world(ROOT / "worlds" / "terrain1.toml")
+    full, full_obj = make(world, seed=2, swarm_size=40, roadmap_samples=600)
+    total = StopAfter(10**9)
+    full.initialise(total)  # counts the checks of a whole initialisation
+    assert total.count > 10
+    for calls in sorted({1, total.count // 2, *range(total.count - 12, total.count + 1)}):
+        opt, obj = make(world, seed=2, swarm_size=40, roadmap_samples=600)
+        stop = StopAfter(calls, obj)
+        opt.initialise(stop)
+        assert opt.initialised and opt.x.shape == (40, opt.k, 2)
+        path = opt.best_path()
+        assert path.shape == (opt.k + 2, 2)
+        assert np.array_equal(path[0], obj.start) and np.array_equal(path[-1], obj.goal)
+        if stop.evaluations_at_stop is None:  # it never fired
+            assert obj.evaluations == full_obj.evaluations
+            continue
+        # after the stop fired: only the N = 40 particles (no oversampling) and at most the
+        # n_rm = 20 archive paths are evaluated
+        assert obj.evaluations - stop.evaluations_at_stop <= 40 + 20
+        if opt._archive[0].shape[0]:  # the roadmap had connected: its path is kept
+            assert opt.feasible
+        opt.step()  # the interrupted swarm goes on normally
+        assert opt.iteration == 1
+
+
+def test_roadmap_paths_fall_back_to_the_shortest_when_stopped() -> None:
+    world = small_world()
+    obj = PathObjective.from_world(world)
+    b = np.asarray(world.bounds)
+    rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(3))
+    rm.grow(150)
+    assert rm.connected()
+    rm.tree(1)  # both trees cached: paths() then checks 3 times before the shortcut begins
+    with pytest.raises(Interrupted):
+        rm.paths(8, StopAfter(3))
+    paths, _ = rm.paths(8, StopAfter(4))  # stopped in the batch shortcut
+    full, _ = rm.paths(8)
+    assert paths.shape[0] == 1 and full.shape[0] == 8
+    assert obj.path_violation(paths)[0] == 0.0
+    assert np.array_equal(paths[0, 0], obj.start) and np.array_equal(paths[0, -1], obj.goal)
+    # the same shortest roadmap path, shortcut alone instead of in the batch
+    assert math.isclose(path_lengths(paths)[0], path_lengths(full)[0], rel_tol=1e-9)
+
+
+def test_interrupted_refinement_keeps_paths_valid_and_never_worse() -> None:
+    world = small_world()
+    results = []
+    for calls in (1, 3, 10, 30, 10_000):
+        opt, obj = make(world, seed=4, iterations=100)  # no automatic refinement
+        for _ in range(10):
+            opt.step()
+        before = opt.best_cost
+        assert opt.feasible
+        opt.finish(StopAfter(calls))
+        assert opt.feasible and opt.best_cost <= before + 1e-12
+        cost, viol = obj(opt.best_path()[None, 1:-1])
+        assert viol[0] == 0.0 and math.isclose(cost[0], opt.best_cost)
+        if calls == 1:
+            assert opt.best_cost == before  # stopped before any change
+        results.append(opt.best_cost)
+        opt.finish()  # completes what was interrupted; never worse
+        assert opt.best_cost <= results[-1] + 1e-12
+    assert results[-1] < results[0]  # the complete refinement shortened the path
+
+
+def test_iterations_zero_means_until_should_stop() -> None:
+    world = small_world()
+    opt, _ = make(world, iterations=0)
+    with pytest.raises(ValueError, match="iterations"):
+        opt.run()
+    with pytest.raises(ValueError, match="should_stop"):
+        opt.advance(None)
+    stop = StopAfter(40)
+    opt.run(stop)
+    assert stop.count >= 40 and opt.iteration > 0  # iterated until the stop fired
+
+
+# ------------------------------------------------------------------ persistence and roadmap
+
+
+def test_persistence_keeps_searching_until_a_path_is_feasible() -> None:
+    world = serpentine_world()
+    kw = {"swarm_size": 12, "iterations": 5, "roadmap_samples": 20}
+    found = []
+    for seed in range(3):
+        on, obj = make(world, seed=seed, **kw)
+        on.run()
+        off, _ = make(world, seed=seed, **kw, persist=False)
+        off.run()
+        assert on.feasible, seed
+        assert on.rounds >= 1 and on.iteration == 5 + 20 * on.rounds
+        assert off.rounds == 0 and off.iteration == 5
+        assert obj(on.best_path()[None, 1:-1])[1][0] == 0.0
+        found.append(off.feasible)
+    assert not all(found)  # the world needs it: without persistence some seeds fail
+
+
+def test_persistence_in_a_closed_world_is_bounded_without_should_stop() -> None:
+    opt, _ = make(closed_world(), swarm_size=8, iterations=2, roadmap_samples=20)
+    opt.run()
+    assert not opt.feasible and opt.rounds == UNSTOPPED_ROUNDS
+
+
+def test_raising_k_retraces_the_same_paths() -> None:
+    world = small_world()
+    opt, obj = make(world, seed=1)
+    for _ in range(3):
+        opt.step()
+    lengths = path_lengths(op.with_endpoints(opt.start, opt.pb_x, opt.goal))
+    feasible = opt.pb_viol <= 0.0
+    opt._raise_k(opt.k + 7)
+    assert opt.pb_x.shape == (12, opt.k, 2)
+    after = path_lengths(op.with_endpoints(opt.start, opt.pb_x, opt.goal))
+    np.testing.assert_allclose(after, lengths, rtol=1e-12)
+    assert np.array_equal(opt.pb_viol[feasible] <= 0.0, np.ones(feasible.sum(), bool))
+    assert np.array_equal(opt.pb_cost, obj(opt.pb_x)[0])
+
+
+def test_gap_paths_collide_in_exactly_one_segment() -> None:
+    world = closed_world()
+    obj = PathObjective.from_world(world)
+    checker = BatchChecker.from_world(world)
+    b = np.asarray(world.bounds)
+    rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(0))
+    rm.grow(200)
+    assert not rm.connected()
+    paths, _ = rm.gap_paths(5)
+    for p in paths:
+        ok = checker.segments_valid(p[:-1], p[1:])
+        assert np.count_nonzero(~ok) == 1  # the jump across the wall, nothing else
+        jump = int(np.flatnonzero(~ok)[0])
+        assert p[jump, 0] < 9.5 and p[jump + 1, 0] > 10.5  # from the start's side to the goal's
+
+
+def test_roadmap_growth_doubles_is_bounded_and_all_or_nothing() -> None:
+    world = small_world()
+    obj = PathObjective.from_world(world)
+    b = np.asarray(world.bounds)
+    rm = Roadmap(
+        obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(1), 200
+    )
+    drawn = []
+    for _ in range(5):
+        rm.expand(50)
+        drawn.append(rm.drawn)
+        assert rm.nodes.shape[0] <= 2 + 2 * rm.drawn  # at most two states kept per draw
+    assert drawn == [50, 100, 200, 200, 200] and rm.rebuilds == 2
+    state = (rm.nodes.copy(), rm.eu.copy(), rm.drawn)
+    for calls in (1, 2, 5):
+        with pytest.raises(Interrupted):
+            rm.expand(50, StopAfter(calls))
+        assert np.array_equal(rm.nodes, state[0]) and np.array_equal(rm.eu, state[1])
+        assert rm.drawn == state[2]
+    # every edge is a valid motion
+    assert np.all(obj.path_violation(np.stack((rm.nodes[rm.eu], rm.nodes[rm.ev]), axis=1)) == 0)
+
+
+def dijkstra(n: int, eu: np.ndarray, ev: np.ndarray, w: np.ndarray, source: int) -> np.ndarray:
+    """Reference single-source distances (heap Dijkstra, plain Python)."""
+    adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
+    for a, c, x in zip(eu.tolist(), ev.tolist(), w.tolist(), strict=True):
+        adj[a].append((c, x))
+        adj[c].append((a, x))
+    dist = [math.inf] * n
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    while heap:
+        d, a = heapq.heappop(heap)
+        if d > dist[a]:
+            continue
+        for c, x in adj[a]:
+            if d + x < dist[c]:
+                dist[c] = d + x
+                heapq.heappush(heap, (d + x, c))
+    return np.array(dist)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000))
+def test_shortest_tree_matches_dijkstra(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 60))
+    e = int(rng.integers(0, 3 * n))
+    eu, ev = rng.integers(0, n, e), rng.integers(0, n, e)
+    w = rng.uniform(0.0, 5.0, e)
+    dist, pred = shortest_tree(Graph.from_edges(n, eu, ev, w), 0)
+    ref = dijkstra(n, eu, ev, w, 0)
+    np.testing.assert_allclose(dist, ref, rtol=1e-12)
+    assert np.array_equal(np.isfinite(dist), np.isfinite(ref))
+    # each reached node's predecessor is one edge back on a shortest path
+    for v in np.flatnonzero(np.isfinite(dist) & (np.arange(n) != 0)):
+        p = pred[v]
+        edge = ((eu == p) & (ev == v)) | ((eu == v) & (ev == p))
+        assert p >= 0 and math.isclose(dist[p] + w[edge].min(), dist[v], rel_tol=1e-12)
+
+
+def test_grid_neighbours_agree_with_the_exact_search() -> None:
+    pts = np.random.default_rng(6).uniform(0.0, 100.0, (2500, 2))
+    grid = grid_nearest_pairs(pts, 20)
+    exact = nearest_pairs(pts[:GRID_MIN_NODES], 20)  # exact below the grid threshold
+    grid_small = grid_nearest_pairs(pts[:GRID_MIN_NODES], 20)
+    common = np.intersect1d(grid_small, exact).size
+    assert common >= 0.995 * exact.size and grid_small.size <= exact.size * 1.005
+    assert np.array_equal(nearest_pairs(pts, 20), grid)  # the switch above the threshold
+
+
+# ------------------------------------------------------------------ geometry's public API
+
+
+class PublicOnly:
+    """A proxy of a BatchChecker that refuses private attributes."""
+
+    def __init__(self, checker: BatchChecker) -> None:
+        self._checker = checker
+
+    def __getattr__(self, name: str) -> object:
+        if name.startswith("_"):
+            raise AttributeError(f"private attribute {name!r} used")
+        return getattr(self._checker, name)
+
+
+def test_penetration_violation_uses_only_the_public_near_pairs() -> None:
+    # Regression: violation.py used to call the private BatchChecker._near_pairs.
+    world = small_world()
+    checker = BatchChecker.from_world(world)
+    paths = np.random.default_rng(2).uniform(0.0, 20.0, (50, 5, 2))
+    np.testing.assert_array_equal(
+        PenetrationViolation(PublicOnly(checker))(paths), PenetrationViolation(checker)(paths)
+    )
+    # by hand: segment y = 0 from x = -5 to 5, unit square centred (0, 3): distance 2
+    box = BatchChecker(
+        Obstacles(np.array([[0.0, 3.0]]), np.array([[1.0, 1.0]]), np.zeros(1)),
+        2.5,
+        (-10.0, -10.0, 10.0, 10.0),
+    )
+    near = box.near_pairs(np.array([[[-5.0, 0.0], [5.0, 0.0]]]))
+    assert near.rect.tolist() == [0] and near.segment.tolist() == [0]
+    assert math.isclose(near.dist[0], 2.0)
+    with pytest.raises(ValueError, match="L >= 2"):
+        box.near_pairs(np.zeros((1, 1, 2)))

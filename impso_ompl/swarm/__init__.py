@@ -2,8 +2,10 @@
 
 - :mod:`~impso_ompl.swarm.params`: :class:`IMPSOParams` and the :data:`PARAMS` table.
 - :mod:`~impso_ompl.swarm.operators`: constriction factor, VRS clamp, roulette, rings, ...
-- :mod:`~impso_ompl.swarm.init`: initial positions.
+- :mod:`~impso_ompl.swarm.init`: initial positions, exact re-tracing with K waypoints.
+- :mod:`~impso_ompl.swarm.roadmap`: the random roadmap (archive seeds, persistence growth).
 - :mod:`~impso_ompl.swarm.refine`: shortcut and chord-pull refinement of feasible paths.
+- :mod:`~impso_ompl.swarm.stopping`: ``should_stop`` conditions, chunked batch calls.
 - :mod:`~impso_ompl.swarm.objective`: :class:`PathObjective` (length + graded violation).
 - :mod:`~impso_ompl.swarm.optimizer`: :class:`SwarmOptimizer`, the loop.
 """

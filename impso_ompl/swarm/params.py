@@ -84,6 +84,7 @@ class IMPSOParams:
     screen_sweeps: int = 3
     refine_top: int = 4
     refine_sweeps: int = 40
+    persist: bool = True
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -163,7 +164,7 @@ def _validate(p: IMPSOParams) -> None:
         raise _fail("reward_ref", p.reward_ref, "must be one of gbest, worst")
     if p.roadmap_role not in ("particles", "archive"):
         raise _fail("roadmap_role", p.roadmap_role, "must be one of particles, archive")
-    for name in ("vrs", "neighbourhood", "ring_adapt", "refine", "waypoints_auto"):
+    for name in ("vrs", "neighbourhood", "ring_adapt", "refine", "waypoints_auto", "persist"):
         if not isinstance(getattr(p, name), bool):
             raise _fail(name, getattr(p, name), "must be a bool")
     for name, choices in (
@@ -206,7 +207,9 @@ PARAMS: tuple[ParamSpec, ...] = (
         "0:1:10000",
         "Algorithm 1, itr_max",
         "paper section 4 (100 iterations)",
-        "swarm iterations per solve",
+        "swarm iterations per solve (SwarmOptimizer.run / one IMPSO.solve call); 0 = no "
+        "limit: iterate until the stop condition fires (OMPL: the ptc), the same in the core "
+        "(run(should_stop), which refuses 0 without one) and the adapter",
     ),
     ParamSpec(
         "waypoints",
@@ -374,7 +377,8 @@ PARAMS: tuple[ParamSpec, ...] = (
         "1:1:10000",
         "addition",
         "measured",
-        "random states drawn for the seeding roadmap (doubled if disconnected)",
+        "random states drawn for the seeding roadmap (doubled once if disconnected; "
+        "persistence rounds double it further)",
     ),
     ParamSpec(
         "roadmap_role",
@@ -448,6 +452,16 @@ PARAMS: tuple[ParamSpec, ...] = (
         "addition",
         "measured",
         "maximum sweeps of the refinement",
+    ),
+    ParamSpec(
+        "persist",
+        _D.persist,
+        "0,1",
+        "addition",
+        "OMPL planners search until solved or ptc; measured on hold-out worlds",
+        "when the iterations end without a feasible path: grow the roadmap (doubling, "
+        "bounded), re-seed the worst particles from its paths and iterate more, until a "
+        "path is feasible or the stop condition fires",
     ),
 )
 

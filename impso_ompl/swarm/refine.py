@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impso_ompl.swarm.operators import norms
+from impso_ompl.swarm.stopping import Interrupted
 
 FloatArray = NDArray[np.float64]
 ViolationFn = Callable[[FloatArray], FloatArray]
@@ -137,7 +138,10 @@ def pull(
 ) -> FloatArray:
     """Chord-pull sweeps over feasible (B, L, D) paths (see the module docstring).
 
-    A path leaves the batch once a sweep shortens it by less than ``tol`` (relative).
+    A path leaves the batch once a sweep shortens it by less than ``tol`` (relative). If
+    ``violation`` raises :class:`~impso_ompl.swarm.stopping.Interrupted` (a stoppable
+    violation whose stop condition fired), the paths are returned as they were after the
+    last complete half sweep (each half sweep keeps them feasible and never longer).
     """
     out = paths.copy()
     active = np.arange(out.shape[0])
@@ -145,8 +149,12 @@ def pull(
     for _ in range(sweeps):
         if active.size == 0:
             break
-        work = _pull_half_sweep(out[active], 0, violation)
-        work = _pull_half_sweep(work, 1, violation)
+        try:
+            work = _pull_half_sweep(out[active], 0, violation)
+            out[active] = work
+            work = _pull_half_sweep(work, 1, violation)
+        except Interrupted:
+            break
         out[active] = work
         after = _length(work)
         going = before - after > tol * np.maximum(before, 1e-300)

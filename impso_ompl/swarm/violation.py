@@ -11,7 +11,7 @@ swarm is led around walls. Zero exactly where ``BatchChecker.path_violation`` is
 same pairs, the same ``d < r`` test; both terms are > 0 on a hit).
 
 It uses the checker's candidate-pair pre-filter and exact distances
-(``BatchChecker._near_pairs``) so that the two never disagree about validity.
+(``BatchChecker.near_pairs``) so that the two never disagree about validity.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ class PenetrationViolation:
         n = v.shape[0]
         lo, hi = self.bounds[:2], self.bounds[2:]
         out = (np.maximum(lo - v, 0.0) + np.maximum(v - hi, 0.0)).sum(axis=(1, 2))
-        near = self.checker._near_pairs(v)
+        near = self.checker.near_pairs(v)
         hit = near.dist < self.radius
         if not hit.any():
             return out

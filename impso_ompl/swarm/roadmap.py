@@ -1,0 +1,601 @@
+"""A random roadmap of valid states and motions, grown on demand (an addition to the paper).
+
+Used twice by :class:`~impso_ompl.swarm.optimizer.SwarmOptimizer`:
+
+* at initialisation (``IMPSOParams.init_roadmap``): ``roadmap_samples`` draws, doubled once
+  if start and goal stay disconnected (:data:`ROADMAP_ATTEMPTS`); its feasible
+  ``start -> via -> goal`` paths fill the archive (:meth:`Roadmap.paths`);
+* by persistence (``IMPSOParams.persist``): while no feasible path is known after the
+  iteration budget, each round doubles the draws (:meth:`Roadmap.expand`) up to
+  :data:`ROADMAP_MAX_SAMPLES` (memory bound); a roadmap at that size that is still
+  disconnected is replaced by a fresh one of the same size. While disconnected,
+  :meth:`Roadmap.gap_paths` gives the swarm seeds that are valid except for one jump
+  between the start's and the goal's components.
+
+Nodes are the start (index 0), the goal (1) and valid samples: uniform draws plus Gaussian
+boundary and bridge samples (:func:`roadmap_samples`). Each node is joined to its
+:data:`ROADMAP_NEIGHBOURS` nearest where the straight motion is valid; a pair's verdict is
+computed once and kept when the roadmap grows (every pair ever among a node's nearest stays
+an edge). Shortest paths are exact (label-correcting Bellman-Ford over the nodes whose
+distance changed). Every draw comes from the ``numpy.random.Generator`` passed in.
+
+Stopping: every method takes ``should_stop`` and raises
+:class:`~impso_ompl.swarm.stopping.Interrupted` between blocks of work (sample checks and
+edge checks in row chunks, nearest-neighbour blocks, shortest-path sweeps); :meth:`expand`
+and :meth:`grow` then leave the roadmap as it was before the call.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from impso_ompl.swarm.init import fit_waypoints
+from impso_ompl.swarm.operators import norms
+from impso_ompl.swarm.refine import shortcut_anchors
+from impso_ompl.swarm.stopping import BatchSites, Interrupted, StopFn, check
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
+ViolationFn = Callable[[FloatArray], FloatArray]
+
+#: Nearest neighbours tried per roadmap node.
+ROADMAP_NEIGHBOURS = 20
+#: Via nodes are drawn among those whose detour (start -> via -> goal) is at most this
+#: factor times the roadmap's shortest path.
+ROADMAP_DETOUR = 1.5
+#: Vertices ahead tried by the windowed shortcut of long roadmap paths.
+SHORTCUT_WINDOW = 12
+#: Paths with at most this many vertices get the all-pairs shortcut directly.
+SHORTCUT_FULL = 40
+#: Standard deviations of the Gaussian/bridge partner draws, fractions of the diagonal.
+SAMPLE_SIGMAS = (0.01, 0.03)
+#: Roadmap attempts at initialisation: ``samples`` states, then as many again (the roadmap
+#: doubles once if start and goal are disconnected). Bounded, so that an unsolvable or very
+#: narrow problem costs the initialisation at most about twice a normal roadmap; further
+#: growth is the persistence rounds' job (``IMPSOParams.persist``).
+ROADMAP_ATTEMPTS = 2
+#: Most sample draws one roadmap holds (about as many nodes and 20 edges per node): the
+#: memory bound of the persistence rounds (unless ``2 x roadmap_samples`` is larger).
+ROADMAP_MAX_SAMPLES = 9600
+#: Distances computed per block of the nearest-neighbour search (0.5 MB of float64; a block
+#: takes about 1 ms, the stop latency there).
+KNN_BLOCK_ENTRIES = 1 << 16
+#: Pair code base: pair (i, j), i < j, is ``i * CODE_BASE + j``.
+CODE_BASE = 1 << 32
+#: Above this many nodes (2-D) the nearest neighbours are searched on a grid (linear time,
+#: approximate); initial roadmaps (about 600-1300 nodes by default) keep the exact search.
+GRID_MIN_NODES = 2048
+#: Candidate pairs gathered per block of the grid search (stop latency about 2-5 ms).
+GRID_BLOCK_PAIRS = 1 << 15
+#: Most (start component x goal component) distances :meth:`Roadmap.gap_paths` computes;
+#: larger components are subsampled (uniformly, from the roadmap's generator).
+GAP_MAX_ENTRIES = 1 << 23
+
+
+def _ranges(first: IntArray, count: IntArray) -> IntArray:
+    """Concatenation of ``arange(first[i], first[i] + count[i])`` over i."""
+    total = int(count.sum())
+    return np.repeat(first - np.cumsum(count) + count, count) + np.arange(total)
+
+
+@dataclass(frozen=True)
+class Graph:
+    """An undirected graph in both directions: ``u[e] -> v[e]`` with length ``ww[e]`` (2E,),
+    and the same arcs grouped by source (CSR: ``nbr``, ``wt``, ``indptr`` (V + 1,))."""
+
+    n_nodes: int
+    u: IntArray
+    v: IntArray
+    ww: FloatArray
+    indptr: IntArray
+    nbr: IntArray
+    wt: FloatArray
+
+    @classmethod
+    def from_edges(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Graph:
+        """From (E,) undirected edges ``eu[e] - ev[e]`` of length ``w[e] >= 0``."""
+        u = np.concatenate((eu, ev))
+        v = np.concatenate((ev, eu))
+        ww = np.concatenate((w, w))
+        # grouped by source (stable radix sort on 16-bit node numbers when they fit)
+        key = u.astype(np.uint16) if n_nodes <= np.iinfo(np.uint16).max else u
+        order = np.argsort(key, kind="stable")
+        indptr = np.concatenate(([0], np.cumsum(np.bincount(u, minlength=n_nodes))))
+        return cls(n_nodes, u, v, ww, indptr, v[order], ww[order])
+
+
+def shortest_tree(
+    graph: Graph, source: int, should_stop: StopFn | None = None
+) -> tuple[FloatArray, IntArray]:
+    """Single-source shortest paths.
+
+    Label-correcting Bellman-Ford: each sweep relaxes the arcs out of the nodes whose
+    distance changed in the previous one (vectorised); exact, since the fixed point is
+    unique. ``should_stop`` is checked before each sweep.
+
+    Returns:
+        ``(dist (V,), pred (V,))``; unreachable nodes have ``inf`` and pred -1.
+    """
+    n_nodes, u, v, ww = graph.n_nodes, graph.u, graph.v, graph.ww
+    indptr, nbr, wt = graph.indptr, graph.nbr, graph.wt
+    dist = np.full(n_nodes, np.inf)
+    dist[source] = 0.0
+    active = np.array([source], dtype=np.int64)
+    while active.size:
+        check(should_stop)
+        lo = indptr[active]
+        cnt = indptr[active + 1] - lo
+        total = int(cnt.sum())
+        if total == 0:
+            break
+        tgt_idx = _ranges(lo, cnt)
+        tgt = nbr[tgt_idx]
+        cand = np.repeat(dist[active], cnt) + wt[tgt_idx]
+        better = cand < dist[tgt]
+        if not better.any():
+            break
+        tgt, cand = tgt[better], cand[better]
+        np.minimum.at(dist, tgt, cand)
+        mark = np.zeros(n_nodes, dtype=bool)
+        mark[tgt] = True
+        active = np.flatnonzero(mark)
+    check(should_stop)
+    cand = dist[u] + ww
+    pred = np.full(n_nodes, -1, dtype=np.int64)
+    # dist[u] < dist[v] keeps the tree acyclic even with zero-length edges
+    tight = np.isfinite(cand) & (cand == dist[v]) & (dist[u] < dist[v])
+    pred[v[tight]] = u[tight]
+    return dist, pred
+
+
+def tree_paths(pred: IntArray, leaves: IntArray, max_len: int) -> IntArray:
+    """(B, W) node sequences leaf -> root by following ``pred`` (root repeated at the end),
+    W <= ``max_len``: cut after the column where every sequence has reached its root."""
+    out = np.empty((leaves.shape[0], max_len), dtype=np.int64)
+    cur = leaves.copy()
+    for j in range(max_len):
+        out[:, j] = cur
+        nxt = pred[cur]
+        if np.all(nxt < 0):  # every sequence has reached the root
+            return out[:, : j + 1]
+        cur = np.where(nxt >= 0, nxt, cur)
+    return out
+
+
+def roadmap_samples(
+    m: int, lower: FloatArray, upper: FloatArray, violation: ViolationFn, rng: np.random.Generator
+) -> FloatArray:
+    """Valid states: ``m`` uniform draws kept where valid, plus boundary and bridge samples.
+
+    For each uniform ``q1`` a partner ``q2 = q1 + N(0, sigma^2 I)`` is drawn (sigma a
+    fraction of the bounds' diagonal, half of the pairs at each of ``SAMPLE_SIGMAS``):
+
+    - Gaussian sampling (Boor, Overmars & van der Stappen 1999): exactly one of the pair
+      valid -> keep it; this puts nodes along obstacle boundaries, around wall ends;
+    - bridge test (Hsu et al. 2003): both invalid and their midpoint valid -> keep the
+      midpoint; this puts nodes inside narrow gaps between obstacles, where uniform
+      sampling almost never lands and which short paths thread.
+
+    Returns:
+        (P, D) distinct valid states.
+    """
+    d = lower.shape[0]
+    diag = float(np.linalg.norm(upper - lower))
+    sigma = np.where(np.arange(m) % 2 == 0, SAMPLE_SIGMAS[0], SAMPLE_SIGMAS[1]) * diag
+    q1 = rng.uniform(lower, upper, size=(m, d))
+    q2 = np.clip(q1 + sigma[:, None] * rng.standard_normal((m, d)), lower, upper)
+    mid = 0.5 * (q1 + q2)
+    three = np.concatenate((q1, q2, mid), axis=0)
+    ok = violation(np.stack((three, three), axis=1)) <= 0.0
+    ok1, ok2, ok3 = ok[:m], ok[m : 2 * m], ok[2 * m :]
+    boundary = np.concatenate((q1[ok1 & ~ok2], q2[ok2 & ~ok1]), axis=0)
+    bridge = mid[~ok1 & ~ok2 & ok3]
+    pts = np.concatenate((q1[ok1], boundary, bridge), axis=0)
+    return unique_rows(pts)  # clipping can repeat a point
+
+
+def sorted_unique(a: IntArray) -> IntArray:
+    """``np.unique`` of a 1-D integer array (sorted), by one sort (faster than the hash
+    table ``np.unique`` uses for large arrays)."""
+    a = np.sort(a)
+    return a[np.concatenate(([True], a[1:] != a[:-1]))] if a.size else a
+
+
+def unique_rows(pts: FloatArray) -> FloatArray:
+    """``np.unique(pts, axis=0)`` (rows sorted lexicographically); for D = 2 through a
+    complex view, which gives the same rows about 10 times faster."""
+    if pts.shape[1] != 2:
+        return np.unique(pts, axis=0)
+    flat = np.ascontiguousarray(pts).view(np.complex128).ravel()
+    return np.unique(flat).view(np.float64).reshape(-1, 2)
+
+
+def nearest_pairs(nodes: FloatArray, k: int, should_stop: StopFn | None = None) -> IntArray:
+    """Sorted distinct codes ``i * CODE_BASE + j`` (i < j) of every node's k nearest others.
+
+    Exact, computed in row blocks of at most :data:`KNN_BLOCK_ENTRIES` distances (memory
+    bound), for up to :data:`GRID_MIN_NODES` nodes or D != 2; beyond, the grid search of
+    :func:`grid_nearest_pairs`. ``should_stop`` is checked before each block.
+    """
+    v_n = nodes.shape[0]
+    nb = min(k, v_n - 1)
+    if nb < 1:
+        return np.zeros(0, dtype=np.int64)
+    if v_n > GRID_MIN_NODES and nodes.shape[1] == 2:
+        return grid_nearest_pairs(nodes, nb, should_stop)
+    rows = max(1, KNN_BLOCK_ENTRIES // v_n)
+    codes = []
+    for r0 in range(0, v_n, rows):
+        check(should_stop)
+        r1 = min(v_n, r0 + rows)
+        diff = nodes[r0:r1, None, :] - nodes[None, :, :]
+        dist2 = np.einsum("ijk,ijk->ij", diff, diff)
+        dist2[np.arange(r1 - r0), np.arange(r0, r1)] = np.inf
+        near = np.argpartition(dist2, nb - 1, axis=1)[:, :nb]  # (B, nb)
+        eu = np.repeat(np.arange(r0, r1), nb)
+        ev = near.reshape(-1)
+        lo, hi = np.minimum(eu, ev), np.maximum(eu, ev)
+        codes.append((lo * CODE_BASE + hi)[lo != hi])
+    return sorted_unique(np.concatenate(codes))
+
+
+def grid_nearest_pairs(nodes: FloatArray, k: int, should_stop: StopFn | None = None) -> IntArray:
+    """Approximate k nearest neighbours of (V, 2) nodes in linear time; codes as
+    :func:`nearest_pairs`.
+
+    The bounding box is cut into square cells holding about k nodes on average; each node's
+    candidates are the nodes of the 3 x 3 cells around its own, and its k nearest
+    candidates are kept (exact whenever its k-th nearest neighbour lies within one cell
+    side; a node in a sparse region may get fewer). Blocks of nodes with about
+    :data:`GRID_BLOCK_PAIRS` candidate pairs; ``should_stop`` is checked before each.
+    """
+    v_n = nodes.shape[0]
+    lo = nodes.min(axis=0)
+    span = np.maximum(nodes.max(axis=0) - lo, 1e-12)
+    side = max(float(np.sqrt(span[0] * span[1] * k / v_n)), 1e-12)
+    g = np.maximum(np.ceil(span / side).astype(np.int64), 1)
+    cell = np.minimum(((nodes - lo) / side).astype(np.int64), g - 1)  # (V, 2)
+    cid = cell[:, 0] * g[1] + cell[:, 1]
+    order = np.argsort(cid, kind="stable")
+    sorted_cid = cid[order]
+    all_cells = np.arange(int(g[0] * g[1]))
+    first = np.searchsorted(sorted_cid, all_cells, side="left")
+    count = np.searchsorted(sorted_cid, all_cells, side="right") - first
+    offsets = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)])  # (9, 2)
+    xs, ys = nodes[:, 0], nodes[:, 1]
+    per_node = max(1, GRID_BLOCK_PAIRS // (len(offsets) * max(k, 1)))
+    codes = []
+    for b0 in range(0, v_n, per_node):
+        check(should_stop)
+        blk = np.arange(b0, min(v_n, b0 + per_node))
+        nc = cell[blk][None, :, :] + offsets[:, None, :]  # (9, B, 2) neighbour cells
+        ok = np.all((nc >= 0) & (nc < g), axis=2)
+        c = np.where(ok, nc[..., 0] * g[1] + nc[..., 1], 0)
+        cnt = np.where(ok, count[c], 0).ravel()  # (9 B,) candidates per (offset, node)
+        base = (np.cumsum(cnt.reshape(ok.shape), axis=0) - cnt.reshape(ok.shape)).ravel()
+        node = np.tile(np.arange(blk.size), len(offsets))
+        pos = _ranges(first[c].ravel(), cnt)  # into ``order``
+        row = np.repeat(node, cnt)
+        col = np.repeat(base, cnt) + _ranges(np.zeros_like(cnt), cnt)
+        width = int(cnt.reshape(ok.shape).sum(axis=0).max())
+        cand = np.full((blk.size, width), -1, dtype=np.int64)  # padded candidate table
+        cand[row, col] = order[pos]
+        valid = (cand >= 0) & (cand != blk[:, None])
+        cj = np.where(valid, cand, 0)
+        d2 = (xs[cj] - xs[blk, None]) ** 2 + (ys[cj] - ys[blk, None]) ** 2
+        d2 = np.where(valid, d2, np.inf)
+        if width > k:
+            near = np.argpartition(d2, k - 1, axis=1)[:, :k]
+            cj = np.take_along_axis(cj, near, axis=1)
+            valid = np.isfinite(np.take_along_axis(d2, near, axis=1))
+        i = np.broadcast_to(blk[:, None], cj.shape)[valid]
+        j = cj[valid]
+        lo_, hi_ = np.minimum(i, j), np.maximum(i, j)
+        codes.append(lo_ * CODE_BASE + hi_)
+    return sorted_unique(np.concatenate(codes))
+
+
+class Roadmap:
+    """Valid states and valid straight motions between ``start`` and ``goal``, grown on demand.
+
+    Args:
+        start, goal: (D,) valid end states (nodes 0 and 1).
+        lower, upper: (D,) sampling box.
+        violation: ``(B, L, D) paths -> (B,)``, 0 iff valid (row-independent).
+        rng: the only source of randomness.
+        max_samples: most draws this roadmap holds (:meth:`expand` starts afresh beyond).
+
+    Attributes:
+        nodes: (V, D); ``drawn``: sample draws so far; ``eu``, ``ev``, ``w``: (E,) free edges.
+    """
+
+    def __init__(
+        self,
+        start: FloatArray,
+        goal: FloatArray,
+        lower: FloatArray,
+        upper: FloatArray,
+        violation: ViolationFn,
+        rng: np.random.Generator,
+        max_samples: int = ROADMAP_MAX_SAMPLES,
+    ) -> None:
+        self.start, self.goal = start, goal
+        self.lower, self.upper = lower, upper
+        self.violation = violation
+        self.rng = rng
+        self.max_samples = max_samples
+        self.rebuilds = 0
+        self._sites = BatchSites(violation)  # chunked checks under a stop condition
+        self._reset()
+
+    def _reset(self) -> None:
+        d = self.start.shape[0]
+        self.nodes = np.concatenate((self.start[None], self.goal[None], np.zeros((0, d))))
+        self.drawn = 0
+        self._checked = np.zeros(0, dtype=np.int64)  # sorted pair codes already checked
+        self.eu = np.zeros(0, dtype=np.int64)
+        self.ev = np.zeros(0, dtype=np.int64)
+        self.w = np.zeros(0)
+        self._graph = Graph.from_edges(self.nodes.shape[0], self.eu, self.ev, self.w)
+        self._trees: dict[int, tuple[FloatArray, IntArray]] = {}
+
+    # ------------------------------------------------------------------ growth
+
+    def grow(self, draws: int, should_stop: StopFn | None = None) -> None:
+        """Add the valid states of ``draws`` sample draws and the new nearest-neighbour edges.
+
+        All or nothing: when ``should_stop`` fires (``Interrupted``), nothing is added.
+        """
+        pts = roadmap_samples(
+            draws, self.lower, self.upper, self._sites.get("samples", should_stop), self.rng
+        )
+        nodes = np.concatenate((self.nodes, pts), axis=0)  # earlier samples are kept
+        codes = nearest_pairs(nodes, ROADMAP_NEIGHBOURS, should_stop)
+        check(should_stop)
+        new = codes[~np.isin(codes, self._checked, assume_unique=True)]
+        eu, ev = new // CODE_BASE, new % CODE_BASE
+        edges = self._sites.get("edges", should_stop)
+        free = edges(np.stack((nodes[eu], nodes[ev]), axis=1)) <= 0.0
+        eu, ev = eu[free], ev[free]
+        checked = sorted_unique(np.concatenate((self._checked, new)))
+        check(should_stop)
+        w = np.concatenate((self.w, norms(nodes[eu] - nodes[ev])))
+        eu = np.concatenate((self.eu, eu))
+        ev = np.concatenate((self.ev, ev))
+        graph = Graph.from_edges(nodes.shape[0], eu, ev, w)
+        check(should_stop)
+        # commit (nothing above changed the roadmap)
+        self.nodes = nodes
+        self.drawn += draws
+        self._checked = checked
+        self.eu, self.ev, self.w = eu, ev, w
+        self._graph = graph
+        self._trees = {}
+
+    def expand(self, samples: int, should_stop: StopFn | None = None) -> None:
+        """One persistence growth: ``samples`` draws into an empty roadmap, else as many draws
+        as it holds (doubling) up to ``max_samples``; a full roadmap is replaced by a fresh one
+        with ``max_samples`` draws (bounded memory, a new chance). All or nothing."""
+        if self.drawn == 0:
+            self.grow(min(samples, self.max_samples), should_stop)
+        elif self.drawn < self.max_samples:
+            self.grow(min(self.drawn, self.max_samples - self.drawn), should_stop)
+        else:
+            saved = self.__dict__.copy()
+            self._reset()
+            try:
+                self.grow(self.max_samples, should_stop)
+            except Interrupted:
+                self.__dict__.update(saved)
+                raise
+            self.rebuilds += 1
+
+    # ------------------------------------------------------------------ queries
+
+    def tree(self, root: int, should_stop: StopFn | None = None) -> tuple[FloatArray, IntArray]:
+        """``(dist (V,), pred (V,))`` of the shortest-path tree from node ``root`` (cached)."""
+        if root not in self._trees:
+            self._trees[root] = shortest_tree(self._graph, root, should_stop)
+        return self._trees[root]
+
+    def connected(self, should_stop: StopFn | None = None) -> bool:
+        """Whether the goal is reachable from the start on the roadmap."""
+        return bool(np.isfinite(self.tree(0, should_stop)[0][1]))
+
+    def paths(self, n: int, should_stop: StopFn | None = None) -> tuple[FloatArray, BoolArray]:
+        """``n`` feasible ``start -> via -> goal`` paths, shortcut; the roadmap must connect.
+
+        The first is the roadmap's shortest path; the others go through via nodes whose
+        detour is at most ``ROADMAP_DETOUR`` times the shortest, drawn with probability
+        growing with their distance from the shortest path (squared), so that the paths
+        spread over homotopy classes. If ``should_stop`` fires while the paths are being
+        shortcut, the shortest path alone is returned (it is shortcut first, unstoppably).
+
+        Returns:
+            ``(paths (m, L, D), corners (m, L) bool)`` for ``init.fit_waypoints``; m = n.
+        """
+        nodes = self.nodes
+        v_n = nodes.shape[0]
+        ds, ps = self.tree(0, should_stop)
+        dg, pg = self.tree(1, should_stop)
+        check(should_stop)
+        detour = ds + dg
+        # Via nodes off the shortest path, drawn with probability growing with their distance
+        # from it (squared), so that the paths spread over the map rather than repeat the
+        # shortest one with small variations; without repetition while there are enough.
+        eligible = np.nonzero(detour <= ROADMAP_DETOUR * ds[1])[0]
+        on_path = tree_paths(ps, np.array([1]), v_n)[0]
+        gap = np.min(norms(nodes[eligible, None, :] - nodes[None, on_path, :]), axis=1)
+        weight = gap**2
+        if n > 1 and weight.sum() > 0.0:
+            take = min(n - 1, int(np.count_nonzero(weight)))
+            extra = self.rng.choice(eligible, size=take, replace=False, p=weight / weight.sum())
+            extra = np.resize(extra, n - 1)
+        else:
+            extra = np.full(max(n - 1, 0), 1)
+        vias = np.concatenate(([1], extra))[:n]
+        check(should_stop)
+        to_start = tree_paths(ps, vias, v_n)[:, ::-1]  # start ... via (start-padded front)
+        to_goal = tree_paths(pg, vias, v_n)  # via ... goal (goal-padded end)
+        seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        return self._simplified(self._polylines(seq), should_stop)
+
+    def gap_paths(self, n: int, should_stop: StopFn | None = None) -> tuple[FloatArray, BoolArray]:
+        """Seeds for a disconnected roadmap: ``start -> a``, one jump ``a -> b``, ``b -> goal``.
+
+        ``a`` runs over the start's component and ``b`` is the node of the goal's component
+        nearest to it; the ``n`` pairs with the shortest jumps are taken (repeated when there
+        are fewer), so that only the jump is in collision: where the roadmap has not yet
+        found the passage, the swarm is put next to it.
+
+        Returns:
+            ``(paths (n, L, D), corners (n, L) bool)``, shortcut (the jump is kept).
+        """
+        nodes = self.nodes
+        v_n = nodes.shape[0]
+        ds, ps = self.tree(0, should_stop)
+        dg, pg = self.tree(1, should_stop)
+        s_nodes = np.flatnonzero(np.isfinite(ds))
+        g_nodes = np.flatnonzero(np.isfinite(dg))
+        if s_nodes.size * g_nodes.size > GAP_MAX_ENTRIES:  # memory and time bound
+            m = int(np.sqrt(GAP_MAX_ENTRIES))
+            if s_nodes.size > m:
+                s_nodes = np.sort(self.rng.choice(s_nodes, size=m, replace=False))
+            if g_nodes.size > m:
+                g_nodes = np.sort(self.rng.choice(g_nodes, size=m, replace=False))
+        rows = max(1, KNN_BLOCK_ENTRIES // g_nodes.size)
+        jump = np.empty(s_nodes.size)
+        partner = np.empty(s_nodes.size, dtype=np.int64)
+        for r0 in range(0, s_nodes.size, rows):
+            check(should_stop)
+            blk = s_nodes[r0 : r0 + rows]
+            diff = nodes[blk, None, :] - nodes[None, g_nodes, :]
+            dist2 = np.einsum("ijk,ijk->ij", diff, diff)
+            j = np.argmin(dist2, axis=1)
+            partner[r0 : r0 + rows] = g_nodes[j]
+            jump[r0 : r0 + rows] = dist2[np.arange(blk.size), j]
+        pick = np.resize(np.argsort(jump, kind="stable")[:n], n)
+        check(should_stop)
+        to_start = tree_paths(ps, s_nodes[pick], v_n)[:, ::-1]  # start ... a
+        to_goal = tree_paths(pg, partner[pick], v_n)  # b ... goal
+        seq = np.concatenate((to_start, to_goal), axis=1)
+        return self._simplified(self._polylines(seq), should_stop)
+
+    # ------------------------------------------------------------------ internals
+
+    def _polylines(self, seq: IntArray) -> FloatArray:
+        """(B, W, D) vertices of node sequences, repeated padding dropped, goal-padded."""
+        keep = np.ones_like(seq, dtype=bool)
+        keep[:, 1:] = seq[:, 1:] != seq[:, :-1]
+        length = keep.sum(axis=1)
+        order = np.argsort(~keep, axis=1, kind="stable")
+        seq = np.take_along_axis(seq, order, axis=1)
+        width = int(length.max())
+        seq = seq[:, :width]
+        seq = np.where(np.arange(width)[None, :] < length[:, None], seq, 1)  # pad with goal
+        return self.nodes[seq]
+
+    def _simplified(
+        self, polys: FloatArray, should_stop: StopFn | None
+    ) -> tuple[FloatArray, BoolArray]:
+        if should_stop is None:
+            return simplify(polys, self.violation)
+        check(should_stop)
+        first = simplify(polys[:1], self.violation)  # the shortest path, whatever happens
+        try:
+            return simplify(polys, self._sites.get("simplify", should_stop))
+        except Interrupted:
+            return first
+
+
+def roadmap_polylines(
+    n: int,
+    start: FloatArray,
+    goal: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    violation: ViolationFn,
+    rng: np.random.Generator,
+    samples: int,
+) -> tuple[FloatArray, BoolArray]:
+    """Feasible-by-construction random paths from a small random roadmap.
+
+    A :class:`Roadmap` of ``samples`` draws (doubled once if start and goal are
+    disconnected, :data:`ROADMAP_ATTEMPTS`) and its :meth:`Roadmap.paths`.
+
+    Returns:
+        ``(paths (m, L, D), corners (m, L) bool)``, ready for ``init.fit_waypoints``; m = n,
+        or m = 0 when start and goal stay disconnected.
+    """
+    rm = Roadmap(start, goal, lower, upper, violation, rng)
+    for _ in range(ROADMAP_ATTEMPTS):
+        rm.grow(samples)
+        if rm.connected():
+            return rm.paths(n)
+    d = start.shape[0]
+    return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool)
+
+
+def roadmap_paths(
+    n: int,
+    k: int,
+    start: FloatArray,
+    goal: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    violation: ViolationFn,
+    rng: np.random.Generator,
+    samples: int,
+) -> FloatArray:
+    """(m, K, D) roadmap paths (:func:`roadmap_polylines`) traced with K waypoints."""
+    polys, anchor = roadmap_polylines(n, start, goal, lower, upper, violation, rng, samples)
+    if polys.shape[0] == 0:
+        return np.zeros((0, k, start.shape[0]))
+    return fit_waypoints(polys, anchor, k)
+
+
+def compact(paths: FloatArray, keep: BoolArray) -> FloatArray:
+    """(B, L', D) the ``keep`` vertices of each (B, L, D) path moved to the front, padded
+    with the path's last vertex; L' = the largest count kept."""
+    count = keep.sum(axis=1)
+    order = np.argsort(~keep, axis=1, kind="stable")
+    out = np.take_along_axis(paths, order[:, :, None], axis=1)
+    width = int(count.max())
+    out = out[:, :width]
+    pad = np.arange(width)[None, :] >= count[:, None]
+    return np.where(pad[:, :, None], paths[:, -1:, :], out)
+
+
+def simplify(polys: FloatArray, violation: ViolationFn) -> tuple[FloatArray, BoolArray]:
+    """Shortcut long polylines cheaply; returns (paths, corner mask) for
+    ``init.fit_waypoints``. Windowed shortcuts (``SHORTCUT_WINDOW`` vertices ahead) with
+    compaction repeat while they remove vertices; a final all-pairs shortcut follows once
+    the paths are short (``SHORTCUT_FULL`` vertices). Only free segments are added, so a
+    feasible path stays feasible and an infeasible one keeps its colliding segments."""
+    for _ in range(polys.shape[1]):
+        if polys.shape[1] <= SHORTCUT_FULL:
+            break
+        short, anchor = shortcut_anchors(polys, violation, SHORTCUT_WINDOW)
+        anchor[:, 1:-1] &= _bends(short)
+        reduced = compact(short, anchor)
+        if reduced.shape[1] >= polys.shape[1]:
+            break
+        polys = reduced
+    short, anchor = shortcut_anchors(polys, violation)
+    anchor[:, 1:-1] &= _bends(short)
+    return short, anchor
+
+
+def _bends(paths: FloatArray) -> BoolArray:
+    """(B, L-2) True at interior vertices where the polyline turns (not collinear/repeated)."""
+    a = paths[:, 1:-1] - paths[:, :-2]
+    b = paths[:, 2:] - paths[:, 1:-1]
+    la = norms(a)
+    lb = norms(b)
+    cos = np.sum(a * b, axis=2) / np.maximum(la * lb, 1e-300)
+    return (la > 1e-12) & (lb > 1e-12) & (cos < 1.0 - 1e-9)
