@@ -26,6 +26,7 @@ import time
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -176,28 +177,13 @@ def run_world(task: WorldTask) -> list[SolveRecord]:
         ss.clear()
         planner = IMPSO(si, seed=pseed, **dict(task.params))
         ss.setPlanner(planner)
+        record = partial(SolveRecord, world.name, kind, size, n_obs, pseed)
         try:
             status = ss.solve(task.time_limit)
         except Exception as exc:  # a solve that raises is a failure worth reporting
-            records.append(
-                SolveRecord(
-                    world.name,
-                    kind,
-                    size,
-                    n_obs,
-                    pseed,
-                    "EXCEPTION",
-                    False,
-                    False,
-                    math.nan,
-                    math.nan,
-                    math.nan,
-                    True,
-                    True,
-                    math.nan,
-                    f"{type(exc).__name__}: {exc}",
-                )
-            )
+            nan = math.nan
+            error = f"{type(exc).__name__}: {exc}"
+            records.append(record("EXCEPTION", False, False, nan, nan, nan, True, True, nan, error))
             continue
         seconds = float(ss.getLastPlanComputationTime())
         code = status.getStatus()
@@ -216,12 +202,7 @@ def run_world(task: WorldTask) -> list[SolveRecord]:
             del path
         crashed = "planner returned CRASH" if code == ob.PlannerStatus.CRASH else ""
         records.append(
-            SolveRecord(
-                world.name,
-                kind,
-                size,
-                n_obs,
-                pseed,
+            record(
                 status.asString(),
                 exact,
                 bool(approx),

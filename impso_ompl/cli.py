@@ -232,6 +232,14 @@ def _optimum(world: Any) -> tuple[Any, str | None]:
         return None, str(exc)
 
 
+def _optimum_report(optimum: Any, why: str | None) -> dict[str, Any]:
+    """The report's ``optimum`` entry: lower, upper and seconds of an ``OptimalPath``, or
+    None for each and the ``reason`` when there is none (``_optimum``'s pair)."""
+    if optimum is None:
+        return {"lower": None, "upper": None, "seconds": None, "reason": why}
+    return {"lower": optimum.lower, "upper": optimum.upper, "seconds": optimum.seconds}
+
+
 def _gap(length: float | None, optimum: Any) -> float | None:
     if length is None or optimum is None:
         return None
@@ -342,11 +350,7 @@ def run_plan(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
             report["plot"] = str(plot_world_paths(world, paths, args.plot))
         del raw, final
     optimum, why = _optimum(world)
-    report["optimum"] = (
-        {"lower": optimum.lower, "upper": optimum.upper, "seconds": optimum.seconds}
-        if optimum is not None
-        else {"lower": None, "upper": None, "seconds": None, "reason": why}
-    )
+    report["optimum"] = _optimum_report(optimum, why)
     report["time"]["optimum"] = None if optimum is None else optimum.seconds
     report["gap_percent"] = _gap(report["length"], optimum) if exact else None
     ss.clear()
@@ -418,11 +422,7 @@ def run_check(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         "rotated": sum(1 for r in world.rectangles if r.rotation_deg % 90.0 != 0.0),
         "straight_line": float(np.hypot(*np.subtract(world.goal, world.start))),
         "solvable": optimum is not None,
-        "optimum": (
-            {"lower": optimum.lower, "upper": optimum.upper, "seconds": optimum.seconds}
-            if optimum is not None
-            else {"lower": None, "upper": None, "seconds": None, "reason": why}
-        ),
+        "optimum": _optimum_report(optimum, why),
     }
     return (EXIT_SOLVED if optimum is not None else EXIT_UNSOLVED), report
 

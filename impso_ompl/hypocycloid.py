@@ -80,14 +80,27 @@ class TriangleChecker(Protocol):
         ...
 
 
-def _as_polyline(name: str, xy: ArrayLike) -> FloatArray:
+def checked_polyline(name: str, xy: ArrayLike, min_vertices: int = 2) -> FloatArray:
+    """(L, 2) float64 vertices of ``xy``; ValueError naming ``name`` unless L >= ``min_vertices``
+    and every coordinate is finite."""
     arr = np.asarray(xy, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 2:
-        raise ValueError(f"{name}: expected an (L, 2) array with L >= 2, got shape {arr.shape}")
+    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < min_vertices:
+        raise ValueError(
+            f"{name}: expected an (L, 2) array with L >= {min_vertices}, got shape {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         row = int(np.argwhere(~np.isfinite(arr))[0, 0])
         raise ValueError(f"{name}[{row}]: coordinates must be finite, got {arr[row].tolist()}")
     return arr
+
+
+def _turn_angles(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(T,) angle in [0, pi] radians from direction ``a`` to direction ``b`` ((T, 2) each),
+    ``atan2(|a x b|, a . b)``: arccos of the unit directions' dot product, accurate near 0
+    and pi."""
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = np.einsum("ij,ij->i", a, b)
+    return np.arctan2(np.abs(cross), dot)
 
 
 def hypocycloid(alpha: ArrayLike, big_radius: float, small_radius: float) -> FloatArray:
@@ -202,9 +215,7 @@ def corner_arcs(
     e1, e2 = c - g, h - c
     g_len = np.hypot(e1[:, 0], e1[:, 1])
     h_len = np.hypot(e2[:, 0], e2[:, 1])
-    cross = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    dot = np.einsum("ij,ij->i", e1, e2)
-    turn = np.arctan2(np.abs(cross), dot)  # (T,) in [0, pi]
+    turn = _turn_angles(e1, e2)  # (T,) in [0, pi]
     t = np.minimum(np.arange(count)[None, :] / np.maximum(n - 1, 1)[:, None], 1.0)  # (T, n)
     alpha = equal_turn_parameters(g_len[:, None], h_len[:, None], turn[:, None], t)
     w = astroid(alpha)  # (T, n, 2)
@@ -228,27 +239,24 @@ def turning_angles(xy: ArrayLike) -> FloatArray:
     Returns:
         (K,) angles in [0, pi], radians, K = (number of non-zero segments) - 1 (>= 0).
     """
-    pts = _as_polyline("xy", xy)
+    pts = checked_polyline("xy", xy)
     d = np.diff(pts, axis=0)
     d = d[np.any(d != 0.0, axis=1)]
     if d.shape[0] < 2:
         return np.zeros(0)
-    a, b = d[:-1], d[1:]
-    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    dot = np.einsum("ij,ij->i", a, b)
-    return np.arctan2(np.abs(cross), dot)
+    return _turn_angles(d[:-1], d[1:])
 
 
 def polyline_length(xy: ArrayLike) -> float:
     """Sum of segment lengths of an (L, 2) polyline (paper eq. 1), world units."""
-    pts = _as_polyline("xy", xy)
+    pts = checked_polyline("xy", xy)
     d = np.diff(pts, axis=0)
     return float(np.hypot(d[:, 0], d[:, 1]).sum())
 
 
 def drop_repeated(xy: ArrayLike) -> FloatArray:
     """(L, 2) -> (L', 2) without exactly repeated consecutive vertices (geometry unchanged)."""
-    pts = _as_polyline("xy", xy)
+    pts = checked_polyline("xy", xy)
     keep = np.ones(pts.shape[0], dtype=bool)
     keep[1:] = np.any(pts[1:] != pts[:-1], axis=1)
     out = pts[keep]

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from impso_ompl.hypocycloid import polyline_length, turning_angles
+from impso_ompl.hypocycloid import checked_polyline, polyline_length, turning_angles
 
 if TYPE_CHECKING:
     from impso_ompl.world import World
@@ -61,15 +61,8 @@ def as_polyline(path: Any) -> FloatArray:
     if hasattr(path, "getStateCount") and hasattr(path, "getState"):
         from impso_ompl.problem import path_to_array  # lazy: OMPL only when given an OMPL path
 
-        xy = np.asarray(path_to_array(path), dtype=np.float64)
-    else:
-        xy = np.asarray(path, dtype=np.float64)
-    if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 1:
-        raise ValueError(f"path: expected (L, 2) vertices with L >= 1, got shape {xy.shape}")
-    if not np.all(np.isfinite(xy)):
-        row = int(np.argwhere(~np.isfinite(xy))[0, 0])
-        raise ValueError(f"path[{row}]: coordinates must be finite, got {xy[row].tolist()}")
-    return xy
+        path = path_to_array(path)
+    return checked_polyline("path", path, min_vertices=1)
 
 
 def ompl_smoothness(xy: ArrayLike) -> float:

@@ -19,20 +19,11 @@ from impso_ompl.collision import CapsuleMotionValidator, DiscValidityChecker, FC
 if TYPE_CHECKING:
     from impso_ompl.world import World
 
-__all__ = ["array_to_path", "make_setup", "path_to_array"]
+__all__ = ["array_to_path", "make_setup", "path_to_array", "world_space"]
 
 
-def make_setup(world: World | Any) -> og.SimpleSetup:
-    """A ready ``og.SimpleSetup`` for the disc robot of ``world``.
-
-    Contents: ``RealVectorStateSpace(2)`` with the world's bounds; a
-    ``DiscValidityChecker`` and an exact ``CapsuleMotionValidator`` sharing one
-    ``FCLWorld``; the world's start and goal; ``PathLengthOptimizationObjective``.
-
-    The Python objects OMPL holds only through C++ pointers are kept alive as
-    ``ss.impso_refs = (space, fcl_world, validity_checker, motion_validator, objective)``;
-    keep ``ss`` referenced while planning. No planner is set.
-    """
+def world_space(world: World | Any) -> ob.RealVectorStateSpace:
+    """``RealVectorStateSpace(2)`` bounded by ``world.bounds`` = (xmin, ymin, xmax, ymax)."""
     xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
@@ -41,6 +32,21 @@ def make_setup(world: World | Any) -> og.SimpleSetup:
     bounds.setLow(1, ymin)
     bounds.setHigh(1, ymax)
     space.setBounds(bounds)
+    return space
+
+
+def make_setup(world: World | Any) -> og.SimpleSetup:
+    """A ready ``og.SimpleSetup`` for the disc robot of ``world``.
+
+    Contents: ``RealVectorStateSpace(2)`` with the world's bounds (:func:`world_space`); a
+    ``DiscValidityChecker`` and an exact ``CapsuleMotionValidator`` sharing one
+    ``FCLWorld``; the world's start and goal; ``PathLengthOptimizationObjective``.
+
+    The Python objects OMPL holds only through C++ pointers are kept alive as
+    ``ss.impso_refs = (space, fcl_world, validity_checker, motion_validator, objective)``;
+    keep ``ss`` referenced while planning. No planner is set.
+    """
+    space = world_space(world)
     ss = og.SimpleSetup(space)
     si = ss.getSpaceInformation()
     fcl_world = FCLWorld(world)

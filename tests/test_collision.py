@@ -13,6 +13,7 @@ from ompl import base as ob
 
 from impso_ompl.collision import CapsuleMotionValidator, DiscValidityChecker, FCLWorld
 from impso_ompl.geometry import BatchChecker, Obstacles, point_distances, segment_distances
+from impso_ompl.problem import world_space
 from impso_ompl.world import load_world
 
 WORLDS = Path(__file__).resolve().parents[1] / "worlds"
@@ -247,15 +248,7 @@ def test_fcl_and_batch_agree_on_terrain(path: Path) -> None:
 
 
 def make_si(world) -> ob.SpaceInformation:
-    space = ob.RealVectorStateSpace(2)
-    bounds = ob.RealVectorBounds(2)
-    xmin, ymin, xmax, ymax = world.bounds
-    bounds.setLow(0, xmin)
-    bounds.setHigh(0, xmax)
-    bounds.setLow(1, ymin)
-    bounds.setHigh(1, ymax)
-    space.setBounds(bounds)
-    return ob.SpaceInformation(space)
+    return ob.SpaceInformation(world_space(world))
 
 
 def test_ompl_checker_and_validator_on_thin_wall() -> None:

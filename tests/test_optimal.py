@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 
 from impso_ompl.collision import FCLWorld
 from impso_ompl.geometry import BatchChecker, segment_distances
+from impso_ompl.hypocycloid import polyline_length
 from impso_ompl.optimal import (
     DEFAULT_ARC_SEGMENTS,
     NoPathError,
@@ -213,7 +214,7 @@ def assert_valid_upper(world: World, opt: OptimalPath, *, fcl_from: int = 0) -> 
     np.testing.assert_array_equal(path[0], world.start)
     np.testing.assert_array_equal(path[-1], world.goal)
     assert math.isclose(
-        float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()),
+        polyline_length(path),
         opt.upper,
         rel_tol=1e-12,
         abs_tol=1e-12,
@@ -222,6 +223,17 @@ def assert_valid_upper(world: World, opt: OptimalPath, *, fcl_from: int = 0) -> 
     assert verify_path(path, world, tol=0.0).valid
     assert fcl_path_clear(world, path[fcl_from:])
     assert opt.lower <= opt.upper
+
+
+def solve_and_bracket(world: World, exact: float, *, fcl_from: int = 0) -> OptimalPath:
+    """``shortest_path(world)``, asserting that [lower, upper] brackets the hand-derived
+    optimum ``exact``, the relative gap is < 1e-4 and the upper path passes
+    :func:`assert_valid_upper` (FCL from segment ``fcl_from`` on)."""
+    opt = shortest_path(world)
+    assert opt.lower <= exact <= opt.upper
+    assert opt.rel_gap < 1e-4
+    assert_valid_upper(world, opt, fcl_from=fcl_from)
+    return opt
 
 
 # --------------------------------------------------------------------------- hand-computed
@@ -267,13 +279,10 @@ def test_one_box_detour_around_the_rounded_corners(flip: bool) -> None:
     if flip:
         world = reversed_world(world)
     exact = single_box_optimum()
-    opt = shortest_path(world)
-    assert opt.lower <= exact <= opt.upper
-    assert opt.rel_gap < 1e-4
+    opt = solve_and_bracket(world, exact)
     ys = opt.path[1:-1, 1]
     assert np.all(ys > 1.0) or np.all(ys < -1.0)  # wholly above (or below) the box
     assert exact_optimum(world) == pytest.approx(exact, rel=1e-9)
-    assert_valid_upper(world, opt)
     straight = np.array([world.start, world.goal])  # the checks used above do reject
     assert not fcl_path_clear(world, straight)
     assert not verify_path(straight, world, tol=0.0).valid
@@ -287,11 +296,8 @@ def test_two_boxes_of_different_heights() -> None:
     )
     wraps = [((-4.0, 2.0), "right"), ((-2.0, 2.0), "right"), ((4.0, 1.0), "right")]
     exact = taut_length((-8.0, 0.0), wraps, (8.0, 0.0), R)
-    opt = shortest_path(world)
-    assert opt.lower <= exact <= opt.upper
-    assert opt.rel_gap < 1e-4
+    solve_and_bracket(world, exact)
     assert exact_optimum(world) == pytest.approx(exact, rel=1e-9)
-    assert_valid_upper(world, opt)
 
 
 def test_rotated_box_45_degrees() -> None:
@@ -302,10 +308,7 @@ def test_rotated_box_45_degrees() -> None:
     d = math.hypot(5.0, math.sqrt(2.0))
     beta = math.atan2(math.sqrt(2.0), 5.0) + math.asin(R / d)
     assert exact == pytest.approx(2.0 * math.sqrt(d**2 - R**2) + 2.0 * R * beta)
-    opt = shortest_path(world)
-    assert opt.lower <= exact <= opt.upper
-    assert opt.rel_gap < 1e-4
-    assert_valid_upper(world, opt)
+    solve_and_bracket(world, exact)
 
 
 def test_overlapping_boxes_form_a_cross() -> None:
@@ -317,11 +320,8 @@ def test_overlapping_boxes_form_a_cross() -> None:
     )
     wraps = [((-0.5, 2.0), "right"), ((0.5, 2.0), "right")]
     exact = taut_length((-6.0, 0.0), wraps, (6.0, 0.0), R)
-    opt = shortest_path(world)
-    assert opt.lower <= exact <= opt.upper
-    assert opt.rel_gap < 1e-4
+    solve_and_bracket(world, exact)
     assert exact_optimum(world) == pytest.approx(exact, rel=1e-9)
-    assert_valid_upper(world, opt)
 
 
 def wall_world(gap: float) -> World:
@@ -337,11 +337,8 @@ def test_wall_with_a_gap_goes_through_the_gap() -> None:
     world = wall_world(2.0)
     wraps = [((-0.5, 4.0), "right"), ((0.5, 4.0), "right")]
     exact = taut_length((-5.0, 0.0), wraps, (5.0, 0.0), R)
-    opt = shortest_path(world)
-    assert opt.lower <= exact <= opt.upper
-    assert opt.rel_gap < 1e-4
+    opt = solve_and_bracket(world, exact)
     assert np.all((opt.path[:, 1] > 4.0) | (np.abs(opt.path[:, 0]) > 0.5))
-    assert_valid_upper(world, opt)
 
 
 @pytest.mark.parametrize("gap", [0.9, 0.999])
@@ -399,10 +396,7 @@ def test_start_tangent_to_an_obstacle() -> None:
     # still starts there although the start lies inside the circumscribed polygon's margin.
     world = make_world([((0.0, 0.0), (2.0, 2.0), 0.0)], (-1.0 - R, 0.0), (5.0, 0.0))
     exact = taut_length(world.start, [((-1.0, 1.0), "right"), ((1.0, 1.0), "right")], world.goal, R)
-    opt = shortest_path(world)
-    assert opt.lower <= exact <= opt.upper
-    assert opt.rel_gap < 1e-4
-    assert_valid_upper(world, opt, fcl_from=1)
+    solve_and_bracket(world, exact, fcl_from=1)
 
 
 def test_tiny_radius_tends_to_the_rectangle_visibility_graph() -> None:

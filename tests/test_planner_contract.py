@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _worlds import walled_goal_world
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import tools as ot
@@ -30,7 +31,7 @@ from ompl import util as ou
 
 from impso_ompl.ompl_objective import SpaceInformationViolation
 from impso_ompl.planner import IMPSO, accessor_names, configuration_name
-from impso_ompl.problem import make_setup
+from impso_ompl.problem import make_setup, path_to_array
 from impso_ompl.swarm import IMPSOParams, PathObjective, SwarmOptimizer
 from impso_ompl.verify import verify_path
 from impso_ompl.world import World, load_world
@@ -58,35 +59,6 @@ def rrt(si: ob.SpaceInformation) -> ob.Planner:
 
 
 FACTORIES = [pytest.param(impso_small, id="IMPSO"), pytest.param(rrt, id="RRT")]
-
-
-def path_array(path: og.PathGeometric, dim: int) -> np.ndarray:
-    """(L, dim) vertices of an OMPL path (copied out)."""
-    return np.array(
-        [[path.getState(i)[j] for j in range(dim)] for i in range(path.getStateCount())],
-        dtype=np.float64,
-    )
-
-
-def walled_goal_world() -> World:
-    """100 x 100, goal (80, 80) inside a closed square ring of walls: unsolvable."""
-    walls = [
-        {"center": [80.0, 86.0], "size": [14.0, 2.0]},
-        {"center": [80.0, 74.0], "size": [14.0, 2.0]},
-        {"center": [74.0, 80.0], "size": [2.0, 14.0]},
-        {"center": [86.0, 80.0], "size": [2.0, 14.0]},
-    ]
-    return World.from_dict(
-        {
-            "name": "walled-goal",
-            "description": "goal enclosed by four overlapping walls",
-            "bounds": [0.0, 0.0, 100.0, 100.0],
-            "robot_radius": 0.5,
-            "start": [10.0, 10.0],
-            "goal": [80.0, 80.0],
-            "rectangles": walls,
-        }
-    )
 
 
 SPHERE_CENTER = np.array([0.5, 0.5, 0.5])
@@ -145,7 +117,7 @@ def test_solves_every_terrain(factory: Factory, terrain: Path) -> None:
     assert status.getStatus() == EXACT, f"{planner.getName()} on {terrain.stem}: {status}"
     path = og.PathGeometric(ss.getSolutionPath())
     assert path.check()
-    arr = path_array(path, 2)
+    arr = path_to_array(path, 2)
     np.testing.assert_array_equal(arr[0], world.start)
     np.testing.assert_array_equal(arr[-1], world.goal)
     verdict = verify_path(arr, world)
@@ -173,28 +145,38 @@ def test_respects_a_short_time_limit(factory: Factory) -> None:
     assert elapsed <= limit + OVERSHOOT, f"{planner.getName()} took {elapsed:.3f} s"
 
 
+def benchmark_paths(
+    ss: og.SimpleSetup, planner: ob.Planner, name: str, runs: int
+) -> tuple[ot.Benchmark, list[np.ndarray]]:
+    """``runs`` runs of ``planner`` (kept referenced by the caller) in an ``ompl.tools.Benchmark``
+    of ``ss`` named ``name``, 5 s each, unsimplified; returns the benchmark and each run's
+    (L, 2) solution path."""
+    bench = ot.Benchmark(ss, name)
+    bench.addPlanner(planner)
+    paths: list[np.ndarray] = []
+    bench.setPostRunEvent(lambda _p, _run: paths.append(path_to_array(ss.getSolutionPath(), 2)))
+    req = ot.Request()
+    req.maxTime = 5.0
+    req.runCount = runs
+    req.displayProgress = False
+    req.simplify = False
+    req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
+    bench.benchmark(req)
+    bench.setPostRunEvent(lambda _p, _run: None)  # drop the closure (no reference cycle)
+    return bench, paths
+
+
 @pytest.mark.parametrize("factory", FACTORIES)
 def test_five_benchmark_runs_record_exact_solutions(factory: Factory) -> None:
     world = load_world(ROOT / "worlds" / "terrain2.toml")
     ss = make_setup(world)
     planner = factory(ss.getSpaceInformation())  # kept referenced while the Benchmark runs
-    bench = ot.Benchmark(ss, "contract")
-    bench.addPlanner(planner)
-    paths: list[np.ndarray] = []
-    bench.setPostRunEvent(lambda _p, _run: paths.append(path_array(ss.getSolutionPath(), 2)))
-    req = ot.Request()
-    req.maxTime = 5.0
-    req.runCount = 5
-    req.displayProgress = False
-    req.simplify = False
-    req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
-    bench.benchmark(req)
+    bench, paths = benchmark_paths(ss, planner, "contract", runs=5)
     runs = [r.to_dict() for r in bench.getRecordedExperimentData().planners[0].runs]
     assert len(runs) == 5
     assert [int(r["status ENUM"]) for r in runs] == [EXACT.value] * 5
     assert [r["solved BOOLEAN"] for r in runs] == ["1"] * 5
     assert all(verify_path(p, world).valid for p in paths) and len(paths) == 5
-    bench.setPostRunEvent(lambda _p, _run: None)  # drop the closure (no reference cycle)
 
 
 @pytest.mark.parametrize(
@@ -215,7 +197,7 @@ def test_3d_space_with_a_plain_python_validity_function(factory: Factory) -> Non
     assert status.getStatus() == EXACT
     path = og.PathGeometric(ss.getSolutionPath())
     assert path.check()
-    arr = path_array(path, 3)
+    arr = path_to_array(path, 3)
     np.testing.assert_allclose(arr[[0, -1]], [[0.1] * 3, [0.9] * 3])
     # OMPL samples motions every delta = resolution * extent; between two samples at least r
     # from the centre a chord can dip in by at most its sagitta delta^2 / (8 r).
@@ -237,7 +219,7 @@ def test_walled_off_goal_is_never_solved_exactly(factory: Factory) -> None:
     if status == APPROXIMATE:
         path = og.PathGeometric(ss.getSolutionPath())
         assert path.check()
-        arr = path_array(path, 2)
+        arr = path_to_array(path, 2)
         assert verify_path(arr, world).valid
         goal = np.array(world.goal)
         # reachable states lie outside the box, whose outer faces are at 80 +- 7: with the
@@ -253,7 +235,7 @@ ou.RNG.setSeed(12345)  # before any RNG or planner exists
 ou.setLogLevel(ou.LOG_ERROR)
 from ompl import geometric as og
 from impso_ompl.planner import IMPSO
-from impso_ompl.problem import make_setup
+from impso_ompl.problem import make_setup, path_to_array
 from impso_ompl.world import load_world
 ss = make_setup(load_world(sys.argv[1]))
 si = ss.getSpaceInformation()
@@ -267,7 +249,7 @@ else:
 ss.setPlanner(planner)
 status = ss.solve(10.0)
 p = ss.getSolutionPath()
-xy = [[p.getState(i)[0], p.getState(i)[1]] for i in range(p.getStateCount())]
+xy = path_to_array(p).tolist()
 print(json.dumps([str(status), xy]))
 """
 
@@ -304,7 +286,7 @@ def solve_impso(world: World, **kw: object) -> tuple[IMPSO, og.SimpleSetup, np.n
     planner = IMPSO(ss.getSpaceInformation(), **kw)
     ss.setPlanner(planner)
     assert ss.solve(10.0).getStatus() == EXACT
-    return planner, ss, path_array(ss.getSolutionPath(), 2)
+    return planner, ss, path_to_array(ss.getSolutionPath(), 2)
 
 
 def test_impso_explicit_seed_same_path_in_process_new_process_and_benchmark() -> None:
@@ -320,18 +302,7 @@ def test_impso_explicit_seed_same_path_in_process_new_process_and_benchmark() ->
 
     ss = make_setup(world)
     planner = IMPSO(ss.getSpaceInformation(), **kw)
-    bench = ot.Benchmark(ss, "determinism")
-    bench.addPlanner(planner)
-    paths: list[np.ndarray] = []
-    bench.setPostRunEvent(lambda _p, _run: paths.append(path_array(ss.getSolutionPath(), 2)))
-    req = ot.Request()
-    req.maxTime = 5.0
-    req.runCount = 3
-    req.displayProgress = False
-    req.simplify = False
-    req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
-    bench.benchmark(req)
-    bench.setPostRunEvent(lambda _p, _run: None)
+    _, paths = benchmark_paths(ss, planner, "determinism", runs=3)
     assert len(paths) == 3
     for p in paths:
         np.testing.assert_array_equal(p, a)

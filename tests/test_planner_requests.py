@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _worlds import serpentine_world, walled_goal_world
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
@@ -119,28 +120,8 @@ def test_goal_states_use_the_first_valid_one() -> None:
     assert (last[0], last[1]) == world.goal
 
 
-def pocket_world() -> World:
-    """Goal (80, 80) enclosed by walls whose inner faces are 5 away; robot radius 0.5."""
-    return World.from_dict(
-        {
-            "name": "pocket",
-            "description": "goal inside a closed box",
-            "bounds": [0.0, 0.0, 100.0, 100.0],
-            "robot_radius": 0.5,
-            "start": [10.0, 10.0],
-            "goal": [80.0, 80.0],
-            "rectangles": [
-                {"center": [80.0, 86.0], "size": [14.0, 2.0]},
-                {"center": [80.0, 74.0], "size": [14.0, 2.0]},
-                {"center": [74.0, 80.0], "size": [2.0, 14.0]},
-                {"center": [86.0, 80.0], "size": [2.0, 14.0]},
-            ],
-        }
-    )
-
-
 def test_unreachable_goal_gives_an_approximate_path_or_timeout() -> None:
-    ss = make_setup(pocket_world())
+    ss = make_setup(walled_goal_world())
     # Like OMPL's planners, IMPSO keeps searching (persist) until the limit: keep it short.
     status, elapsed = solve_timed(ss, impso(ss.getSpaceInformation()), 0.5)
     assert elapsed >= 0.5  # it did not give up early
@@ -184,7 +165,7 @@ WORLDS = [*sorted((ROOT / "worlds").glob("terrain*.toml")), "pocket"]
 
 
 def world_named(which: Path | str) -> World:
-    return pocket_world() if which == "pocket" else load_world(which)
+    return walled_goal_world() if which == "pocket" else load_world(which)
 
 
 @pytest.mark.parametrize("swarm_size", [40, 160])
@@ -202,7 +183,7 @@ def test_one_millisecond_returns_within_50_ms(which: Path | str, swarm_size: int
 def test_unsolvable_world_returns_at_its_limit(iterations: int) -> None:
     # Persistence (a growing roadmap, re-seeded particles) runs until ptc; every stage
     # checks ptc, so 0.5 s returns by 0.55 s. Best of up to 3 attempts (shared machine).
-    ss = make_setup(pocket_world())
+    ss = make_setup(walled_goal_world())
     planner = IMPSO(ss.getSpaceInformation(), seed=0, iterations=iterations)
     ss.setPlanner(planner)
     ss.setup()
@@ -333,26 +314,6 @@ def test_a_changed_parameter_starts_a_fresh_swarm_but_iterations_do_not() -> Non
     ss.solve(10.0)
     assert planner.optimizer is not swarm and planner.optimizer.iteration == 3
     assert np.asarray(planner.optimizer.x).shape[0] == 12
-
-
-def serpentine_world() -> World:
-    """20 x 20, walls at x = 4, 8, 12, 16 with their gaps alternately at the top and the
-    bottom: a zig-zag that a 40-draw roadmap does not connect."""
-    walls = [
-        {"center": [x, 9.0 if i % 2 == 0 else 11.0], "size": [0.6, 18.0]}
-        for i, x in enumerate((4.0, 8.0, 12.0, 16.0))
-    ]
-    return World.from_dict(
-        {
-            "name": "serpentine",
-            "description": "zig-zag",
-            "bounds": [0.0, 0.0, 20.0, 20.0],
-            "robot_radius": 0.25,
-            "start": [1.0, 10.0],
-            "goal": [19.0, 10.0],
-            "rectangles": walls,
-        }
-    )
 
 
 def test_keeps_searching_until_a_path_is_found() -> None:

@@ -18,6 +18,7 @@ from ompl import util as ou
 
 from impso_ompl.collision import CapsuleMotionValidator, DiscValidityChecker, FCLWorld
 from impso_ompl.geometry import BatchChecker
+from impso_ompl.hypocycloid import polyline_length
 from impso_ompl.problem import array_to_path, make_setup, path_to_array
 from impso_ompl.world import Rectangle, World, load_world
 
@@ -113,6 +114,4 @@ def test_ompl_planners_solve_terrain_collision_free(path: Path) -> None:
         np.testing.assert_allclose(xy[-1], world.goal, err_msg=name)
         assert batch.paths_valid(xy[None])[0], name
         assert all(fcl_world.segment_valid(p, q) for p, q in pairwise(xy))
-        assert np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)) >= np.hypot(
-            *np.subtract(world.goal, world.start)
-        )
+        assert polyline_length(xy) >= np.hypot(*np.subtract(world.goal, world.start))

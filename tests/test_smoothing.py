@@ -16,7 +16,7 @@ from test_plotting import PNG_SIGNATURE, png_size
 from impso_ompl.geometry import BatchChecker
 from impso_ompl.hypocycloid import polyline_length, turning_angles
 from impso_ompl.plotting import plot_world_paths
-from impso_ompl.problem import array_to_path, make_setup, path_to_array
+from impso_ompl.problem import array_to_path, make_setup, path_to_array, world_space
 from impso_ompl.smoothing import (
     METHODS,
     hypocycloid_smooth,
@@ -151,15 +151,7 @@ L_PATH = np.array([[0.0, 0.0], [2.5, 0.0], [5.0, 0.0], [5.0, 2.5], [5.0, 5.0]])
 
 def _lenient_si(world: World) -> ob.SpaceInformation:
     """OMPL SpaceInformation that accepts everything: a foreign checker."""
-    space = ob.RealVectorStateSpace(2)
-    bounds = ob.RealVectorBounds(2)
-    xmin, ymin, xmax, ymax = world.bounds
-    bounds.setLow(0, xmin)
-    bounds.setLow(1, ymin)
-    bounds.setHigh(0, xmax)
-    bounds.setHigh(1, ymax)
-    space.setBounds(bounds)
-    si = ob.SpaceInformation(space)
+    si = ob.SpaceInformation(world_space(world))
     si.setStateValidityChecker(ob.AllValidStateValidityChecker(si))
     si.setup()
     return si

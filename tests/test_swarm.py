@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _worlds import serpentine_world
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -532,24 +533,6 @@ def test_swarm_core_does_not_import_ompl() -> None:
 
 
 # ------------------------------------------------------------------ stopping (should_stop)
-
-
-def serpentine_world() -> World:
-    """20 x 20, four walls at x = 4, 8, 12, 16 with their gaps alternately at the top and the
-    bottom: a long zig-zag that a 40-draw roadmap does not connect."""
-    walls = []
-    for i, x in enumerate((4.0, 8.0, 12.0, 16.0)):
-        lo, hi = (0.0, 18.0) if i % 2 == 0 else (2.0, 20.0)
-        walls.append(Rectangle(center=(x, (lo + hi) / 2), size=(0.6, hi - lo)))
-    return World(
-        name="serpentine",
-        description="zig-zag of four walls",
-        bounds=(0.0, 0.0, 20.0, 20.0),
-        robot_radius=0.25,
-        start=(1.0, 10.0),
-        goal=(19.0, 10.0),
-        rectangles=tuple(walls),
-    )
 
 
 def closed_world() -> World:

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from impso_ompl import world as world_module
 from impso_ompl.geometry import Obstacles, point_distances, segment_distances
+from impso_ompl.hypocycloid import polyline_length
 from impso_ompl.optimal import shortest_path
 from impso_ompl.world import Rectangle, World, WorldError, dump_world, load_world
 from impso_ompl.world_gen import KINDS, free_cells, grid_path, random_world
@@ -398,10 +399,6 @@ def _path_valid(world: World, path: np.ndarray) -> bool:
     return inside and bool(np.all(dist >= world.robot_radius))
 
 
-def _length(path: np.ndarray) -> float:
-    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-
-
 @pytest.mark.parametrize("n", sorted(TERRAINS))
 def test_terrain_loads_valid_blocked_and_solvable(n: int) -> None:
     world = load_world(WORLDS / f"terrain{n}.toml")
@@ -439,7 +436,7 @@ def test_terrain_optimum_agrees_with_grid_path(n: int) -> None:
     best = shortest_path(world)
     grid = grid_path(world)
     assert grid is not None
-    assert world.straight_line_length < best.lower <= best.upper <= _length(grid)
+    assert world.straight_line_length < best.lower <= best.upper <= polyline_length(grid)
     assert _path_valid(world, best.path)
     # The bracket printed in the file's header comment (and worlds/README.md) is this one.
     text = (WORLDS / f"terrain{n}.toml").read_text(encoding="utf-8")

@@ -131,6 +131,16 @@ def initial_positions(
     return np.clip(x, lower, upper)
 
 
+def kept_first(paths: FloatArray, keep: BoolArray) -> FloatArray:
+    """(B, L, D) the ``keep`` vertices of each (B, L, D) path moved to the front (in order),
+    the remaining slots filled with the path's last vertex."""
+    count = keep.sum(axis=1)  # (B,)
+    order = np.argsort(~keep, axis=1, kind="stable")
+    out = np.take_along_axis(paths, order[:, :, None], axis=1)
+    pad = np.arange(paths.shape[1])[None, :] >= count[:, None]
+    return np.where(pad[:, :, None], paths[:, -1:, :], out)
+
+
 def fit_waypoints(paths: FloatArray, anchor: BoolArray, k: int) -> FloatArray:
     """K interior waypoints that trace the polyline through the ``anchor`` vertices.
 
@@ -150,12 +160,9 @@ def fit_waypoints(paths: FloatArray, anchor: BoolArray, k: int) -> FloatArray:
     """
     b, n_v, _ = paths.shape
     count = anchor.sum(axis=1)  # (B,)
-    # anchors compacted to the front, padded with the last vertex
-    order = np.argsort(~anchor, axis=1, kind="stable")
     rows = np.arange(b)[:, None]
-    pts = paths[rows, order]  # (B, L, D), anchors first
+    pts = kept_first(paths, anchor)  # (B, L, D), anchors first
     slot = np.arange(n_v)[None, :]
-    pts = np.where((slot < count[:, None])[:, :, None], pts, paths[:, -1:, :])
     seg = np.linalg.norm(np.diff(pts, axis=1), axis=2)  # (B, L-1), 0 on padding
     total = np.maximum(seg.sum(axis=1, keepdims=True), 1e-300)
     extra = np.maximum(k + 2 - count, 0)  # (B,)

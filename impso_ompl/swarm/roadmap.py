@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from impso_ompl.swarm.init import fit_waypoints
+from impso_ompl.swarm.init import fit_waypoints, kept_first
 from impso_ompl.swarm.operators import norms
 from impso_ompl.swarm.refine import shortcut_anchors
 from impso_ompl.swarm.stopping import BatchSites, Interrupted, StopFn, check
@@ -562,13 +562,7 @@ def roadmap_paths(
 def compact(paths: FloatArray, keep: BoolArray) -> FloatArray:
     """(B, L', D) the ``keep`` vertices of each (B, L, D) path moved to the front, padded
     with the path's last vertex; L' = the largest count kept."""
-    count = keep.sum(axis=1)
-    order = np.argsort(~keep, axis=1, kind="stable")
-    out = np.take_along_axis(paths, order[:, :, None], axis=1)
-    width = int(count.max())
-    out = out[:, :width]
-    pad = np.arange(width)[None, :] >= count[:, None]
-    return np.where(pad[:, :, None], paths[:, -1:, :], out)
+    return kept_first(paths, keep)[:, : int(keep.sum(axis=1).max())]
 
 
 def simplify(polys: FloatArray, violation: ViolationFn) -> tuple[FloatArray, BoolArray]:
