@@ -374,8 +374,12 @@ def paths_figure(
     draw_world(ax, world)  # type: ignore[arg-type]
     for label, (raw, smoothed) in paths.items():
         color = colors[label]
-        ax.plot(raw[:, 0], raw[:, 1], color=color, linewidth=0.8, alpha=0.35, zorder=4)
-        ax.plot(smoothed[:, 0], smoothed[:, 1], color=color, linewidth=1.6, zorder=5, label=label)
+        # IMPSO's paths on top: shortest paths of different planners often coincide
+        top = 2 if label.startswith("IMPSO") else 0
+        ax.plot(raw[:, 0], raw[:, 1], color=color, linewidth=0.8, alpha=0.35, zorder=4 + top)
+        ax.plot(
+            smoothed[:, 0], smoothed[:, 1], color=color, linewidth=1.6, zorder=5 + top, label=label
+        )
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     ax.set_title(title)
     return fig
@@ -537,7 +541,6 @@ def plot_database(
                         colors,
                         "optimality gap (%)",
                         title(f"gap of the {smoother} path to the optimum"),
-                        log_scale=False,
                     ),
                 ),
                 (

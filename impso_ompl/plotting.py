@@ -98,8 +98,9 @@ def draw_world(ax: Axes, world: World, *, inflation: bool = True) -> None:
         )
     )
     for xy, color, marker, name in (
-        (world.start, "#2ca02c", "o", "start"),
-        (world.goal, "#d62728", "*", "goal"),
+        # black markers: the default colour cycle (tab10) gives paths green and red
+        (world.start, "black", "o", "start"),
+        (world.goal, "black", "*", "goal"),
     ):
         if radius > 0.0:
             ax.add_patch(
