@@ -117,6 +117,7 @@ def benchmark_loop(
     req.runCount = solves
     req.displayProgress = False
     req.simplify = False
+    req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
     bench.benchmark(req)
     # Drop the callback's cycle (Benchmark -> post_run -> samples) before returning.
     bench.setPostRunEvent(lambda _p, _r: None)
