@@ -53,7 +53,6 @@ from compare.paper import (
     DASH,
     IMPSO_CAP,
     QUICK_IMPSO_CAP,
-    Part,
     add_impso_time,
     csv_rows,
     impso_defaults_text,
@@ -63,11 +62,11 @@ from compare.paper import (
     markdown_table,
     parse_terrains,
     read_groups,
-    run_parts,
     settings_or_error,
     terrain_infos,
     write_runs_csv,
 )
+from compare.parts import Part, run_parts
 
 FloatArray = NDArray[np.float64]
 

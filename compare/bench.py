@@ -16,7 +16,7 @@ and is measured the same way (:mod:`compare.experiment`). Written to ``--out``:
 * ``parts/`` -- with ``--jobs`` >= 1, each part's own log (and stderr when it failed).
 
 ``--jobs J`` (J >= 1, default 1) runs each world x planner part in its own process
-(``python -m compare.bench --part FILE``), J at a time, and merges the parts' logs per world: a
+(``python -m compare.parts FILE``), J at a time, and merges the parts' logs per world: a
 part that crashes, even with a segfault, loses only its own runs and is reported on stderr and
 in the summary. ``--jobs 0`` runs everything in this process (one benchmark per world with all
 planners; no crash isolation). With the same ``--seed``, isolated parts give each planner the
@@ -33,13 +33,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
-import queue
 import re
-import signal
-import subprocess
 import sys
-import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -54,6 +49,7 @@ from compare.benchdb import (
     write_sidecar,
 )
 from compare.experiment import SMOOTHERS, BenchSettings, WorldInfo
+from compare.parts import Part, describe_exit, error_excerpt, run_processes
 from compare.planners import PlannerSpec, PlannerSpecError, available_planners, parse_planner_list
 from compare.progress import ProgressBar
 
@@ -129,83 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--no-plot", action="store_true", help="do not draw the figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    parser.add_argument("--part", type=Path, help=argparse.SUPPRESS)
     return parser
-
-
-# ---------------------------------------------------------------------------------------------
-# A part: one world, some planners, in this process.
-
-
-@dataclasses.dataclass(frozen=True)
-class _Part:
-    world: WorldInfo
-    planners: tuple[str, ...]
-    settings: BenchSettings
-    log: str
-    outcome: str
-
-    def to_json(self) -> str:
-        return json.dumps(dataclasses.asdict(self), indent=1)
-
-    @classmethod
-    def from_json(cls, text: str) -> _Part:
-        doc = json.loads(text)
-        return cls(
-            world=WorldInfo(**doc["world"]),
-            planners=tuple(doc["planners"]),
-            settings=BenchSettings(**doc["settings"]),
-            log=doc["log"],
-            outcome=doc["outcome"],
-        )
-
-
-def _outcome_json(outcome: Any) -> str:
-    best = {
-        planner: {
-            "run": entry["run"],
-            "smoothed_length": entry["smoothed_length"],
-            "raw": np.asarray(entry["raw"]).tolist(),
-            "smoothed": np.asarray(entry["smoothed"]).tolist(),
-        }
-        for planner, entry in outcome.best.items()
-    }
-    return json.dumps({"planners": outcome.planners, "best": best, "problems": outcome.problems})
-
-
-def _run_part_file(part_file: Path) -> int:
-    """``--part FILE``: run one part; progress lines ``@run``/``@msg`` go to stdout."""
-    import faulthandler
-
-    faulthandler.enable()  # a crash leaves a Python traceback in the part's .err file
-    from ompl import util as ou
-
-    part = _Part.from_json(part_file.read_text(encoding="utf-8"))
-    ou.RNG.setSeed(part.settings.seed)  # before anything creates an OMPL RNG
-    ou.setLogLevel(ou.LOG_WARN)
-    from compare.experiment import run_world
-    from impso_ompl.world import load_world
-
-    def on_run(name: str, run: int) -> None:
-        print(f"@run {name} {run}", flush=True)
-
-    def on_message(text: str) -> None:
-        print("@msg " + text.replace("\n", " "), flush=True)
-
-    world = load_world(part.world.file)
-    specs = parse_planner_list(list(part.planners))
-    outcome = run_world(
-        world,
-        part.world,
-        specs,
-        part.settings,
-        part.log,
-        console_path=Path(part.log).with_suffix(".console"),
-        on_run=on_run,
-        on_message=on_message,
-    )
-    Path(part.outcome).write_text(_outcome_json(outcome), encoding="utf-8")
-    return 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -256,33 +176,6 @@ def _in_process(
     return sweep
 
 
-def _describe_exit(code: int) -> str:
-    if code < 0:
-        try:
-            return f"killed by signal {signal.Signals(-code).name}"
-        except ValueError:
-            return f"killed by signal {-code}"
-    return f"exit status {code}"
-
-
-def _error_excerpt(path: Path, lines: int = 8) -> str:
-    """The informative end of a part's stderr: the top of a fatal-error dump (innermost frames
-    first), else the last lines (a Python traceback ends with the exception)."""
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace").strip().splitlines()
-    except OSError:
-        return ""
-    fatal = next((k for k, line in enumerate(text) if line.startswith("Fatal Python error")), None)
-    chosen = text[fatal : fatal + lines] if fatal is not None else text[-lines:]
-    return "\n".join("    " + line for line in chosen)
-
-
-def _pump(stream: Any, key: int, sink: queue.Queue[tuple[int, str]]) -> None:
-    for line in stream:
-        sink.put((key, line.rstrip("\n")))
-    stream.close()
-
-
 def _isolated(
     worlds: Sequence[tuple[Any, WorldInfo]],
     specs: Sequence[PlannerSpec],
@@ -293,11 +186,11 @@ def _isolated(
 ) -> _Sweep:
     parts_dir = out / "parts"
     parts_dir.mkdir(parents=True, exist_ok=True)
-    tasks: list[tuple[str, int, _Part, Path]] = []
+    tasks: list[tuple[str, Part, Path]] = []
     for w, (_world, info) in enumerate(worlds):
         for p, spec in enumerate(specs):
             stem = parts_dir / f"{w:02d}_{_file_safe(info.name)}__{p:02d}_{_file_safe(spec.text)}"
-            part = _Part(
+            part = Part(
                 world=info,
                 planners=(spec.text,),
                 settings=settings,
@@ -307,71 +200,37 @@ def _isolated(
             for suffix in (".log", ".json", ".err", ".console"):
                 stem.with_suffix(suffix).unlink(missing_ok=True)
             stem.with_suffix(".part").write_text(part.to_json(), encoding="utf-8")
-            tasks.append((f"{info.name} x {spec.text}", p, part, stem))
+            tasks.append((f"{info.name} x {spec.text}", part, stem))
 
-    lines: queue.Queue[tuple[int, str]] = queue.Queue()
-    running: dict[int, tuple[subprocess.Popen[str], threading.Thread, Any]] = {}
-    finished: dict[int, int] = {}
-    pending = list(range(len(tasks)))
+    finished: set[int] = set()
     sweep = _Sweep()
-    env = dict(os.environ)
-    root = str(Path(__file__).resolve().parents[1])
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH", "")]))
 
-    def drain(timeout: float) -> None:
-        try:
-            key, line = lines.get(timeout=timeout)
-        except queue.Empty:
+    def on_line(k: int, line: str) -> None:
+        label = tasks[k][0]
+        if line.startswith("@run "):
+            bar.advance(note=label)
+        elif line.startswith("@msg "):
+            bar.message(line[5:])
+        elif line:
+            bar.message(f"[{label}] {line}")
+
+    def on_exit(k: int, code: int) -> None:
+        label, part, stem = tasks[k]
+        if code == 0 and Path(part.log).is_file() and Path(part.outcome).is_file():
+            finished.add(k)
             return
-        while True:
-            label = tasks[key][0]
-            if line.startswith("@run "):
-                bar.advance(note=label)
-            elif line.startswith("@msg "):
-                bar.message(line[5:])
-            elif line:
-                bar.message(f"[{label}] {line}")
-            try:
-                key, line = lines.get_nowait()
-            except queue.Empty:
-                return
+        error_file = stem.with_suffix(".err")
+        text = (
+            f"part {label} failed ({describe_exit(code)}); its runs are missing "
+            f"(stderr: {error_file})"
+        )
+        tail = error_excerpt(error_file)
+        bar.message("error: " + text + (f"; excerpt:\n{tail}" if tail else ""))
+        sweep.failures.append(text)
 
-    while pending or running:
-        while pending and len(running) < jobs:
-            k = pending.pop(0)
-            stem = tasks[k][3]
-            err = stem.with_suffix(".err").open("w", encoding="utf-8")
-            proc = subprocess.Popen(
-                [sys.executable, "-m", "compare.bench", "--part", str(stem.with_suffix(".part"))],
-                stdout=subprocess.PIPE,
-                stderr=err,
-                text=True,
-                env=env,
-            )
-            reader = threading.Thread(target=_pump, args=(proc.stdout, k, lines), daemon=True)
-            reader.start()
-            running[k] = (proc, reader, err)
-        drain(0.1)
-        for k in [k for k, (proc, _r, _e) in running.items() if proc.poll() is not None]:
-            proc, reader, err = running.pop(k)
-            reader.join()
-            err.close()
-            drain(0.0)
-            label, _p, part, stem = tasks[k]
-            code = proc.returncode
-            if code == 0 and Path(part.log).is_file() and Path(part.outcome).is_file():
-                finished[k] = code
-                continue
-            error_file = stem.with_suffix(".err")
-            text = (
-                f"part {label} failed ({_describe_exit(code)}); its runs are missing "
-                f"(stderr: {error_file})"
-            )
-            tail = _error_excerpt(error_file)
-            bar.message("error: " + text + (f"; excerpt:\n{tail}" if tail else ""))
-            sweep.failures.append(text)
+    run_processes([stem.with_suffix(".part") for _l, _p, stem in tasks], jobs, on_line, on_exit)
 
-    for k, (_label, _p, part, stem) in enumerate(tasks):
+    for k, (_label, part, stem) in enumerate(tasks):
         if k not in finished:
             continue
         doc = json.loads(Path(part.outcome).read_text(encoding="utf-8"))
@@ -458,8 +317,6 @@ def _settings_or_error(parser: argparse.ArgumentParser, args: argparse.Namespace
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.part is not None:
-        return _run_part_file(args.part)
     if not args.worlds:
         parser.error("give at least one WORLD file")
     if args.jobs < 0:

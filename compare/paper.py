@@ -34,9 +34,9 @@ time) depend on the machine and its load. ``--jobs J`` runs the parts (one plann
 in J processes, each seeding OMPL's RNG with ``--seed``; ``--jobs 0`` runs everything in this
 process. ``--quick`` is for tests: 2 runs, 10 iterations.
 
-This module also holds what :mod:`compare.ablation` shares: :class:`Part` and
-:func:`run_parts` (benchmark parts in worker processes), :func:`planner_runs` (per-run arrays
-of a planner read from the database) and the markdown helpers.
+Parts (one planner on one map) run through :mod:`compare.parts`. This module also holds what
+:mod:`compare.ablation` shares: :func:`planner_runs` (per-run arrays of a planner read from the
+database) and the markdown helpers.
 """
 
 from __future__ import annotations
@@ -45,14 +45,12 @@ import argparse
 import csv
 import dataclasses
 import datetime
-import json
 import math
 import os
 import platform
-import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +60,7 @@ from numpy.typing import NDArray
 from compare import paper_numbers as pn
 from compare.benchdb import PlannerResults, build_database, read_results
 from compare.experiment import BenchSettings, WorldInfo
+from compare.parts import Part, run_parts
 
 FloatArray = NDArray[np.float64]
 
@@ -71,7 +70,6 @@ __all__ = [
     "OMPL_PLANNERS",
     "RUN_FIELDS",
     "Group",
-    "Part",
     "impso_defaults_text",
     "impso_name",
     "load_average",
@@ -80,8 +78,6 @@ __all__ = [
     "markdown_table",
     "planner_runs",
     "protocol_groups",
-    "run_part",
-    "run_parts",
     "terrain_infos",
 ]
 
@@ -122,147 +118,6 @@ RUN_FIELDS: tuple[str, ...] = (
 )
 
 DASH = "—"
-
-
-# ---------------------------------------------------------------------------------------------
-# Parts: one run_world call (one map, some planners), in this or a worker process.
-
-
-@dataclasses.dataclass(frozen=True)
-class Part:
-    """One ``ompl.tools.Benchmark`` experiment: planners on one world, one OMPL log.
-
-    Attributes:
-        world: the world and its optimum; ``world.name`` is the experiment's name (it may
-            differ from the world file's name, e.g. ``terrain1-N40``).
-        planners: planner texts for :func:`compare.planners.parse_planner_list`.
-        settings: runs, time limit, seed, smoother.
-        log: path of the OMPL log to write.
-    """
-
-    world: WorldInfo
-    planners: tuple[str, ...]
-    settings: BenchSettings
-    log: str
-
-    def to_json(self) -> str:
-        return json.dumps(dataclasses.asdict(self), indent=1)
-
-    @classmethod
-    def from_json(cls, text: str) -> Part:
-        doc = json.loads(text)
-        return cls(
-            world=WorldInfo(**doc["world"]),
-            planners=tuple(doc["planners"]),
-            settings=BenchSettings(**doc["settings"]),
-            log=doc["log"],
-        )
-
-
-def run_part(part: Part) -> list[str]:
-    """Run ``part`` in this process (OMPL's RNG seeded by the caller); returns the problems
-    :func:`compare.experiment.run_world` reported."""
-    from compare.experiment import run_world
-    from compare.planners import parse_planner_list
-    from impso_ompl.world import load_world
-
-    world = load_world(part.world.file)
-    specs = parse_planner_list(list(part.planners))
-    outcome = run_world(world, part.world, specs, part.settings, part.log)
-    return list(outcome.problems)
-
-
-def _part_main(path: Path) -> int:
-    """``--part FILE``: run one part in a fresh process with OMPL's RNG seeded."""
-    import faulthandler
-
-    faulthandler.enable()
-    from ompl import util as ou
-
-    part = Part.from_json(path.read_text(encoding="utf-8"))
-    ou.RNG.setSeed(part.settings.seed)  # before anything creates an OMPL RNG
-    ou.setLogLevel(ou.LOG_WARN)
-    for text in run_part(part):
-        print(text, file=sys.stderr)
-    return 0
-
-
-def run_parts(
-    parts: Sequence[Part],
-    jobs: int,
-    work: Path,
-    say: Callable[[str], None] = lambda text: print(text, file=sys.stderr, flush=True),
-) -> list[str]:
-    """Run ``parts``; ``jobs`` worker processes at a time (``python -m compare.paper --part``),
-    or all in this process when ``jobs == 0`` (the caller has seeded OMPL's RNG).
-
-    A part that fails (an exception, a crash of its process) loses only its own log; its
-    failure is returned (and said). ``say`` receives one line per finished part.
-    """
-    failures: list[str] = []
-    total = len(parts)
-    started = time.monotonic()
-
-    def done(k: int, part: Part, note: str = "") -> None:
-        say(
-            f"[{k + 1}/{total}] {part.world.name}: {', '.join(part.planners)} "
-            f"({time.monotonic() - started:.0f} s){note}"
-        )
-
-    if jobs == 0:
-        for k, part in enumerate(parts):
-            try:
-                problems = run_part(part)
-            except Exception as exc:  # one part failing must not lose the others
-                failures.append(f"{part.world.name} x {part.planners}: {type(exc).__name__}: {exc}")
-                done(k, part, " FAILED")
-                continue
-            done(k, part, f"; {len(problems)} problems" if problems else "")
-        return failures
-
-    work.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH", "")]))
-    files = []
-    for k, part in enumerate(parts):
-        file = work / f"part{k:03d}.json"
-        file.write_text(part.to_json(), encoding="utf-8")
-        Path(part.log).unlink(missing_ok=True)
-        files.append(file)
-    pending = list(range(total))
-    running: dict[int, tuple[subprocess.Popen[bytes], Any]] = {}
-    while pending or running:
-        while pending and len(running) < jobs:
-            k = pending.pop(0)
-            err = files[k].with_suffix(".err").open("w", encoding="utf-8")
-            proc = subprocess.Popen(
-                [sys.executable, "-m", "compare.paper", "--part", str(files[k])],
-                stdout=subprocess.DEVNULL,
-                stderr=err,
-                env=env,
-                cwd=work,
-            )
-            running[k] = (proc, err)
-        time.sleep(0.05)
-        for k in [k for k, (proc, _err) in running.items() if proc.poll() is not None]:
-            proc, err = running.pop(k)
-            err.close()
-            part = parts[k]
-            error_file = files[k].with_suffix(".err")
-            if proc.returncode == 0 and Path(part.log).is_file():
-                text = error_file.read_text(encoding="utf-8", errors="replace").strip()
-                done(k, part, f"; problems: {text.splitlines()[0]} ..." if text else "")
-                error_file.unlink()
-                files[k].unlink()
-            else:
-                failures.append(
-                    f"{part.world.name} x {part.planners}: exit status {proc.returncode} "
-                    f"(stderr: {error_file})"
-                )
-                done(k, part, " FAILED")
-    if not any(work.iterdir()):
-        work.rmdir()
-    return failures
 
 
 # ---------------------------------------------------------------------------------------------
@@ -902,7 +757,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--terrains", default="1,2,3,4", help="terrains to run (default 1,2,3,4)")
     add_impso_time(parser)
-    parser.add_argument("--part", type=Path, help=argparse.SUPPRESS)
     return parser
 
 
@@ -940,8 +794,6 @@ def settings_or_error(
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.part is not None:
-        return _part_main(args.part)
     base = QUICK if args.quick else DEFAULTS
     runs = args.runs if args.runs is not None else base["runs"]
     iterations = args.iterations if args.iterations is not None else base["iterations"]
