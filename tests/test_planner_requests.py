@@ -55,6 +55,14 @@ def solve_timed(ss: og.SimpleSetup, planner: ob.Planner, limit: float) -> tuple[
     return status, time.perf_counter() - t0
 
 
+def cleared_solve(ss: og.SimpleSetup, limit: float) -> tuple[object, float]:
+    """``ss.clear()``, then one timed ``solve(limit)``: (status, wall seconds)."""
+    ss.clear()
+    t0 = time.perf_counter()
+    status = ss.solve(limit).getStatus()
+    return status, time.perf_counter() - t0
+
+
 # terrain1: rectangle 0 is centred at (17.5, 25) with size 4 x 24; bounds [0, 100]^2.
 INSIDE_OBSTACLE = (17.5, 25.0)
 OUT_OF_BOUNDS = (-5.0, 50.0)
@@ -149,10 +157,8 @@ def fastest_of_three(ss: og.SimpleSetup, planner: IMPSO, limit: float) -> tuple[
     ss.setup()
     fresh, again = [], []
     for _ in range(3):
-        ss.clear()
-        t0 = time.perf_counter()
-        status = ss.solve(limit).getStatus()
-        fresh.append(time.perf_counter() - t0)
+        status, seconds = cleared_solve(ss, limit)
+        fresh.append(seconds)
         assert status in (S.EXACT_SOLUTION, S.APPROXIMATE_SOLUTION, S.TIMEOUT)
         t0 = time.perf_counter()
         status = ss.solve(limit).getStatus()  # continuing the swarm
@@ -189,10 +195,8 @@ def test_unsolvable_world_returns_at_its_limit(iterations: int) -> None:
     ss.setup()
     times: list[float] = []
     for _ in range(3):
-        ss.clear()
-        t0 = time.perf_counter()
-        status = ss.solve(0.5).getStatus()
-        times.append(time.perf_counter() - t0)
+        status, seconds = cleared_solve(ss, 0.5)
+        times.append(seconds)
         assert status in (S.APPROXIMATE_SOLUTION, S.TIMEOUT)
         if times[-1] <= 0.5 + SHORT_RETURN:
             break
@@ -210,10 +214,8 @@ def test_a_limit_inside_the_initialisation_still_returns_a_path() -> None:
     ss.setup()
     times: list[float] = []
     for _ in range(3):
-        ss.clear()
-        t0 = time.perf_counter()
-        status = ss.solve(0.02).getStatus()
-        times.append(time.perf_counter() - t0)
+        status, seconds = cleared_solve(ss, 0.02)
+        times.append(seconds)
         assert planner.optimizer is not None and planner.optimizer.initialised
         if status == S.APPROXIMATE_SOLUTION:
             path = og.PathGeometric(ss.getSolutionPath())
