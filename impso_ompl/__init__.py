@@ -16,6 +16,7 @@ _EXPORTS = {
     "Rectangle": "impso_ompl.world",
     "WorldError": "impso_ompl.world",
     "load_world": "impso_ompl.world",
+    "load_map": "impso_ompl.maps",
     "random_world": "impso_ompl.world",
     "make_setup": "impso_ompl.problem",
     "BatchChecker": "impso_ompl.geometry",

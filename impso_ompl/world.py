@@ -14,6 +14,11 @@ Rectangles may overlap each other and may extend beyond the bounds.
 
 Lengths are world units (metres); ``rotation_deg`` is degrees, counter-clockwise about the
 rectangle's centre.
+
+A world may also come from a ROS occupancy-grid map (:mod:`impso_ompl.maps`; in TOML the
+``map = "x.yaml"`` form). Such a world holds the rectangles that cover the map's blocked cells
+and a ``source`` naming the map file; :meth:`World.to_dict` and :meth:`World.save` write those
+rectangles (a self-contained file that loads back as an equal world), not the map reference.
 """
 
 from __future__ import annotations
@@ -313,8 +318,18 @@ class World:
         )
 
     @classmethod
-    def from_dict(cls, mapping: Any, *, origin: str = "<dict>") -> World:
+    def from_dict(
+        cls,
+        mapping: Any,
+        *,
+        origin: str = "<dict>",
+        base_dir: str | os.PathLike[str] | None = None,
+    ) -> World:
         """Validate a mapping shaped like the TOML schema and build the world.
+
+        Either form of the schema: rectangles and bounds, or a ``map`` key naming a ROS map
+        YAML file (relative to ``base_dir``, default the current directory), read by
+        :func:`impso_ompl.maps.world_from_map_table`.
 
         Raises:
             WorldError: naming ``origin``, the field path and the bad value, for any
@@ -322,6 +337,10 @@ class World:
         """
         if not isinstance(mapping, Mapping):
             raise WorldError(origin, "<top level>", "must be a table (mapping)", mapping)
+        if "map" in mapping:
+            from impso_ompl.maps import world_from_map_table  # lazy: maps imports this module
+
+            return world_from_map_table(mapping, origin=origin, base_dir=base_dir)
         _check_keys(mapping, "", origin, WORLD_KEYS_REQUIRED, WORLD_KEYS_OPTIONAL)
         raw_rects = mapping.get("rectangles", [])
         if not isinstance(raw_rects, (list, tuple)):
@@ -390,7 +409,7 @@ class World:
 
 
 def load_world(path: str | os.PathLike[str]) -> World:
-    """Read and validate a TOML world file.
+    """Read and validate a TOML world file (rectangles, or a ``map`` relative to the file).
 
     Raises:
         WorldError: naming the file for a missing file, a directory, unreadable or non-UTF-8
@@ -411,7 +430,7 @@ def load_world(path: str | os.PathLike[str]) -> World:
         raise WorldError(origin, "", f"not UTF-8 text: {exc}") from None
     except OSError as exc:
         raise WorldError(origin, "", f"cannot read: {exc.strerror or exc}") from None
-    return World.from_dict(data, origin=origin)
+    return World.from_dict(data, origin=origin, base_dir=file.parent)
 
 
 def dump_world(world: World, path: str | os.PathLike[str], *, comment: str | None = None) -> Path:
