@@ -1,15 +1,24 @@
 """Command-line entry point ``impso-ompl`` (also ``python -m impso_ompl``).
 
 ``impso-ompl plan WORLD``
-    Plans with IMPSO on a world file, smooths the path, and prints the status, the length,
-    the path metrics of the smoothed path, the gap to the world's exact optimum and the
-    times; ``--json`` prints one JSON object instead.
+    Plans with IMPSO on a world file (rectangles, or a ROS map referenced by ``map =``),
+    smooths the path, and prints the status, the length, the path metrics of the smoothed
+    path and the times first; then the optional parts: the plot (``--plot``) and the gap to
+    the world's exact optimum. ``--json`` prints one JSON object instead.
 ``impso-ompl check WORLD``
-    Validates a world file and prints its summary and exact optimum (lower and upper bound).
+    Validates a world file and prints its summary first, then its exact optimum (lower and
+    upper bound).
 
-Exit codes: 0 solved (``check``: valid and solvable), 1 no exact solution (``check``: valid
-but unsolvable), 2 bad input (a missing or malformed world file, a bad option or parameter),
-with a one-line message on stderr and no traceback.
+The optimum is a yardstick and never costs the plan: it runs in a child process bounded in
+time and memory (:mod:`impso_ompl.optimum_budget`), by default for at most
+``DEFAULT_OPTIMUM_TIME`` (plan) or ``DEFAULT_CHECK_OPTIMUM_TIME`` (check) seconds;
+``--optimum-time SECONDS`` changes the budget, ``--optimum`` lifts it, ``--no-optimum`` skips
+the optimum. When it is skipped, runs out of time or memory, or fails, one line says so.
+
+Exit codes: 0 solved (``check``: valid, and solvable or not decided within the budget), 1 no
+exact solution (``check``: valid but proven unsolvable), 2 bad input (a missing or malformed
+world or map file, a bad option or parameter), with a one-line message on stderr and no
+traceback.
 """
 
 from __future__ import annotations
@@ -19,7 +28,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +42,15 @@ EXIT_BAD_INPUT = 2
 
 SMOOTHERS = ("none", "hypocycloid", "pathsimplifier", "both")
 DEFAULT_TIME = 10.0  # seconds, the planning time limit handed to SimpleSetup.solve
+# Time budgets of the exact optimum, seconds. Measured (2 cores): the shipped worlds take
+# 0.05-0.4 s plus ~0.3 s to start the child process; 200 scattered boxes about 10 s; a ROS map
+# of ~1,000 rectangles exhausts memory. So the plan's yardstick gets a few seconds by default
+# and ``check``, whose job includes the optimum, more.
+DEFAULT_OPTIMUM_TIME = 5.0
+DEFAULT_CHECK_OPTIMUM_TIME = 30.0
+
+#: ``run_plan``/``run_check`` call this with (stage, report) as each part is ready.
+Show = Callable[[str, dict[str, Any]], None]
 
 
 class UsageError(Exception):
@@ -154,7 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,check}")
     plan = sub.add_parser("plan", help="plan a path on a world file with IMPSO")
-    plan.add_argument("world", help="world file (TOML, schema in worlds/README.md)")
+    plan.add_argument(
+        "world", help="world file (TOML: rectangles or a ROS map; schema in worlds/README.md)"
+    )
     plan.add_argument(
         "--smoother",
         choices=SMOOTHERS,
@@ -187,10 +207,28 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="IMPSO parameter, repeatable (e.g. swarm_size=30, vrs=false)",
     )
+    _add_optimum_options(plan, DEFAULT_OPTIMUM_TIME)
     check = sub.add_parser("check", help="validate a world file and compute its exact optimum")
-    check.add_argument("world", help="world file (TOML)")
+    check.add_argument("world", help="world file (TOML: rectangles or a ROS map)")
     check.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_optimum_options(check, DEFAULT_CHECK_OPTIMUM_TIME)
     return parser
+
+
+def _add_optimum_options(parser: argparse.ArgumentParser, default: float) -> None:
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument(
+        "--optimum-time",
+        type=_positive_seconds,
+        default=None,
+        metavar="SECONDS",
+        help=f"time budget of the exact optimum (default: {default:g})",
+    )
+    group.add_argument(
+        "--optimum", action="store_true", help="compute the exact optimum with no time budget"
+    )
+    group.add_argument("--no-optimum", action="store_true", help="skip the exact optimum")
+    parser.set_defaults(default_optimum_time=default)
 
 
 # --- helpers ------------------------------------------------------------------------------------
@@ -213,31 +251,53 @@ def _finite_or_none(value: Any) -> Any:
     return value
 
 
-def _load(path: str) -> Any:
+def _load(path: str) -> tuple[Any, float]:
+    """(world, seconds to load it); a bad file is a ``UsageError``."""
     from impso_ompl.world import WorldError, load_world
 
+    t0 = time.perf_counter()
     try:
-        return load_world(path)
+        world = load_world(path)
     except WorldError as exc:
         raise UsageError(str(exc)) from None
+    return world, time.perf_counter() - t0
 
 
-def _optimum(world: Any) -> tuple[Any, str | None]:
-    """(OptimalPath or None, reason when None)."""
-    from impso_ompl.optimal import NoPathError, shortest_path
+def _optimum_budget(args: argparse.Namespace) -> float | None:
+    """Seconds the optimum may take (``inf``: no limit; None: skip it)."""
+    if args.no_optimum:
+        return None
+    if args.optimum:
+        return math.inf
+    return args.optimum_time if args.optimum_time is not None else args.default_optimum_time
 
-    try:
-        return shortest_path(world), None
-    except NoPathError as exc:
-        return None, str(exc)
+
+def _optimum(world: Any, budget: float | None) -> Any:
+    """The bounded optimum's :class:`~impso_ompl.optimum_budget.OptimumOutcome`."""
+    from impso_ompl.optimum_budget import OptimumOutcome, bounded_optimum
+
+    if budget is None:
+        return OptimumOutcome("skipped", reason="not computed (--no-optimum)", budget=0.0)
+    outcome = bounded_optimum(world, seconds=budget)
+    if outcome.status == "timeout":
+        hint = "--optimum" if budget >= 60.0 else "--optimum-time SECONDS or --optimum"
+        reason = f"{outcome.reason} ({hint} to wait longer)"
+        return OptimumOutcome(outcome.status, None, reason, outcome.seconds, outcome.budget)
+    return outcome
 
 
-def _optimum_report(optimum: Any, why: str | None) -> dict[str, Any]:
-    """The report's ``optimum`` entry: lower, upper and seconds of an ``OptimalPath``, or
-    None for each and the ``reason`` when there is none (``_optimum``'s pair)."""
-    if optimum is None:
-        return {"lower": None, "upper": None, "seconds": None, "reason": why}
-    return {"lower": optimum.lower, "upper": optimum.upper, "seconds": optimum.seconds}
+def _optimum_report(outcome: Any) -> dict[str, Any]:
+    """The report's ``optimum`` entry: status, lower, upper, seconds (the optimum's own
+    computation), reason (when there is no optimum) and the time budget."""
+    opt = outcome.optimum
+    return {
+        "status": outcome.status,
+        "lower": None if opt is None else opt.lower,
+        "upper": None if opt is None else opt.upper,
+        "seconds": None if opt is None else opt.seconds,
+        "reason": outcome.reason or None,
+        "budget": outcome.budget,
+    }
 
 
 def _gap(length: float | None, optimum: Any) -> float | None:
@@ -278,15 +338,19 @@ def _make_planner(si: Any, params: dict[str, Any]) -> Any:
         raise UsageError(f"--param: {exc}") from None
 
 
-def run_plan(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
-    """Plan on ``args.world``; returns (exit code, report)."""
+def run_plan(args: argparse.Namespace, show: Show | None = None) -> tuple[int, dict[str, Any]]:
+    """Plan on ``args.world``; returns (exit code, report).
+
+    ``show("plan", report)`` is called as soon as the plan, its smoothing and metrics are
+    known, before the optional parts (plot, optimum); ``show("optimum", report)`` at the end.
+    """
     params = parse_params(args.param)
     if args.seed is not None:
         if "seed" in params:
             raise UsageError("--seed and --param seed=... both given: use one")
         params["seed"] = args.seed
     _check_plot_target(args.plot)
-    world = _load(args.world)
+    world, load_seconds = _load(args.world)
 
     from ompl import geometric as og
     from ompl import util as ou
@@ -311,6 +375,8 @@ def run_plan(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         "command": "plan",
         "world": world.name,
         "file": str(args.world),
+        "source": world.source,
+        "rectangles": len(world.rectangles),
         "planner": planner.getName(),
         "params": params,
         "status": status.asString(),
@@ -322,9 +388,10 @@ def run_plan(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         "verified": None,
         "min_clearance": None,
         "path": None,
-        "time": {"plan": plan_seconds, "smooth": None, "optimum": None},
+        "time": {"load": load_seconds, "plan": plan_seconds, "smooth": None, "optimum": None},
         "plot": None,
     }
+    plot_paths: dict[str, Any] = {}
     if ss.haveSolutionPath():
         raw = og.PathGeometric(ss.getSolutionPath())  # copy: the stored one is borrowed
         t0 = time.perf_counter()
@@ -340,30 +407,36 @@ def run_plan(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
             min_clearance=verdict.min_clearance,
             path=xy,
         )
-        if args.plot is not None:
-            label = "IMPSO" if args.smoother == "none" else f"IMPSO + {args.smoother}"
-            paths = {"IMPSO (raw)": path_to_array(raw), label: xy}
-            if args.smoother == "none":
-                paths = {label: xy}
-            from impso_ompl.plotting import plot_world_paths
-
-            report["plot"] = str(plot_world_paths(world, paths, args.plot))
+        label = "IMPSO" if args.smoother == "none" else f"IMPSO + {args.smoother}"
+        plot_paths = (
+            {label: xy}
+            if args.smoother == "none"
+            else {"IMPSO (raw)": path_to_array(raw), label: xy}
+        )
         del raw, final
-    optimum, why = _optimum(world)
-    report["optimum"] = _optimum_report(optimum, why)
-    report["time"]["optimum"] = None if optimum is None else optimum.seconds
-    report["gap_percent"] = _gap(report["length"], optimum) if exact else None
     ss.clear()
     del planner, ss, si
+    if show is not None:
+        show("plan", report)
+    if args.plot is not None and plot_paths:
+        from impso_ompl.plotting import plot_world_paths
+
+        report["plot"] = str(plot_world_paths(world, plot_paths, args.plot))
+    outcome = _optimum(world, _optimum_budget(args))
+    report["optimum"] = _optimum_report(outcome)
+    report["time"]["optimum"] = report["optimum"]["seconds"]
+    report["gap_percent"] = _gap(report["length"], outcome.optimum) if exact else None
+    if show is not None:
+        show("optimum", report)
     return (EXIT_SOLVED if exact else EXIT_UNSOLVED), report
 
 
-def print_plan(report: dict[str, Any]) -> None:
-    """Human-readable form of a ``plan`` report."""
+def _plan_lines(report: dict[str, Any]) -> list[str]:
+    """The plan itself: world, planner, status, length, metrics, verdict, times."""
     t = report["time"]
-    opt = report["optimum"]
     lines = [
-        f"world      {report['world']} ({report['file']})",
+        f"world      {report['world']} ({report['file']}; {report['rectangles']} rectangles, "
+        f"loaded in {_fmt(t['load'], '.3f')} s)",
         f"planner    {report['planner']}",
         f"status     {report['status']}" + ("" if report["exact"] else " (no exact solution)"),
     ]
@@ -385,29 +458,44 @@ def print_plan(report: dict[str, Any]) -> None:
             f"verified   {'collision-free' if report['verified'] else 'COLLIDING'} "
             f"(independent exact check; min clearance {_fmt(report['min_clearance'], '.4g')})"
         )
-    if opt["lower"] is not None:
+    lines.append(f"time       plan {_fmt(t['plan'], '.3f')} s, smooth {_fmt(t['smooth'], '.3f')} s")
+    return lines
+
+
+def _gap_lines(report: dict[str, Any]) -> list[str]:
+    """The optional parts: the plot and the gap to the optimum (one line whatever happened)."""
+    opt = report["optimum"]
+    lines = [f"plot       {report['plot']}"] if report["plot"] else []
+    if opt["lower"] is None:
+        lines.append(f"gap        n/a: optimum {opt['status']}: {opt['reason']}")
+    elif report["gap_percent"] is None:
         lines.append(
-            f"gap        {_fmt(report['gap_percent'], '+.3f')} % vs optimum "
-            f"[{_fmt(opt['lower'])}, {_fmt(opt['upper'])}]"
+            f"gap        n/a: no exact solution; optimum [{_fmt(opt['lower'])}, "
+            f"{_fmt(opt['upper'])}] ({_fmt(opt['seconds'], '.3f')} s)"
         )
     else:
-        lines.append(f"gap        n/a: {opt.get('reason')}")
-    lines.append(
-        f"time       plan {_fmt(t['plan'], '.3f')} s, smooth {_fmt(t['smooth'], '.3f')} s, "
-        f"optimum {_fmt(t['optimum'], '.3f')} s"
-    )
-    if report["plot"]:
-        lines.append(f"plot       {report['plot']}")
-    print("\n".join(lines))
+        lines.append(
+            f"gap        {_fmt(report['gap_percent'], '+.3f')} % vs optimum "
+            f"[{_fmt(opt['lower'])}, {_fmt(opt['upper'])}] ({_fmt(opt['seconds'], '.3f')} s)"
+        )
+    return lines
+
+
+def print_plan(report: dict[str, Any]) -> None:
+    """Human-readable form of a complete ``plan`` report."""
+    print("\n".join(_plan_lines(report) + _gap_lines(report)))
 
 
 # --- check --------------------------------------------------------------------------------------
 
 
-def run_check(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
-    """Validate ``args.world`` and bracket its optimum; returns (exit code, report)."""
-    world = _load(args.world)
-    optimum, why = _optimum(world)
+def run_check(args: argparse.Namespace, show: Show | None = None) -> tuple[int, dict[str, Any]]:
+    """Validate ``args.world`` and bracket its optimum; returns (exit code, report).
+
+    ``show("summary", report)`` is called once the world is validated, before the optimum;
+    ``show("optimum", report)`` at the end.
+    """
+    world, load_seconds = _load(args.world)
     report = {
         "command": "check",
         "world": world.name,
@@ -421,19 +509,30 @@ def run_check(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         "rectangles": len(world.rectangles),
         "rotated": sum(1 for r in world.rectangles if r.rotation_deg % 90.0 != 0.0),
         "straight_line": float(np.hypot(*np.subtract(world.goal, world.start))),
-        "solvable": optimum is not None,
-        "optimum": _optimum_report(optimum, why),
+        "load_seconds": load_seconds,
+        "solvable": None,
+        "optimum": None,
     }
-    return (EXIT_SOLVED if optimum is not None else EXIT_UNSOLVED), report
+    if show is not None:
+        show("summary", report)
+    outcome = _optimum(world, _optimum_budget(args))
+    report["optimum"] = _optimum_report(outcome)
+    report["solvable"] = {"ok": True, "no path": False}.get(outcome.status)
+    if show is not None:
+        show("optimum", report)
+    return (EXIT_UNSOLVED if report["solvable"] is False else EXIT_SOLVED), report
 
 
-def print_check(report: dict[str, Any]) -> None:
-    """Human-readable form of a ``check`` report."""
+def _check_lines(report: dict[str, Any]) -> list[str]:
     b = report["bounds"]
-    opt = report["optimum"]
     lines = [
-        f"world      {report['world']} ({report['file']}): valid",
+        f"world      {report['world']} ({report['file']}): valid "
+        f"(loaded in {report['load_seconds']:.3f} s)",
         f"about      {report['description']}",
+    ]
+    if report["source"]:
+        lines.append(f"source     {report['source']}")
+    lines += [
         f"bounds     [{b[0]:g}, {b[2]:g}] x [{b[1]:g}, {b[3]:g}], robot radius "
         f"{report['robot_radius']:g}",
         f"start      ({report['start'][0]:g}, {report['start'][1]:g}), goal "
@@ -441,14 +540,39 @@ def print_check(report: dict[str, Any]) -> None:
         f"{report['straight_line']:.6g}",
         f"obstacles  {report['rectangles']} rectangles ({report['rotated']} rotated)",
     ]
+    return lines
+
+
+def _check_optimum_lines(report: dict[str, Any]) -> list[str]:
+    opt = report["optimum"]
     if opt["lower"] is not None:
-        lines.append(
+        return [
             f"optimum    lower {opt['lower']:.6g}, upper {opt['upper']:.6g} "
             f"({opt['seconds']:.3f} s)"
-        )
+        ]
+    if opt["status"] == "no path":
+        return [f"optimum    none: {opt['reason']}"]
+    return [f"optimum    {opt['status']}: {opt['reason']}"]
+
+
+def print_check(report: dict[str, Any]) -> None:
+    """Human-readable form of a complete ``check`` report."""
+    print("\n".join(_check_lines(report) + _check_optimum_lines(report)))
+
+
+_STAGE_LINES: dict[str, Callable[[dict[str, Any]], list[str]]] = {
+    "plan": _plan_lines,
+    "summary": _check_lines,
+}
+
+
+def _print_stage(stage: str, report: dict[str, Any]) -> None:
+    """Print one stage of a report and flush, so that nothing later can lose it."""
+    if stage == "optimum":
+        lines = _gap_lines(report) if report["command"] == "plan" else _check_optimum_lines(report)
     else:
-        lines.append(f"optimum    none: {opt['reason']}")
-    print("\n".join(lines))
+        lines = _STAGE_LINES[stage](report)
+    print("\n".join(lines), flush=True)
 
 
 # --- entry point --------------------------------------------------------------------------------
@@ -461,19 +585,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return int(exc.code or 0)
+    show = None if args.json else _print_stage
     try:
         if args.command == "plan":
-            code, report = run_plan(args)
+            code, report = run_plan(args, show)
         else:
-            code, report = run_check(args)
+            code, report = run_check(args, show)
     except UsageError as exc:
         message = " ".join(str(exc).split())  # one line, whatever the exception text holds
         print(f"impso-ompl {args.command}: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.json:
         print(json.dumps(_finite_or_none(report), allow_nan=False))
-    elif args.command == "plan":
-        print_plan(report)
-    else:
-        print_check(report)
     return code

@@ -211,3 +211,105 @@ def test_param_values_take_the_type_of_their_default() -> None:
     for bad, needle in (("swarm_size=abc", "swarm_size"), ("vrs=maybe", "vrs"), ("=3", "key")):
         with pytest.raises(UsageError, match=needle):
             parse_params([bad])
+
+
+# ---------------------------------------------------------------------------------------------
+# ROS map worlds and the bounded optimum.
+
+ROOT = Path(__file__).resolve().parents[1]
+WAREHOUSE = ROOT / "worlds" / "warehouse.toml"
+
+
+def test_plan_on_a_map_world_prints_the_plan_first(tmp_path) -> None:
+    png = tmp_path / "warehouse.png"
+    proc = run("plan", str(WAREHOUSE), "--seed", "1", "--plot", str(png))
+    assert_clean(proc)
+    assert proc.returncode == 0, proc.stderr
+    keys = [line.split()[0] for line in proc.stdout.splitlines()]
+    # The plan (status, length, metrics, verdict, times) before the optional parts.
+    assert keys == ["world", "planner", "status", "length", "metrics", "verified", "time",
+                    "plot", "gap"]  # fmt: skip
+    assert "21 rectangles" in proc.stdout.splitlines()[0]
+    assert "% vs optimum [" in proc.stdout and png.read_bytes()[:4] == b"\x89PNG"
+    rep = json.loads(run("plan", str(WAREHOUSE), "--seed", "1", "--json").stdout)
+    assert rep["verified"] is True and rep["rectangles"] == 21 and rep["exact"] is True
+    assert rep["source"].startswith("map ") and "warehouse.yaml" in rep["source"]
+    assert rep["optimum"]["status"] == "ok" and rep["optimum"]["budget"] == 5.0
+    assert rep["length"] >= rep["optimum"]["lower"] and rep["time"]["load"] > 0.0
+
+
+def test_optimum_options_and_one_line_outcomes(worlds) -> None:
+    skipped = run("plan", str(worlds["wall"]), "--seed", "3", "--no-optimum", "--json")
+    assert_clean(skipped)
+    rep = json.loads(skipped.stdout)
+    assert skipped.returncode == 0 and rep["verified"] is True
+    assert rep["optimum"]["status"] == "skipped" and rep["gap_percent"] is None
+    assert rep["time"]["optimum"] is None
+    late = run("plan", str(worlds["wall"]), "--seed", "3", "--optimum-time", "0.001")
+    assert_clean(late)
+    assert late.returncode == 0 and late.stdout.splitlines()[-1] == (
+        "gap        n/a: optimum timeout: not computed within the 0.001 s budget "
+        "(--optimum-time SECONDS or --optimum to wait longer)"
+    )
+    check = run("check", str(worlds["wall"]), "--optimum-time", "0.001", "--json")
+    rep = json.loads(check.stdout)
+    assert check.returncode == 0 and rep["solvable"] is None
+    assert rep["optimum"]["status"] == "timeout" and rep["optimum"]["lower"] is None
+    full = run("check", str(worlds["wall"]), "--optimum")
+    assert full.returncode == 0 and full.stdout.splitlines()[-1].startswith("optimum    lower ")
+    both = run("check", str(worlds["wall"]), "--optimum", "--no-optimum")
+    assert both.returncode == 2 and "not allowed with" in both.stderr
+
+
+def test_check_on_a_map_world_names_the_map(tmp_path) -> None:
+    proc = run("check", str(ROOT / "worlds" / "office.toml"))
+    assert_clean(proc)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith("world      office (") and ": valid (loaded in " in lines[0]
+    assert any(line.startswith("source     map ") and "office.yaml" in line for line in lines)
+    assert "obstacles  28 rectangles (0 rotated)" in lines
+    assert lines[-1].startswith("optimum    lower ")
+
+
+@pytest.mark.parametrize(
+    ("toml", "yaml", "needle"),
+    [
+        ("map = 'absent.yaml'", None, "absent.yaml: no such map YAML file"),
+        ("map = 'm.yaml'", "resolution: -1", "m.yaml: resolution: must be > 0"),
+        ("map = 'm.yaml'", "image: nothing.pgm", "m.yaml: image: no such image file"),
+        ("map = 'm.yaml'", "free_thresh: 0.9", "m.yaml: free_thresh: must be smaller than"),
+        ("map = 'm.yaml'\nbounds = [0, 0, 1, 1]", None, "bounds: must be absent"),
+        # The map shifted 3 m left: the goal (16, 13.5) lands in the unexplored corner.
+        ("map = 'm.yaml'", "origin: [-3.0, 0.0, 0.0]", "goal: lies in blocked cell (row 14"),
+    ],
+    ids=["no yaml", "resolution", "no image", "thresholds", "bounds too", "goal blocked"],
+)
+def test_bad_map_input_exits_2_with_one_line(tmp_path, toml, yaml, needle) -> None:
+    image = ROOT / "worlds" / "warehouse.pgm"
+    lines = dict(line.split(": ", 1) for line in (ROOT / "worlds" / "warehouse.yaml")
+                 .read_text().splitlines())  # fmt: skip
+    lines["image"] = str(image)
+    if yaml is not None:
+        key, value = yaml.split(": ", 1)
+        lines[key] = value
+    (tmp_path / "m.yaml").write_text("".join(f"{k}: {v}\n" for k, v in lines.items()))
+    world = tmp_path / "w.toml"
+    world.write_text(f"{toml}\nrobot_radius = 0.25\nstart = [3.5, 13.5]\ngoal = [16.0, 13.5]\n")
+    for command in ("plan", "check"):
+        proc = run(command, str(world))
+        assert_clean(proc)
+        assert proc.returncode == 2 and proc.stdout == "", (proc.stdout, proc.stderr)
+        assert len(proc.stderr.strip().splitlines()) == 1 and needle in proc.stderr
+
+
+def test_bench_runs_on_a_map_world(tmp_path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "compare.bench", str(WAREHOUSE), "--planners", "IMPSO",
+         "--runs", "1", "--time", "1", "--no-plot", "--no-progress", "--out", str(tmp_path)],
+        cwd=ROOT, capture_output=True, text=True, timeout=300, check=False,
+    )  # fmt: skip
+    assert_clean(proc)
+    assert proc.returncode == 0, proc.stderr
+    assert "warehouse" in proc.stdout and "1/1" in proc.stdout
+    assert (tmp_path / "benchmark.db").stat().st_size > 0
