@@ -87,6 +87,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from impso_ompl.geometry import Obstacles, point_distances
 from impso_ompl.world import Rectangle, World, WorldError
 
 __all__ = [
@@ -325,12 +326,15 @@ def _round_half_away(x: NDArray[Any]) -> NDArray[Any]:
     return floor + (x - floor >= 0.5)
 
 
-def _nav2_values(pixels: UInt8Array, alpha: bool, info: MapInfo) -> Int8Array:
-    if pixels.shape[2] >= 3:
-        rgb = pixels[:, :, :3].astype(np.uint32)
-        grey = ((306 * rgb[..., 0] + 601 * rgb[..., 1] + 117 * rgb[..., 2]) >> 10).astype(np.uint8)
-    else:
-        grey = pixels[:, :, 0]
+# Each convention maps a pixel to an integer key (its grey level, or the sum of the channels
+# it averages), computes the value of every possible key once with the convention's exact
+# arithmetic (a lookup table of at most 1,021 entries), and indexes the table: the same
+# numbers as computing per pixel, at the cost of one gather on large maps.
+
+
+def _nav2_table(info: MapInfo) -> Int8Array:
+    """Values of the grey levels 0..255 (float32 arithmetic, ``>=`` / ``<=``)."""
+    grey = np.arange(256, dtype=np.uint8)
     if info.mode == "raw":
         values = grey.astype(np.int8)  # Eigen's cast<int8_t>: 128..255 wrap negative
         values[(values < OCC_FREE) | (values > OCC_OCCUPIED)] = OCC_UNKNOWN
@@ -347,35 +351,73 @@ def _nav2_values(pixels: UInt8Array, alpha: bool, info: MapInfo) -> Int8Array:
         span = np.float32(info.occupied_thresh - info.free_thresh)
         scaled = ((n[between] - free_t) / span) * np.float32(100.0)
         values[between] = _round_half_away(scaled).astype(np.int8)
-    if alpha:
+    return values
+
+
+def _nav2_values(pixels: UInt8Array, alpha: bool, info: MapInfo) -> Int8Array:
+    if pixels.shape[2] >= 3:  # GraphicsMagick's Rec. 601 luma
+        rgb = pixels[:, :, :3].astype(np.uint32)
+        grey = (306 * rgb[..., 0] + 601 * rgb[..., 1] + 117 * rgb[..., 2]) >> 10
+    else:
+        grey = pixels[:, :, 0]
+    values = _nav2_table(info)[grey]
+    if alpha and info.mode != "raw":
         values[pixels[:, :, -1] < 255] = OCC_UNKNOWN
     return values
 
 
-def _humble_values(pixels: UInt8Array, alpha: bool, info: MapInfo) -> Int8Array:
-    quanta = pixels.astype(np.float64) * 257.0  # GraphicsMagick Q16 quanta
-    rgb = quanta[:, :, :3] if pixels.shape[2] >= 3 else np.repeat(quanta[:, :, :1], 3, axis=2)
-    channels = rgb.sum(axis=2)
-    count = 3.0
-    if info.mode == "trinary" and alpha:
-        channels = channels + quanta[:, :, -1]  # MaxRGB - opacity: 65535 is opaque
-        count = 4.0
-    shade = (channels / count) / 65535.0
+def _humble_table(info: MapInfo, count: int) -> Int8Array:
+    """Values of the channel sums 0..255 count (double arithmetic, strict tests)."""
+    total = np.arange(255 * count + 1, dtype=np.float64)
+    shade = ((total * 257.0) / count) / 65535.0  # GraphicsMagick Q16 quanta, averaged
     if info.mode == "raw":
         percent = _round_half_away(shade * 255.0)
         inside = (percent >= OCC_FREE) & (percent <= OCC_OCCUPIED)
         return np.where(inside, percent, OCC_UNKNOWN).astype(np.int8)
     occ = shade if info.negate else 1.0 - shade
     occ_t, free_t = info.occupied_thresh, info.free_thresh
-    occupied, free = occ_t < occ, occ < free_t
     if info.mode == "trinary":
         middle = np.full(occ.shape, float(OCC_UNKNOWN))
     else:
-        middle = np.rint((occ - free_t) / (occ_t - free_t) * 100.0)
-    values = np.where(occupied, OCC_OCCUPIED, np.where(free, OCC_FREE, middle)).astype(np.int8)
+        middle = np.rint(np.clip((occ - free_t) / (occ_t - free_t), 0.0, 1.0) * 100.0)
+    value = np.where(occ < free_t, OCC_FREE, middle)
+    return np.where(occ_t < occ, OCC_OCCUPIED, value).astype(np.int8)
+
+
+def _humble_values(pixels: UInt8Array, alpha: bool, info: MapInfo) -> Int8Array:
+    with_alpha = info.mode == "trinary" and alpha  # MaxRGB - opacity (255 opaque) averaged in
+    count = 4 if with_alpha else 3
+    if pixels.shape[2] <= 2 and not with_alpha:  # grey: R = G = B, index by the grey level
+        values = _humble_table(info, 3)[3 * np.arange(256)][pixels[:, :, 0]]
+    else:
+        channels = pixels.astype(np.int32)
+        total = channels[:, :, :3].sum(axis=2) if pixels.shape[2] >= 3 else 3 * channels[:, :, 0]
+        if with_alpha:
+            total += channels[:, :, -1]
+        values = _humble_table(info, count)[total]
     if info.mode == "scale" and alpha:
         values[pixels[:, :, -1] != 255] = OCC_UNKNOWN
     return values
+
+
+def _ros1_table(info: MapInfo, count: int) -> tuple[Int8Array, BoolArray]:
+    """Values of the byte sums 0..255 count, and which of them fall between the thresholds."""
+    avg = np.arange(255 * count + 1, dtype=np.float64) / float(count)
+    if info.negate:
+        avg = 255.0 - avg
+    if info.mode == "raw":  # unsigned char value = color_avg, stored as int8
+        return avg.astype(np.uint8).view(np.int8), np.zeros(avg.shape, dtype=bool)
+    occ = (255.0 - avg) / 255.0
+    occ_t, free_t = info.occupied_thresh, info.free_thresh
+    occupied, free = occ > occ_t, occ < free_t
+    between = ~occupied & ~free
+    if info.mode == "trinary":
+        middle = np.full(occ.shape, OCC_UNKNOWN, dtype=np.int8)
+    else:
+        ratio = np.clip((occ - free_t) / (occ_t - free_t), 0.0, 1.0)
+        middle = (1.0 + 98.0 * ratio).astype(np.uint8).view(np.int8)
+    values = np.where(free, np.int8(OCC_FREE), middle)
+    return np.where(occupied, np.int8(OCC_OCCUPIED), values).astype(np.int8), between
 
 
 def _ros1_values(pixels: UInt8Array, alpha: bool, info: MapInfo) -> Int8Array:
@@ -383,23 +425,13 @@ def _ros1_values(pixels: UInt8Array, alpha: bool, info: MapInfo) -> Int8Array:
         grey, a = pixels[:, :, :1], pixels[:, :, 1:]
         pixels = np.concatenate([grey, grey, grey, a], axis=2)
     n_channels = pixels.shape[2]
-    averaged = n_channels if info.mode == "trinary" or not alpha else n_channels - 1
-    avg = pixels[:, :, :averaged].astype(np.int64).sum(axis=2) / float(averaged)
-    if info.negate:
-        avg = 255.0 - avg
-    if info.mode == "raw":
-        return avg.astype(np.uint8).view(np.int8)  # unsigned char value = color_avg
-    occ = (255.0 - avg) / 255.0
-    occ_t, free_t = info.occupied_thresh, info.free_thresh
-    last = np.ones(avg.shape) if n_channels == 1 else pixels[:, :, -1].astype(np.float64)
-    ratio = np.clip((occ - free_t) / (occ_t - free_t), 0.0, 1.0)  # only used in between
-    if info.mode == "trinary":
-        middle = np.full(occ.shape, OCC_UNKNOWN, dtype=np.int8)
-    else:
-        scaled = (1.0 + 98.0 * ratio).astype(np.uint8).view(np.int8)
-        middle = np.where(last < 1.0, np.int8(OCC_UNKNOWN), scaled)
-    free = np.where(occ < free_t, np.int8(OCC_FREE), middle)
-    return np.where(occ > occ_t, np.int8(OCC_OCCUPIED), free).astype(np.int8)
+    count = n_channels if info.mode == "trinary" or not alpha else n_channels - 1
+    total = pixels[:, :, 0] if count == 1 else pixels[:, :, :count].astype(np.int32).sum(axis=2)
+    table, between = _ros1_table(info, count)
+    values = table[total]
+    if info.mode == "scale" and n_channels > 1:  # "alpha" is the last byte, even for RGB
+        values[between[total] & (pixels[:, :, -1] == 0)] = OCC_UNKNOWN
+    return values
 
 
 _VALUES = {"nav2": _nav2_values, "humble": _humble_values, "ros1": _ros1_values}
@@ -754,40 +786,77 @@ def read_map(path: str | os.PathLike[str], *, convention: str = "nav2") -> Occup
 # Map -> World.
 
 
-def _endpoint_problem(
-    omap: OccupancyMap, blocked: BoolArray, point: tuple[float, float], radius: float
-) -> str | None:
-    """Why ``point`` is no valid disc centre on the map (None if it is)."""
+def _outside_map(omap: OccupancyMap, point: tuple[float, float]) -> str | None:
+    """Why ``point`` is not on the (closed) map, or None."""
     ((u, v),) = omap.to_map_frame(point)
     w, h = omap.size
-    if not (0.0 <= u <= w and 0.0 <= v <= h):
-        x0, y0, x1, y1 = omap.bounds()
-        return f"lies outside the map (extent [{x0:g}, {y0:g}, {x1:g}, {y1:g}])"
+    if 0.0 <= u <= w and 0.0 <= v <= h:
+        return None
+    x0, y0, x1, y1 = omap.bounds()
+    return f"lies outside the map (extent [{x0:g}, {y0:g}, {x1:g}, {y1:g}])"
+
+
+def _nearest_blocked_cell(
+    omap: OccupancyMap, blocked: BoolArray, point: tuple[float, float], reach: float
+) -> tuple[int, int] | None:
+    """(row, col) of the blocked cell nearest to ``point`` within ``reach`` metres, or None.
+    Only the cells of the window around the point are looked at."""
+    ((u, v),) = omap.to_map_frame(point)
     res = omap.info.resolution
     rows_n, cols_n = omap.shape
-    c_lo, c_hi = (max(0, math.floor((u - radius) / res) - 1),
-                  min(cols_n, math.floor((u + radius) / res) + 2))  # fmt: skip
-    top, bottom = (max(0, rows_n - 1 - math.floor((v + radius) / res) - 1),
-                   min(rows_n, rows_n - math.floor((v - radius) / res) + 1))  # fmt: skip
+    c_lo = max(0, math.floor((u - reach) / res) - 1)
+    c_hi = min(cols_n, math.floor((u + reach) / res) + 2)
+    top = max(0, rows_n - 2 - math.floor((v + reach) / res))
+    bottom = min(rows_n, rows_n + 1 - math.floor((v - reach) / res))
     rows, cols = np.nonzero(blocked[top:bottom, c_lo:c_hi])
     if rows.size == 0:
         return None
     rows, cols = rows + top, cols + c_lo
-    # Distance from (u, v) to each blocked cell square, in the map frame.
-    x_lo, y_lo = cols * res, (rows_n - 1 - rows) * res
+    x_lo, y_lo = cols * res, (rows_n - 1 - rows) * res  # each cell's lower-left corner
     dx = np.maximum(np.maximum(x_lo - u, u - (x_lo + res)), 0.0)
     dy = np.maximum(np.maximum(y_lo - v, v - (y_lo + res)), 0.0)
-    dist = np.hypot(dx, dy)
-    k = int(np.argmin(dist))
-    if dist[k] >= radius:
-        return None
-    r, c = int(rows[k]), int(cols[k])
+    k = int(np.argmin(np.hypot(dx, dy)))
+    return int(rows[k]), int(cols[k])
+
+
+def _explained(
+    exc: WorldError,
+    omap: OccupancyMap,
+    blocked: BoolArray,
+    rectangles: tuple[Rectangle, ...],
+    n_cells: int,
+    points: dict[str, tuple[float, float]],
+    radius: float,
+    origin: str,
+) -> WorldError:
+    """The World's error against ``origin``; a start or goal on (or within ``radius`` of) a
+    blocked cell named by its row and column. The verdict stays the World's (its rectangle
+    distances), so that a tangency decided by rounding is reported as what it is."""
+    args = (exc.value,) if exc._has_value else ()
+    if exc.field not in points or not rectangles:
+        return WorldError(origin, exc.field, exc.problem, *args)
+    point = points[exc.field]
+    dist = point_distances(np.array([point]), Obstacles.from_rectangles(rectangles))[0]
+    i = int(np.argmin(dist))
+    if dist[i] >= radius:
+        return WorldError(origin, exc.field, exc.problem, *args)
+    cell = None
+    if i < n_cells:
+        cell = _nearest_blocked_cell(omap, blocked, point, radius + 2.0 * omap.info.resolution)
+    if cell is None:
+        problem = (
+            f"disc of robot_radius {radius!r} reaches beyond the rotated map's edge "
+            f"(distance {float(dist[i])!r} to the frame outside it)"
+        )
+        return WorldError(origin, exc.field, problem, list(point))
+    r, c = cell
     value = int(omap.values[r, c])
     kind = "unknown" if value == OCC_UNKNOWN else f"occupancy {value}"
-    cell = f"blocked cell (row {r}, col {c}; {kind}) of {omap.info.image.name}"
-    if dist[k] == 0.0:
-        return f"lies in {cell}"
-    return f"disc of robot_radius {radius!r} overlaps {cell} (distance {float(dist[k])!r})"
+    name = f"blocked cell (row {r}, col {c}; {kind}) of {omap.info.image.name}"
+    if dist[i] == 0.0:
+        return WorldError(origin, exc.field, f"lies in {name}", list(point))
+    problem = f"disc of robot_radius {radius!r} overlaps {name} (distance {float(dist[i])!r})"
+    return WorldError(origin, exc.field, problem, list(point))
 
 
 def _world_from_map(
@@ -802,11 +871,12 @@ def _world_from_map(
     origin: str,
 ) -> World:
     """The world of a read map; endpoint errors name ``origin``."""
-    blocked = omap.blocked(unknown)
-    for field, point in (("start", start), ("goal", goal)):
-        problem = _endpoint_problem(omap, blocked, point, robot_radius)
+    points = {"start": start, "goal": goal}
+    for field, point in points.items():
+        problem = _outside_map(omap, point)
         if problem is not None:
             raise WorldError(origin, field, problem, list(point))
+    blocked = omap.blocked(unknown)
     boxes = decompose(blocked)
     rectangles = omap.rectangles(boxes) + omap.frame(robot_radius)
     frame = " + 4 frame rectangles outside the rotated map" if omap.info.origin[2] else ""
@@ -815,12 +885,14 @@ def _world_from_map(
         f"{int(blocked.sum())} blocked cells as {len(boxes)} rectangles{frame}"
     )
     h, w = omap.shape
+    if description is None:
+        description = (
+            f"ROS map {omap.info.yaml.name}, {w} x {h} cells of {omap.info.resolution:g} m"
+        )
     try:
-        world = World(
+        return World(
             name=name if name is not None else omap.info.yaml.stem,
-            description=description
-            if description is not None
-            else f"ROS map {omap.info.yaml.name}, {w} x {h} cells of {omap.info.resolution:g} m",
+            description=description,
             bounds=omap.bounds(),
             robot_radius=robot_radius,
             start=start,
@@ -828,10 +900,9 @@ def _world_from_map(
             rectangles=rectangles,
             source=source,
         )
-    except WorldError as exc:  # rounding at an exact tangency: report it against the origin
-        args = (exc.value,) if exc._has_value else ()
-        raise WorldError(origin, exc.field, exc.problem, *args) from None
-    return world
+    except WorldError as exc:
+        error = _explained(exc, omap, blocked, rectangles, len(boxes), points, robot_radius, origin)
+    raise error
 
 
 def _check_choice(value: Any, field: str, choices: Sequence[str], origin: str) -> str:

@@ -242,7 +242,7 @@ def test_cell_geometry_row_zero_is_the_top(tmp_path: Path) -> None:
     assert got == [((1.25, 2.25), (0.5, 0.5), 0.0), ((2.25, 2.75), (0.5, 0.5), 0.0)]
     assert world.name == "m" and str(yaml) in world.source and "2 rectangles" in world.source
     assert "m.pgm: 3 x 2 cells of 0.5 m" in world.source
-    # The corner (1.5, 2.5) touches both blocked cells: distance 0 < radius.
+    # (1.2, 2.2) lies inside cell (row 1, col 0).
     with pytest.raises(WorldError, match=r"start: lies in blocked cell \(row 1, col 0"):
         load_map(yaml, robot_radius=0.1, start=(1.2, 2.2), goal=(2.25, 2.25))
     # (1.75, 2.75) is 0.25 from cell (row 0, col 2) and 0.354 from cell (row 1, col 0).
@@ -251,6 +251,18 @@ def test_cell_geometry_row_zero_is_the_top(tmp_path: Path) -> None:
         load_map(yaml, robot_radius=0.3, start=(1.75, 2.75), goal=(2.25, 2.25))
     with pytest.raises(WorldError, match=r"start: lies outside the map \(extent \[1, 2, 2.5, 3\]"):
         load_map(yaml, robot_radius=0.1, start=(0.9, 2.5), goal=(2.25, 2.25))
+
+
+def test_exact_tangency_is_decided_like_the_world_decides_it() -> None:
+    # (11.65, 7.65) is 0.25 from the wall cells x >= 11.9 in exact arithmetic; the wall's
+    # rectangle puts it 0.24999999999999964 away. The World's verdict (its rectangles) holds,
+    # and the message names the cell and the distance that decided.
+    with pytest.raises(WorldError) as caught:
+        load_map(WORLDS / "warehouse.yaml", robot_radius=0.25, start=(11.65, 7.65),
+                 goal=(16.0, 13.5))  # fmt: skip
+    message = str(caught.value)
+    assert "start: disc of robot_radius 0.25 overlaps blocked cell (row 73, col 119; " in message
+    assert "(distance 0.24999999999999964)" in message
 
 
 def test_saved_map_world_writes_rectangles_and_reads_back_equal(tmp_path: Path) -> None:
