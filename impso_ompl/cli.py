@@ -418,6 +418,16 @@ def run_plan(args: argparse.Namespace, show: Show | None = None) -> tuple[int, d
     del planner, ss, si
     if show is not None:
         show("plan", report)
+    _plan_optional_parts(args, world, report, plot_paths)
+    if show is not None:
+        show("optimum", report)
+    return (EXIT_SOLVED if exact else EXIT_UNSOLVED), report
+
+
+def _plan_optional_parts(
+    args: argparse.Namespace, world: Any, report: dict[str, Any], plot_paths: dict[str, Any]
+) -> None:
+    """After the plan: the plot (``--plot``) and the bounded optimum with the gap."""
     if args.plot is not None and plot_paths:
         from impso_ompl.plotting import plot_world_paths
 
@@ -425,10 +435,7 @@ def run_plan(args: argparse.Namespace, show: Show | None = None) -> tuple[int, d
     outcome = _optimum(world, _optimum_budget(args))
     report["optimum"] = _optimum_report(outcome)
     report["time"]["optimum"] = report["optimum"]["seconds"]
-    report["gap_percent"] = _gap(report["length"], outcome.optimum) if exact else None
-    if show is not None:
-        show("optimum", report)
-    return (EXIT_SOLVED if exact else EXIT_UNSOLVED), report
+    report["gap_percent"] = _gap(report["length"], outcome.optimum) if report["exact"] else None
 
 
 def _plan_lines(report: dict[str, Any]) -> list[str]:

@@ -62,6 +62,11 @@ Nav2 ``map_io.cpp`` l. 544-550 and, since #5278, the fixed thresholds of l. 616-
 (free), 0 gives 1 (occupied). A YAML with ``free_thresh: 0.25`` (Nav2's ``depot.yaml``)
 makes the same 205 pixels free.
 
+Rectangles: :func:`impso_ompl.grid_cover.decompose` covers the blocked cells exactly (row or
+column runs merged, or a greedy cover by maximal rectangles, whichever is smallest); a start
+or goal is valid exactly when the resulting :class:`World` says so (its rectangle distances),
+and an invalid one is reported by the blocked cell it touches.
+
 Geometry: image row 0 is the top of the map. Cell (row r, col c) of an H x W image covers
 ``x in [ox + c res, ox + (c + 1) res]``, ``y in [oy + (H - 1 - r) res, oy + (H - r) res]`` in
 the map frame, whose origin ``(ox, oy)`` is the lower-left corner of the lower-left cell. The
@@ -75,10 +80,10 @@ costmap ignores the yaw; ``map_server`` publishes it.)
 
 from __future__ import annotations
 
-import heapq
 import math
 import numbers
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -88,6 +93,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impso_ompl.geometry import Obstacles, point_distances
+from impso_ompl.grid_cover import decompose, rasterise
 from impso_ompl.world import Rectangle, World, WorldError
 
 __all__ = [
@@ -119,7 +125,6 @@ YAML_KEYS_REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thres
 TOML_KEYS_REQUIRED = ("map", "robot_radius", "start", "goal")
 TOML_KEYS_OPTIONAL = ("name", "description", "unknown", "convention")
 
-IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 Int8Array = NDArray[np.int8]
 UInt8Array = NDArray[np.uint8]
@@ -259,7 +264,10 @@ def _read_image(info: MapInfo, convention: str) -> tuple[UInt8Array, bool]:
 
     origin, value = str(info.yaml), str(info.image)
     try:
-        with Image.open(info.image) as img:
+        with warnings.catch_warnings(), Image.open(info.image) as img:
+            # Maps are large images by nature: no DecompressionBombWarning between 89M and
+            # 179M pixels (beyond, Pillow's DecompressionBombError is reported below).
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             img.load()
             mode, transparent = img.mode, "transparency" in img.info
             if convention == "ros1" and mode in _PALETTE_MODES:
@@ -481,176 +489,6 @@ def blocked_cells(values: ArrayLike8, unknown: str = "occupied") -> BoolArray:
     is_unknown = v == OCC_UNKNOWN
     lethal = (v.view(np.uint8) >= LETHAL) & ~is_unknown
     return lethal | is_unknown if unknown == "occupied" else lethal
-
-
-# ---------------------------------------------------------------------------------------------
-# Blocked cells -> rectangles.
-
-
-def _row_runs(mask: BoolArray) -> tuple[IntArray, IntArray, IntArray]:
-    """Maximal runs of True in each row: (row, first col, end col exclusive), row-major."""
-    h, w = mask.shape
-    padded = np.zeros((h, w + 2), dtype=np.int8)
-    padded[:, 1:-1] = mask
-    step = np.diff(padded, axis=1)  # +1 where a run starts, -1 one past where it ends
-    rows, c0 = np.nonzero(step == 1)
-    _, c1 = np.nonzero(step == -1)
-    return rows.astype(np.int64), c0.astype(np.int64), c1.astype(np.int64)
-
-
-def _merged_row_runs(mask: BoolArray) -> IntArray:
-    """Row runs, each merged with the identical runs (same columns) in the rows below it."""
-    rows, c0, c1 = _row_runs(mask)
-    if rows.size == 0:
-        return np.zeros((0, 4), dtype=np.int64)
-    order = np.lexsort((rows, c1, c0))  # by span, then row
-    r, a, b = rows[order], c0[order], c1[order]
-    new = np.ones(r.size, dtype=bool)
-    new[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1]) | (r[1:] != r[:-1] + 1)
-    first = np.flatnonzero(new)
-    last = np.append(first[1:], r.size) - 1
-    return np.stack([r[first], a[first], r[last] + 1, b[first]], axis=1)
-
-
-def _run_lengths(mask: BoolArray) -> NDArray[np.int32]:
-    """(H, W): how many consecutive True cells end at each cell going down its column (0 on a
-    False cell). A loop over rows (numpy's accumulate along axis 0 is ~15x slower here)."""
-    out = np.empty(mask.shape, dtype=np.int32)
-    previous = np.zeros(mask.shape[1], dtype=np.int32)
-    for r in range(mask.shape[0]):
-        previous = (previous + 1) * mask[r]
-        out[r] = previous
-    return out
-
-
-def _segment_minima(
-    grid: NDArray[np.int32], rows: IntArray, c0: IntArray, c1: IntArray
-) -> IntArray:
-    """min of ``grid[r, c0:c1]`` for each run (runs sorted row-major, each non-empty)."""
-    flat = grid.ravel()
-    bounds = np.empty(2 * rows.size, dtype=np.int64)
-    bounds[0::2], bounds[1::2] = rows * grid.shape[1] + c0, rows * grid.shape[1] + c1
-    if bounds[-1] == flat.size:  # the last run ends the grid: its segment runs to the end
-        bounds = bounds[:-1]
-    return np.minimum.reduceat(flat, bounds)[0::2].astype(np.int64)
-
-
-def _maximal_boxes(mask: BoolArray) -> IntArray:
-    """Each row run grown up and down as far as its whole span stays True: (R, 4) boxes."""
-    rows, c0, c1 = _row_runs(mask)
-    if rows.size == 0:
-        return np.zeros((0, 4), dtype=np.int64)
-    up = _segment_minima(_run_lengths(mask), rows, c0, c1)
-    down = _segment_minima(_run_lengths(mask[::-1])[::-1], rows, c0, c1)
-    return np.stack([rows - up + 1, c0, rows + down, c1], axis=1)
-
-
-def _box_sums(prefix: NDArray[Any], boxes: IntArray) -> IntArray:
-    """Sum of a grid over each box, from its (H + 1, W + 1) prefix-sum table."""
-    r0, c0, r1, c1 = boxes.T
-    corners = [prefix[r1, c1], prefix[r0, c1], prefix[r1, c0], prefix[r0, c0]]
-    a, b, c, d = (x.astype(np.int64) for x in corners)
-    return a - b - c + d
-
-
-def _cumsum_2d(grid: NDArray[Any], out: NDArray[Any]) -> NDArray[Any]:
-    """2-D inclusive prefix sums of ``grid`` into ``out`` (same shape): a cumsum along rows,
-    then a loop over rows (faster than numpy's cumsum along axis 0 on large grids)."""
-    np.cumsum(grid, axis=1, dtype=out.dtype, out=out)
-    for r in range(1, out.shape[0]):
-        np.add(out[r - 1], out[r], out=out[r])
-    return out
-
-
-def _count_dtype(shape: tuple[int, ...]) -> type[np.signedinteger[Any]]:
-    return np.int32 if math.prod(shape) < 2**31 else np.int64
-
-
-def _prefix(grid: NDArray[Any]) -> NDArray[Any]:
-    """(H + 1, W + 1) prefix-sum table of a (H, W) grid (zero first row and column)."""
-    table = np.zeros((grid.shape[0] + 1, grid.shape[1] + 1), dtype=_count_dtype(grid.shape))
-    _cumsum_2d(grid, table[1:, 1:])
-    return table
-
-
-def _greedy_cover(mask: BoolArray) -> IntArray:
-    """A cover by maximal rectangles (they may overlap): the rectangles grown from the row and
-    column runs; those that alone cover some cell are kept, then lazy greedy set cover (most
-    uncovered cells first) over the rest. A loop over the candidate rectangles only."""
-    candidates = np.unique(
-        np.concatenate(
-            [_maximal_boxes(mask), _maximal_boxes(np.ascontiguousarray(mask.T))[:, [1, 0, 3, 2]]]
-        ),
-        axis=0,
-    )
-    if candidates.size == 0:
-        return candidates
-    essential = _box_sums(_prefix(rasterise(candidates, mask.shape) == 1), candidates) > 0
-    kept = [candidates[essential]]
-    covered = rasterise(kept[0], mask.shape) > 0
-    rest = candidates[~essential]
-    gain = _box_sums(_prefix(mask & ~covered), rest)
-    rest, gain = rest[gain > 0], gain[gain > 0]
-    heap = [(-int(g), i) for i, g in enumerate(gain.tolist())]
-    heapq.heapify(heap)
-    while heap:
-        _, i = heapq.heappop(heap)
-        r0, c0, r1, c1 = rest[i].tolist()
-        window = covered[r0:r1, c0:c1]
-        now = window.size - int(np.count_nonzero(window))
-        if now == 0:
-            continue
-        if heap and now < -heap[0][0]:  # stale score: put back with its true gain
-            heapq.heappush(heap, (-now, i))
-            continue
-        window[...] = True
-        kept.append(rest[i : i + 1])
-    return np.concatenate(kept)
-
-
-def decompose(mask: ArrayLike8) -> IntArray:
-    """Cover the True cells of a grid exactly with few rectangles.
-
-    Three covers are built and the one with the fewest rectangles is returned (ties go to
-    the disjoint ones): the row runs merged downwards wherever consecutive rows have the
-    identical run (same first and last column), the same on the columns, and a greedy cover
-    by maximal rectangles (:func:`_greedy_cover`, whose rectangles may overlap). Vectorised
-    (``np.diff``, ``np.nonzero``, ``np.lexsort``, prefix sums) but for the greedy loop over
-    candidate rectangles; O(H W + R log R) for R runs.
-
-    Args:
-        mask: (H, W) bool, True = blocked.
-
-    Returns:
-        (K, 4) int64 rows ``[r0, c0, r1, c1]``: half-open cell ranges ``r0 <= r < r1``,
-        ``c0 <= c < c1`` whose union is exactly the True cells, sorted.
-    """
-    m = np.asarray(mask, dtype=bool)
-    if m.ndim != 2:
-        raise ValueError(f"mask: expected a 2-D array, got shape {m.shape}")
-    covers = [
-        _merged_row_runs(m),
-        _merged_row_runs(np.ascontiguousarray(m.T))[:, [1, 0, 3, 2]],
-        _greedy_cover(m),
-    ]
-    best = min(covers, key=len)  # the first of the smallest
-    return best[np.lexsort((best[:, 3], best[:, 2], best[:, 1], best[:, 0]))]
-
-
-def rasterise(boxes: ArrayLike8, shape: tuple[int, int]) -> NDArray[Any]:
-    """How many of ``boxes`` ((K, 4) ``[r0, c0, r1, c1]``) cover each cell of an (H, W) grid.
-
-    Returns:
-        (H, W) int32 (int64 for grids of 2**31 cells or more) counts.
-    """
-    h, w = shape
-    b = np.asarray(boxes, dtype=np.int64).reshape(-1, 4)
-    diff = np.zeros((h + 1, w + 1), dtype=_count_dtype((h + 1, w + 1)))
-    np.add.at(diff, (b[:, 0], b[:, 1]), 1)
-    np.add.at(diff, (b[:, 0], b[:, 3]), -1)
-    np.add.at(diff, (b[:, 2], b[:, 1]), -1)
-    np.add.at(diff, (b[:, 2], b[:, 3]), 1)
-    return _cumsum_2d(diff, diff)[:h, :w]
 
 
 # ---------------------------------------------------------------------------------------------

@@ -507,3 +507,30 @@ def test_bad_toml_map_form(tmp_path: Path, line: str | None, field: str, needle:
     missing.write_text('map = "nowhere.yaml"\nrobot_radius = 0.1\nstart = [0, 0]\ngoal = [1, 1]\n')
     with pytest.raises(WorldError, match=r"nowhere.yaml: no such map YAML file"):
         load_world(missing)
+
+
+def test_worlds_readme_map_messages_are_real(tmp_path: Path) -> None:
+    readme = (WORLDS / "README.md").read_text(encoding="utf-8")
+    folder = tmp_path / "worlds"
+    folder.mkdir()
+    good = (WORLDS / "warehouse.yaml").read_text(encoding="utf-8")
+    good = good.replace("image: warehouse.pgm", f"image: {(WORLDS / 'warehouse.pgm').as_posix()}")
+    table = (f'map = "{(WORLDS / "warehouse.yaml").as_posix()}"\nrobot_radius = 0.25\n'
+             "start = [3.5, 13.5]\n")  # fmt: skip
+    cases = [
+        ("bad.yaml", good.replace("free_thresh: 0.196", "free_thresh: 0.9")),
+        ("bad.yaml", good.replace(f"image: {(WORLDS / 'warehouse.pgm').as_posix()}",
+                                  "image: nothing.pgm")),
+        ("bad.toml", table + "goal = [19.05, 13.55]\n"),
+        ("bad.toml", table + "goal = [16.0, 13.5]\nrectangles = []\n"),
+    ]  # fmt: skip
+    here = os.getcwd()
+    os.chdir(tmp_path)  # so that the messages name worlds/bad.yaml, as the README does
+    try:
+        for name, text in cases:
+            (folder / name).write_text(text, encoding="utf-8")
+            with pytest.raises(WorldError) as caught:
+                (read_map if name.endswith(".yaml") else load_world)(f"worlds/{name}")
+            assert str(caught.value) in readme, str(caught.value)
+    finally:
+        os.chdir(here)
