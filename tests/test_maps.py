@@ -133,6 +133,24 @@ def test_colour_and_alpha_pixels(convention: str) -> None:
         np.testing.assert_array_equal(got, RGBA_EXPECTED[mode, convention], err_msg=mode)
 
 
+@pytest.mark.parametrize("convention", ["nav2", "humble", "ros1"])
+def test_the_same_values_through_image_files(tmp_path: Path, convention: str) -> None:
+    # The tables above, read back from PGM and PNG files by read_map (Pillow, YAML, modes).
+    for suffix in (".pgm", ".png"):
+        for mode, negate in (("trinary", False), ("scale", True), ("raw", True)):
+            name = f"g{suffix[1:]}{mode}{int(negate)}"
+            keys = {"mode": mode, "negate": str(int(negate)), "occupied_thresh": "0.8",
+                    "free_thresh": "0.2"}  # fmt: skip
+            yaml = write_map(tmp_path, GREY, name=name, suffix=suffix, yaml_lines=keys)
+            got = read_map(yaml, convention=convention).values
+            np.testing.assert_array_equal(got, GREY_EXPECTED[mode, negate, convention])
+    for mode in ("trinary", "scale"):
+        yaml = write_map(tmp_path, RGBA, name=f"rgba{mode}", suffix=".png",
+                         yaml_lines={"mode": mode})  # fmt: skip
+        got = read_map(yaml, convention=convention).values
+        np.testing.assert_array_equal(got, RGBA_EXPECTED[mode, convention])
+
+
 def test_map_saver_trinary_values_and_the_free_threshold() -> None:
     # map_saver writes 254 free, 0 occupied, 205 unknown with free_thresh 0.196: 205 gives
     # occ 0.19608 > 0.196, unknown. Nav2's depot.yaml says free_thresh 0.25: 205 is free.
