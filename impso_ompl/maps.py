@@ -782,9 +782,34 @@ def load_map(
             inverted, a non-positive resolution, a start or goal outside the map or on (or
             within ``robot_radius`` of) a blocked cell, a bad ``unknown`` or ``convention``.
     """
+    return _map_world(
+        yaml_path,
+        origin=str(yaml_path),
+        robot_radius=robot_radius,
+        start=start,
+        goal=goal,
+        unknown=unknown,
+        convention=convention,
+        name=name,
+        description=description,
+    )
+
+
+def _map_world(
+    yaml_path: str | os.PathLike[str],
+    *,
+    origin: str,
+    robot_radius: Any,
+    start: Any,
+    goal: Any,
+    unknown: Any,
+    convention: Any,
+    name: str | None,
+    description: str | None,
+) -> World:
+    """Validate the arguments (errors name ``origin``), read the map, build the world."""
     from impso_ompl.world import _positive, _vector
 
-    origin = str(yaml_path)
     unknown = _check_choice(unknown, "unknown", UNKNOWN_POLICIES, origin)
     convention = _check_choice(convention, "convention", CONVENTIONS, origin)
     radius = _positive(robot_radius, "robot_radius", origin)
@@ -814,7 +839,7 @@ def world_from_map_table(
         WorldError: naming ``origin`` (the TOML file) for its own fields, the YAML file for
             the map's.
     """
-    from impso_ompl.world import _check_keys, _positive, _string, _vector
+    from impso_ompl.world import _check_keys, _string
 
     for key in ("rectangles", "bounds"):
         if key in table:
@@ -826,23 +851,18 @@ def world_from_map_table(
     _check_keys(table, "", origin, TOML_KEYS_REQUIRED, TOML_KEYS_OPTIONAL)
     ref = _string(table["map"], "map", origin, nonempty=True)
     path = Path(ref) if base_dir is None else Path(base_dir) / ref
-    unknown = _check_choice(table.get("unknown", "occupied"), "unknown", UNKNOWN_POLICIES, origin)
-    convention = _check_choice(table.get("convention", "nav2"), "convention", CONVENTIONS, origin)
-    radius = _positive(table["robot_radius"], "robot_radius", origin)
-    a = _vector(table["start"], "start", origin, ("x", "y"))
-    b = _vector(table["goal"], "goal", origin, ("x", "y"))
     name = _string(table["name"], "name", origin, nonempty=True) if "name" in table else None
     description = (
         _string(table["description"], "description", origin) if "description" in table else None
     )
-    omap = read_map(path, convention=convention)
-    return _world_from_map(
-        omap,
-        robot_radius=radius,
-        start=(a[0], a[1]),
-        goal=(b[0], b[1]),
-        unknown=unknown,
+    return _map_world(
+        path,
+        origin=origin,
+        robot_radius=table["robot_radius"],
+        start=table["start"],
+        goal=table["goal"],
+        unknown=table.get("unknown", "occupied"),
+        convention=table.get("convention", "nav2"),
         name=name,
         description=description,
-        origin=origin,
     )
