@@ -117,10 +117,7 @@ ALT_ETAS = tuple(entry for entry in ETA_SETS if dict(entry[2]) != DEFAULT_ETA)
 #: field no longer exists are left out (:data:`SKIPPED_SWITCHES`).
 KNOWN_SWITCHES: Mapping[str, tuple[Any, str]] = {
     "topology": ("gbest", "topology = gbest (the paper's P_g)"),
-    "waypoints_auto": (False, "waypoints_auto off (fixed K)"),
-    "ring_adapt": (False, "ring radius adaptation off"),
     "init": ("uniform", "init = uniform (the paper's random start)"),
-    "init_oversample": (1, "init_oversample = 1 (no oversampling)"),
     "init_roadmap": (0.0, "init_roadmap = 0 (no roadmap seeding)"),
     "refine": (False, "local refinement off"),
 }
@@ -170,7 +167,7 @@ class Variant:
 
 def _variants() -> tuple[Variant, ...]:
     def short(name: str) -> str:
-        labels = {"topology": "lbest", "init_oversample": "oversample", "init_roadmap": "roadmap"}
+        labels = {"topology": "lbest", "init_roadmap": "roadmap"}
         return labels.get(name, name)
 
     eta = f"eta {DEFAULT_ETA['eta1']:g}/{DEFAULT_ETA['eta2']:g}"

@@ -277,7 +277,7 @@ def impso_defaults_text() -> str:
     defaults = IMPSOParams()
     items = []
     for field in dataclasses.fields(defaults):
-        if field.name in ("swarm_size", "iterations"):
+        if field.name in ("swarm_size", "iterations", "seed"):
             continue
         value = getattr(defaults, field.name)
         if isinstance(value, bool):

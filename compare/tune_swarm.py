@@ -13,18 +13,16 @@ chosen on seeds 1000.. and checked on the hold-out only (``docs/algorithm.md``).
 
 ``--time-limit S`` gives every solve a stop condition (``should_stop``: wall-clock deadline
 S seconds after the solve began), as the OMPL adapter's ``ptc`` does: the search then
-persists (``IMPSOParams.persist``) until a path is feasible or the limit, and a failed solve
-costs the whole limit. ``roadmap_only`` is the initialisation and the final refinement
-without a single iteration (``initialise()`` + ``finish()``).
+persists until a path is feasible or the limit, and a failed solve costs the whole limit.
 
 Examples::
 
     python -m compare.tune_swarm                      # defaults + standard alternatives
     python -m compare.tune_swarm --runs 10 --only default clerc
     python -m compare.tune_swarm --alt "k16:waypoints=16" --alt "n160:swarm_size=160"
-    # persistence on unseen maps: 30 hold-out worlds, 5 s limit, before / after
+    # unseen maps: 30 hold-out worlds, 5 s limit
     python -m compare.tune_swarm --no-terrains --random 10 --seed-base 9000 --runs 3 \
-        --time-limit 5 --only no_persist default
+        --time-limit 5 --only default
 """
 
 from __future__ import annotations
@@ -56,32 +54,20 @@ ALTERNATIVES: dict[str, dict[str, Any]] = {
     "no_vrs": {"vrs": False},
     "no_neighbourhood": {"neighbourhood": False},
     "standard_pso": {"vrs": False, "neighbourhood": False},
-    "paper_init": {"init": "uniform", "init_oversample": 1},
+    "paper_init": {"init": "uniform"},
     "no_roadmap": {"init_roadmap": 0.0},
     "gbest": {"topology": "gbest"},
-    "no_oversample": {"init_oversample": 1},
     "no_refine": {"refine": False},
-    "inside_violation": {"violation": "inside"},
-    "no_ring_adapt": {"ring_adapt": False},
     "swarm_only": {"init_roadmap": 0.0, "refine": False},
     "paper": {
         "eta1": 1.5,
         "eta2": 1.5,
         "topology": "gbest",
         "init": "uniform",
-        "init_oversample": 1,
         "init_roadmap": 0.0,
         "refine": False,
-        "violation": "inside",
-        "ring_adapt": False,
-        "waypoints_auto": False,
     },
-    "roadmap_only": {},  # no iterations: see INIT_ONLY
-    "rings_diagonal": {"ring_unit": "diagonal"},
-    "no_persist": {"persist": False},
 }
-#: Alternatives run as initialisation + final refinement only (no swarm iteration).
-INIT_ONLY = frozenset({"roadmap_only"})
 #: Run by default (the rest with --only).
 DEFAULT_SET = (
     "default",
@@ -92,7 +78,6 @@ DEFAULT_SET = (
     "no_roadmap",
     "no_refine",
     "swarm_only",
-    "roadmap_only",
     "paper",
 )
 
@@ -134,13 +119,12 @@ def solve_once(
     params: IMPSOParams,
     seed: int,
     time_limit: float | None = None,
-    init_only: bool = False,
 ) -> tuple[bool, float, float, float, int]:
     """One solve: (feasible, length, wall s, CPU s (both including the collision checks and
     building the objective), convergence iteration).
 
     ``time_limit``: seconds, a stop condition for the whole solve (None: none).
-    ``init_only``: initialisation and final refinement, no iteration."""
+    """
     t = time.perf_counter()
     c = time.process_time()
     should_stop = None
@@ -150,16 +134,12 @@ def solve_once(
         def should_stop() -> bool:
             return time.perf_counter() >= deadline
 
-    objective = PathObjective.from_world(world, violation=params.violation)
+    objective = PathObjective.from_world(world)
     b = np.asarray(world.bounds, dtype=np.float64)
     opt = SwarmOptimizer(
         objective, world.start, world.goal, b[:2], b[2:], params, np.random.default_rng(seed)
     )
-    if init_only:
-        opt.initialise(should_stop)
-        opt.finish(should_stop)
-    else:
-        opt.run(should_stop)
+    opt.run(should_stop)
     seconds = time.perf_counter() - t
     cpu = time.process_time() - c
     return opt.best_violation <= 0.0, opt.best_cost, seconds, cpu, opt.convergence_iteration()
@@ -176,14 +156,13 @@ def measure(
     params: IMPSOParams,
     runs: int,
     time_limit: float | None = None,
-    init_only: bool = False,
 ) -> dict[str, dict[str, float]]:
     """Per group: success, median/worst gap (%), median time (s), median convergence."""
     rows: dict[str, list[tuple[bool, float, float, float, int]]] = {}
     for world in worlds:
         opt = optima[world.name]
         for seed in range(runs):
-            ok, length, sec, cpu, conv = solve_once(world, params, seed, time_limit, init_only)
+            ok, length, sec, cpu, conv = solve_once(world, params, seed, time_limit)
             gap = gap_percent(length, opt) if ok else float("nan")
             rows.setdefault(group_of(world), []).append((ok, gap, sec, cpu, conv))
     rows["all"] = [row for group in list(rows) for row in rows[group]]
@@ -252,7 +231,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(header)
     for name in names:
         params = base.replace(**alts[name])
-        res = measure(worlds, optima, params, args.runs, args.time_limit, name in INIT_ONLY)
+        res = measure(worlds, optima, params, args.runs, args.time_limit)
         for group, m in res.items():
             print(
                 f"{name:18s} {group:22s} {100 * m['success']:5.0f} {100 * m['within3']:5.0f} "

@@ -16,7 +16,7 @@ _EXPORTS = {
     "Rectangle": "impso_ompl.world",
     "WorldError": "impso_ompl.world",
     "load_world": "impso_ompl.world",
-    "random_world": "impso_ompl.world",
+    "random_world": "impso_ompl.world_gen",
     "make_setup": "impso_ompl.problem",
     "BatchChecker": "impso_ompl.geometry",
     "FCLWorld": "impso_ompl.collision",

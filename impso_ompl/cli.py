@@ -62,10 +62,6 @@ def _seed(text: str) -> int:
     return value
 
 
-_TRUE = ("true", "on", "yes", "1")
-_FALSE = ("false", "off", "no", "0")
-
-
 def parse_value(text: str) -> bool | int | float | str | tuple[Any, ...]:
     """Read an untyped ``--param`` value: ``true``/``false`` (any case), an int, a float, a
     comma-separated tuple of those, else the text itself."""
@@ -82,58 +78,19 @@ def parse_value(text: str) -> bool | int | float | str | tuple[Any, ...]:
     return text.strip()
 
 
-def typed_value(name: str, text: str, default: Any) -> Any:
-    """Read ``text`` as the type of ``default`` (bool, int, float, str or a tuple of floats).
-
-    Raises:
-        UsageError: the text is not of that type (the message names the parameter).
-    """
-    value = text.strip()
-
-    def fail(kind: str) -> UsageError:
-        return UsageError(f"--param {name}: expected {kind}, got {text!r}")
-
-    if isinstance(default, bool):
-        if value.lower() in _TRUE + _FALSE:
-            return value.lower() in _TRUE
-        raise fail("true/false (or on/off, yes/no, 1/0)")
-    if isinstance(default, int):
-        try:
-            return int(value)
-        except ValueError:
-            raise fail("an integer") from None
-    if isinstance(default, float):
-        try:
-            return float(value)
-        except ValueError:
-            raise fail("a number") from None
-    if isinstance(default, tuple):
-        try:
-            return tuple(float(part) for part in value.split(","))
-        except ValueError:
-            raise fail(f"{len(default)} comma-separated numbers") from None
-    return value
-
-
-def parameter_defaults() -> dict[str, Any]:
-    """Name -> default of every IMPSO parameter (the swarm core's table)."""
-    from impso_ompl.swarm.params import PARAMS
-
-    return {spec.name: spec.default for spec in PARAMS}
-
-
-def parse_params(items: Sequence[str], defaults: dict[str, Any] | None = None) -> dict[str, Any]:
+def parse_params(items: Sequence[str]) -> dict[str, Any]:
     """``["swarm_size=30", "vrs=off"]`` -> ``{"swarm_size": 30, "vrs": False}``.
 
-    Values are read as the type of the parameter's default (``defaults``, by default the
-    IMPSO table); names not in the table keep :func:`parse_value`'s guess, so that the
-    planner itself rejects them with its own message.
+    A parameter of IMPSO's table is read and checked by its row
+    (:meth:`impso_ompl.swarm.params.Param.parse`); other names keep :func:`parse_value`'s
+    guess, so that the planner rejects them with its own message.
 
     Raises:
         UsageError: an item without ``=``, an empty name, a name given twice, or a value
-            not of its parameter's type.
+            its parameter does not accept.
     """
-    table = parameter_defaults() if defaults is None else defaults
+    from impso_ompl.swarm.params import BY_NAME
+
     params: dict[str, Any] = {}
     for item in items:
         key, sep, value = item.partition("=")
@@ -142,7 +99,13 @@ def parse_params(items: Sequence[str], defaults: dict[str, Any] | None = None) -
             raise UsageError(f"--param: expected key=value, got {item!r}")
         if key in params:
             raise UsageError(f"--param: {key!r} given twice")
-        params[key] = typed_value(key, value, table[key]) if key in table else parse_value(value)
+        if key not in BY_NAME:
+            params[key] = parse_value(value)
+            continue
+        try:
+            params[key] = BY_NAME[key].parse(value)
+        except ValueError as exc:
+            raise UsageError(f"--param {key}: {exc}") from None
     return params
 
 

@@ -13,18 +13,18 @@ OMPL). This module only does what ties it to OMPL, in the shape of OMPL's ``RRT.
   at its first valid sample (``nextGoal()``, which checks bounds and validity as OMPL does;
   none gives ``INVALID_GOAL``). If ``ptc`` has already fired before a new swarm is
   initialised, ``solve`` returns ``TIMEOUT`` at once. Otherwise the core
-  (``SwarmOptimizer.advance``) runs with ``should_stop = lambda: bool(ptc())``: the
+  (``SwarmOptimizer.run``) runs with ``should_stop = lambda: bool(ptc())``: the
   initialisation (roadmap + particles), ``iterations`` iterations (per ``solve`` call;
   0 = no limit, until ``ptc``), then, like OMPL's planners, it keeps working while no
-  feasible path is known (``persist``, default on): the roadmap doubles (bounded memory),
-  the worst particles are re-seeded from its paths and more iterations run, until a path is
-  feasible or ``ptc`` fires (so an unsolvable problem costs its whole time limit, as with
-  RRT); then the final refinement. Every stage checks ``ptc`` at least
-  every few milliseconds (roadmap growth batches, chunks of each batch evaluation,
-  refinement sweeps), so ``solve`` returns within a few ms of ``ptc`` firing, with the best
-  path found so far (an ``APPROXIMATE_SOLUTION`` if it is not valid, see below). With
-  ``iterations = 0`` the search only ends when ``ptc`` fires, so the refinement gets no
-  time: use an iteration budget for refined paths.
+  feasible path is known: the roadmap doubles (bounded memory), the worst particles are
+  re-seeded from its paths and more iterations run, until a path is feasible or ``ptc``
+  fires (so an unsolvable problem costs its whole time limit, as with RRT); then the final
+  refinement. The core asks ``ptc`` between units of work of a few milliseconds (roadmap
+  blocks, chunks of each batch evaluation, refinement half sweeps), so ``solve`` returns
+  within a few ms of ``ptc`` firing, with the best path found so far (an
+  ``APPROXIMATE_SOLUTION`` if it is not valid, see below). With ``iterations = 0`` the
+  search only ends when ``ptc`` fires, so the refinement gets no time: use an iteration
+  budget for refined paths.
 * The best path is re-verified with OMPL's own checkers (``si.satisfiesBounds`` and
   ``si.isValid`` on every vertex, ``si.checkMotion`` on every segment). Only a path that
   passes all of them and ends in the goal is an ``EXACT_SOLUTION``. Otherwise the longest
@@ -39,16 +39,16 @@ OMPL). This module only does what ties it to OMPL, in the shape of OMPL's ``RRT.
 
 Fitness: when the motion validator is the project's own
 (:class:`impso_ompl.collision.CapsuleMotionValidator`) the swarm uses its vectorised
-``batch`` checker with the graded term the ``violation`` parameter names
-(``PathObjective.from_checker(batch, start, goal, violation=...)``); with any other OMPL
+``batch`` checker (``PathObjective.from_checker(batch, start, goal)``); with any other OMPL
 setup (any dimension, a Python validity function, a C++ motion validator) it falls back
 to :class:`impso_ompl.ompl_objective.SpaceInformationViolation`.
 
 Parameters: one ``setX``/``getX`` pair per row of :data:`IMPSO.PARAMS` (the core's table),
-generated from it (``swarm_size`` -> ``setSwarmSize``/``getSwarmSize``), plus
-``setSeed``/``getSeed``; keyword arguments of the constructor take the same names. A bad
+generated from it (``swarm_size`` -> ``setSwarmSize``/``getSwarmSize``, ``seed`` ->
+``setSeed``/``getSeed``); keyword arguments of the constructor take the same names. A bad
 value raises ``ValueError`` naming the parameter and the value. The planner's name encodes
-the non-default settings (``IMPSO[N=80,vrs=off]``) so Benchmark configurations stay apart.
+the non-default settings but the seed (``IMPSO[N=80,vrs=off]``), so Benchmark
+configurations stay apart.
 
 Randomness: one ``numpy.random.Generator`` per swarm, seeded with the planner's seed. When no
 seed is set, each new swarm draws its seed from an ``ompl.util.RNG`` created with the
@@ -58,7 +58,6 @@ reproducible too; :meth:`IMPSO.getSeed` then tells the seed of the current swarm
 
 from __future__ import annotations
 
-import numbers
 import time
 from typing import Any, ClassVar
 
@@ -72,7 +71,7 @@ from impso_ompl.collision import CapsuleMotionValidator
 from impso_ompl.ompl_objective import SpaceInformationViolation
 from impso_ompl.swarm.objective import PathObjective
 from impso_ompl.swarm.optimizer import SwarmOptimizer
-from impso_ompl.swarm.params import PARAMS, IMPSOParams, ParamSpec
+from impso_ompl.swarm.params import PARAMS, IMPSOParams, Param
 
 FloatArray = NDArray[np.float64]
 
@@ -103,20 +102,12 @@ def _label_value(value: object) -> str:
 
 
 def configuration_name(params: IMPSOParams, base: str = BASE_NAME) -> str:
-    """``base`` plus the non-default settings, e.g. ``IMPSO[N=80,vrs=off]``."""
-    changed = params.non_default()
+    """``base`` plus the non-default settings but the seed, e.g. ``IMPSO[N=80,vrs=off]``."""
+    changed = {k: v for k, v in params.non_default().items() if k != "seed"}
     if not changed:
         return base
     parts = [f"{SHORT_LABELS.get(k, k)}={_label_value(v)}" for k, v in changed.items()]
     return f"{base}[{','.join(parts)}]"
-
-
-def _check_seed(seed: object) -> int | None:
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        raise ValueError(f"IMPSO.seed: must be None or an int >= 0, got {seed!r}")
-    return int(seed)
 
 
 def _status(kind: Any) -> ob.PlannerStatus:
@@ -129,9 +120,8 @@ class IMPSO(ob.Planner):
     Args:
         si: space information over a ``RealVectorStateSpace`` of any dimension D with
             finite bounds (the waypoints' search box).
-        seed: seed of the swarm's random generator (None: drawn from ``ompl.util.RNG``).
         **params: any :class:`~impso_ompl.swarm.params.IMPSOParams` field, e.g.
-            ``swarm_size=80, vrs=False``.
+            ``swarm_size=80, vrs=False, seed=1`` (seed None: drawn from ``ompl.util.RNG``).
 
     Raises:
         TypeError: the state space is not a ``RealVectorStateSpace``.
@@ -139,9 +129,9 @@ class IMPSO(ob.Planner):
     """
 
     #: The parameter table (name, default, range, equation, source, doc) of the core.
-    PARAMS: ClassVar[tuple[ParamSpec, ...]] = PARAMS
+    PARAMS: ClassVar[tuple[Param, ...]] = PARAMS
 
-    def __init__(self, si: ob.SpaceInformation, seed: int | None = None, **params: Any) -> None:
+    def __init__(self, si: ob.SpaceInformation, **params: Any) -> None:
         super().__init__(si, BASE_NAME)
         space = si.getStateSpace()
         if not isinstance(space, ob.RealVectorStateSpace):
@@ -150,7 +140,6 @@ class IMPSO(ob.Planner):
                 f"(state space {space.getName()!r})"
             )
         self._params = IMPSOParams().replace(**params)
-        self._seed = _check_seed(seed)
         # Created now, like RRT's rng_: its seed comes from OMPL's global seed sequence.
         self._ompl_rng = ou.RNG()
         self._auto_name = True
@@ -170,7 +159,7 @@ class IMPSO(ob.Planner):
 
     def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
         """Run (or continue) the swarm: ``iterations`` (0: until ``ptc``), more while nothing
-        is feasible (``persist``), the refinement; ``ptc`` interrupts any stage.
+        is feasible, the refinement; ``ptc`` interrupts any stage.
 
         Returns ``EXACT_SOLUTION``, ``APPROXIMATE_SOLUTION``, ``TIMEOUT``, ``INVALID_START``,
         ``INVALID_GOAL``, ``UNRECOGNIZED_GOAL_TYPE`` or ``CRASH`` (an exception, logged).
@@ -206,13 +195,13 @@ class IMPSO(ob.Planner):
     def setSeed(self, seed: int | None) -> None:
         """Seed of the swarm's generator; None draws one from ``ompl.util.RNG`` per swarm.
         The next ``solve`` starts a fresh swarm from it."""
-        self._seed = _check_seed(seed)
+        self.setParams(seed=seed)
         self._optimizer = None
         self._swarm_seed = None
 
     def getSeed(self) -> int | None:
         """The seed set, or (none set) the seed drawn for the current swarm, else None."""
-        return self._seed if self._seed is not None else self._swarm_seed
+        return self._params.seed if self._params.seed is not None else self._swarm_seed
 
     # ------------------------------------------------------------------ results
 
@@ -313,15 +302,13 @@ class IMPSO(ob.Planner):
         mv = si.getMotionValidator()
         if isinstance(mv, CapsuleMotionValidator) and start.shape == (2,):
             self._objective_kind = "batch"
-            return PathObjective.from_checker(
-                mv.batch, start, goal, violation=self._params.violation
-            )
+            return PathObjective.from_checker(mv.batch, start, goal)
         self._objective_kind = "ompl"
         return PathObjective(start, goal, SpaceInformationViolation(si))
 
     def _new_optimizer(self) -> SwarmOptimizer:
         assert self._start is not None and self._goal is not None
-        seed = self._seed
+        seed = self._params.seed
         if seed is None:
             seed = int(self._ompl_rng.uniformInt(0, MAX_DRAWN_SEED))
         self._swarm_seed = seed
@@ -368,8 +355,10 @@ class IMPSO(ob.Planner):
         def should_stop() -> bool:
             return bool(ptc())
 
-        budget = self._params.iterations
-        self._last_iterations = opt.advance(None if budget == 0 else budget, should_stop)
+        before = opt.iteration
+        opt.params = self._params  # differs from the swarm's at most in the budget, iterations
+        opt.run(should_stop)
+        self._last_iterations = opt.iteration - before
         t_verify = time.perf_counter()
         status = self._report(opt.best_path(), goal)
         t_end = time.perf_counter()
@@ -426,9 +415,11 @@ class IMPSO(ob.Planner):
 
 
 def _install_accessors(cls: type[IMPSO]) -> None:
-    """Add ``setX``/``getX`` for every row of ``cls.PARAMS``."""
+    """Add ``setX``/``getX`` for every row of ``cls.PARAMS`` the class does not define."""
     for spec in cls.PARAMS:
         set_name, get_name = accessor_names(spec.name)
+        if set_name in vars(cls) or get_name in vars(cls):
+            continue
 
         def getter(self: IMPSO, _name: str = spec.name) -> Any:
             return getattr(self._params, _name)

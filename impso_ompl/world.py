@@ -44,7 +44,6 @@ __all__ = [
     "WorldError",
     "dump_world",
     "load_world",
-    "random_world",
 ]
 
 WORLD_KEYS_REQUIRED = ("name", "description", "bounds", "robot_radius", "start", "goal")
@@ -485,18 +484,3 @@ def _world_to_toml(world: World, comment: str | None) -> str:
         lines += ["", f"[[rectangles]]  # {i}"]
         lines += [f"{key} = {_toml_value(value)}" for key, value in rect.items()]
     return "\n".join(lines) + "\n"
-
-
-def random_world(
-    seed: int,
-    size: float = 100.0,
-    n_obstacles: int = 15,
-    kind: str = "clutter",
-    robot_radius: float | None = None,
-) -> World:
-    """A random valid, solvable world; see :func:`impso_ompl.world_gen.random_world`."""
-    from impso_ompl.world_gen import random_world as _random_world  # lazy: avoids a cycle
-
-    return _random_world(
-        seed, size=size, n_obstacles=n_obstacles, kind=kind, robot_radius=robot_radius
-    )

@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from impso_ompl.world import World, load_world, random_world
+from impso_ompl.world import World, load_world
+from impso_ompl.world_gen import random_world
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).resolve().parent / "golden" / "impso_paths.json"

@@ -308,19 +308,17 @@ def test_impso_explicit_seed_same_path_in_process_new_process_and_benchmark() ->
         np.testing.assert_array_equal(p, a)
 
 
-@pytest.mark.parametrize("violation", ["penetration", "inside"])
-def test_impso_path_is_the_swarm_cores_path(violation: str) -> None:
-    # The adapter adds nothing: same seed, bounds, start, goal and parameters (violation
-    # included: the adapter used to ignore it) as the core run directly on the same world
-    # gives the same vertices, although the adapter passes ptc as should_stop (chunked
-    # evaluations) and the core runs without one.
+def test_impso_path_is_the_swarm_cores_path() -> None:
+    # The adapter adds nothing: same seed, bounds, start, goal and parameters as the core
+    # run directly on the same world gives the same vertices, although the adapter passes
+    # ptc as should_stop and the core runs without one.
     world = load_world(ROOT / "worlds" / "terrain2.toml")
-    params = IMPSOParams(swarm_size=20, iterations=30, violation=violation)
-    planner, _, arr = solve_impso(world, seed=9, swarm_size=20, iterations=30, violation=violation)
+    params = IMPSOParams(swarm_size=20, iterations=30)
+    planner, _, arr = solve_impso(world, seed=9, swarm_size=20, iterations=30)
     assert planner.objective_kind == "batch"
     b = world.bounds
     opt = SwarmOptimizer(
-        PathObjective.from_world(world, violation=violation),
+        PathObjective.from_world(world),
         world.start,
         world.goal,
         b[:2],
@@ -357,6 +355,7 @@ def test_impso_accessors_come_from_the_one_table() -> None:
         set_name, get_name = accessor_names(spec.name)
         assert getattr(planner, get_name)() == spec.default
         assert callable(getattr(planner, set_name))
+    assert len(IMPSO.PARAMS) <= 16 and accessor_names("seed") == ("setSeed", "getSeed")
     assert accessor_names("swarm_size") == ("setSwarmSize", "getSwarmSize")
     planner.setSwarmSize(80)
     planner.setVrs(False)

@@ -19,6 +19,7 @@ from ompl import util as ou
 
 from impso_ompl.planner import IMPSO, accessor_names
 from impso_ompl.problem import make_setup
+from impso_ompl.swarm import roadmap
 from impso_ompl.world import World, load_world
 
 ou.setLogLevel(ou.LOG_NONE)  # the statuses are asserted; OMPL's messages are expected noise
@@ -318,42 +319,17 @@ def test_a_changed_parameter_starts_a_fresh_swarm_but_iterations_do_not() -> Non
     assert np.asarray(planner.optimizer.x).shape[0] == 12
 
 
-def test_keeps_searching_until_a_path_is_found() -> None:
+def test_keeps_searching_until_a_path_is_found(monkeypatch: pytest.MonkeyPatch) -> None:
     # Regression (hold-out corridor worlds): when the first roadmap did not connect and the
     # iterations found nothing, IMPSO gave up at once; OMPL planners go on until solved or
-    # ptc. With persist (default) it grows the roadmap and re-seeds until it has a path.
+    # ptc. IMPSO grows the roadmap and re-seeds until it has a path.
+    monkeypatch.setattr(roadmap, "ROADMAP_SAMPLES", 20)  # too few to connect the zig-zag
     ss = make_setup(serpentine_world())
-    kw = {"swarm_size": 12, "iterations": 5, "roadmap_samples": 20}
-    gave_up = 0
     for seed in range(3):
         ss.clear()
-        planner = IMPSO(ss.getSpaceInformation(), seed=seed, **kw)
+        planner = IMPSO(ss.getSpaceInformation(), seed=seed, swarm_size=12, iterations=5)
         status, _ = solve_timed(ss, planner, 10.0)
         assert status == S.EXACT_SOLUTION, seed
+        assert planner.history["best_violation"][4] > 0.0  # nothing feasible after the budget
         assert planner.optimizer.rounds >= 1
         assert planner.iterations_last_solve == 5 + 20 * planner.optimizer.rounds
-        ss.clear()
-        status, _ = solve_timed(
-            ss, IMPSO(ss.getSpaceInformation(), seed=seed, persist=False, **kw), 10.0
-        )
-        gave_up += status != S.EXACT_SOLUTION
-    assert gave_up > 0  # the world needs it
-
-
-def test_the_violation_parameter_reaches_the_objective() -> None:
-    # Regression: the adapter built PathObjective.from_checker(...) without violation=, so
-    # setViolation("inside") had no effect.
-    ss = make_setup(load_world(TERRAIN1))
-    si = ss.getSpaceInformation()
-    batch = si.getMotionValidator().batch
-    crossing = np.array([[[2.0, 25.0], [30.0, 25.0]]])  # through rectangle 0 (hand: x 15.5-19.5)
-    values = {}
-    for mode in ("inside", "penetration"):
-        ss.clear()
-        planner = IMPSO(si, seed=1, swarm_size=10, iterations=2, violation=mode)
-        solve_timed(ss, planner, 10.0)
-        objective = planner.optimizer.objective
-        values[mode] = float(objective.path_violation(crossing)[0])
-        assert values[mode] > 0.0
-    np.testing.assert_allclose(values["inside"], batch.path_violation(crossing)[0])
-    assert values["inside"] != values["penetration"]

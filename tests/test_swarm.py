@@ -7,6 +7,7 @@ import heapq
 import math
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -16,29 +17,24 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from impso_ompl.geometry import BatchChecker, Obstacles
-from impso_ompl.swarm import (
-    PARAMS,
-    IMPSOParams,
-    PathObjective,
-    SwarmOptimizer,
-    path_lengths,
-    stopping,
-)
+from impso_ompl.swarm import PARAMS, IMPSOParams, PathObjective, SwarmOptimizer, path_lengths
 from impso_ompl.swarm import operators as op
+from impso_ompl.swarm import roadmap as roadmap_module
+from impso_ompl.swarm import work as work_module
 from impso_ompl.swarm.init import fit_waypoints, initial_positions
 from impso_ompl.swarm.optimizer import UNSTOPPED_ROUNDS
-from impso_ompl.swarm.refine import pull, refine_paths, shortcut
+from impso_ompl.swarm.params import markdown_table
+from impso_ompl.swarm.refine import pull, shortcut
 from impso_ompl.swarm.roadmap import (
     GRID_MIN_NODES,
     Graph,
     Roadmap,
     grid_nearest_pairs,
     nearest_pairs,
-    roadmap_paths,
     shortest_tree,
 )
-from impso_ompl.swarm.stopping import Interrupted, StoppableBatch
 from impso_ompl.swarm.violation import PenetrationViolation, penetration
+from impso_ompl.swarm.work import Batch, complete, drive
 from impso_ompl.world import Rectangle, World, load_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,10 +57,23 @@ def small_world() -> World:
     )
 
 
+@pytest.fixture
+def roadmap_samples(monkeypatch: pytest.MonkeyPatch) -> Callable[[int], None]:
+    """Sets the roadmap's draws (``roadmap.ROADMAP_SAMPLES``, 600) for one test."""
+    return lambda draws: monkeypatch.setattr(roadmap_module, "ROADMAP_SAMPLES", draws)
+
+
+@pytest.fixture
+def fixed_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Chunk sizes independent of timing (a first chunk of one row, then the whole rest), so
+    that the number of stop checks of a run is the same every time."""
+    monkeypatch.setattr(work_module, "CHUNK_SECONDS", 1e9)
+
+
 def make(world: World, seed: int = 0, **over: object) -> tuple[SwarmOptimizer, PathObjective]:
-    """A small swarm (N = 12, 10 iterations, 100 roadmap samples) with ``over`` applied."""
-    params = IMPSOParams(swarm_size=12, iterations=10, roadmap_samples=100).replace(**over)
-    obj = PathObjective.from_world(world, violation=params.violation)
+    """A small swarm (N = 12, 10 iterations) with ``over`` applied."""
+    params = IMPSOParams(swarm_size=12, iterations=10).replace(**over)
+    obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
     rng = np.random.default_rng(seed)
     opt = SwarmOptimizer(obj, world.start, world.goal, b[:2], b[2:], params, rng)
@@ -140,20 +149,18 @@ def test_vrs_with_paper_coefficients_is_standard_pso() -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 10_000), st.sampled_from(["clip", "reflect"]))
-def test_keep_in_bounds(seed: int, mode: str) -> None:
+@given(st.integers(0, 10_000))
+def test_keep_in_bounds(seed: int) -> None:
     rng = np.random.default_rng(seed)
     lo, hi = np.array([0.0, -1.0]), np.array([2.0, 3.0])
     x = rng.uniform(-10, 10, (5, 4, 2))
     v = rng.normal(size=(5, 4, 2))
-    xb, vb = op.keep_in_bounds(x, v, lo, hi, mode)
+    xb, vb = op.keep_in_bounds(x, v, lo, hi)
     assert np.all(xb >= lo) and np.all(xb <= hi)
     inside = (x >= lo) & (x <= hi)
     assert np.array_equal(xb[inside], x[inside]) and np.array_equal(vb[inside], v[inside])
-    if mode == "clip":
-        assert np.all(vb[~inside] == 0.0)
-    else:
-        assert np.array_equal(vb[~inside], -v[~inside])
+    assert np.all(vb[~inside] == 0.0)  # an absorbing wall
+    assert np.array_equal(xb[~inside], np.broadcast_to(np.where(x < lo, lo, hi), x.shape)[~inside])
 
 
 def test_positions_stay_in_bounds_during_a_run() -> None:
@@ -255,14 +262,15 @@ def test_ring_best_is_the_best_of_the_window() -> None:
 
 def test_path_objective_cost_and_violation() -> None:
     world = small_world()
-    obj = PathObjective.from_world(world, violation="inside")
+    obj = PathObjective.from_world(world)
     x = np.array([[[2.0, 19.0], [18.0, 19.0]], [[10.0, 10.0], [14.0, 10.0]]])
     cost, viol = obj(x)
     assert np.allclose(cost, [9 + 16 + 9, 16.0])  # start -> (2,19) -> (18,19) -> goal
     assert viol[0] == 0.0 and viol[1] > 0.0
     paths = op.with_endpoints(obj.start, x, obj.goal)
-    assert np.array_equal(viol, BatchChecker.from_world(world).path_violation(paths))
+    assert np.array_equal(viol, PenetrationViolation(BatchChecker.from_world(world))(paths))
     assert np.allclose(path_lengths(paths), cost)
+    assert obj.evaluations == 2
 
 
 def test_penetration_by_hand() -> None:
@@ -311,37 +319,38 @@ def test_initial_positions_in_bounds_and_line() -> None:
     assert np.allclose(x[0], [[3.0, 2.0], [5.0, 3.0], [7.0, 4.0]])  # particle 0: the line
 
 
-def test_roadmap_paths_are_feasible() -> None:
-    world = small_world()
+def roadmap_waypoints(world: World, seed: int, n: int = 8, k: int = 10) -> np.ndarray:
+    """(n, k, 2) waypoints of ``n`` paths of a 150-draw roadmap on ``world``."""
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
-    x = roadmap_paths(
-        8, 10, obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(8), 150
-    )
+    rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(seed))
+    complete(rm.grow(150))
+    assert complete(rm.connected())
+    polys, corners = complete(rm.paths(n))
+    return fit_waypoints(polys, corners, k)
+
+
+def test_roadmap_paths_are_feasible() -> None:
+    world = small_world()
+    x = roadmap_waypoints(world, 8)
     assert x.shape == (8, 10, 2)
-    _, viol = obj(x)
+    _, viol = PathObjective.from_world(world)(x)
     assert np.all(viol == 0.0)
 
 
 def test_refinement_never_lengthens_and_stays_feasible() -> None:
     world = small_world()
     obj = PathObjective.from_world(world)
-    b = np.asarray(world.bounds)
-    x = roadmap_paths(
-        8, 10, obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(9), 150
-    )
-    paths = op.with_endpoints(obj.start, x, obj.goal)
+    paths = op.with_endpoints(obj.start, roadmap_waypoints(world, 9), obj.goal)
     before = path_lengths(paths)
-    s = shortcut(paths, obj.path_violation)
-    r = pull(s, obj.path_violation, 20)
+    s, corners = complete(shortcut(paths, Batch(obj.path_violation)))
+    r = complete(pull(s, Batch(obj.path_violation), 20))
     for q in (s, r):
         assert np.all(obj.path_violation(q) == 0.0)
         assert np.array_equal(q[:, 0], paths[:, 0]) and np.array_equal(q[:, -1], paths[:, -1])
     assert np.all(path_lengths(s) <= before + 1e-12)
     assert np.all(path_lengths(r) <= path_lengths(s) + 1e-12)
-    # an infeasible path is returned unchanged
-    bad = np.array([[obj.start, [10.0, 10.0], obj.goal]])
-    assert np.array_equal(refine_paths(bad, obj.path_violation, 5), bad)
+    assert np.all(corners[:, [0, -1]])  # the ends are corners of the shortcut path
 
 
 # ------------------------------------------------------------------ the loop
@@ -421,19 +430,9 @@ def test_convex_quadratic_converges() -> None:
 SWITCHES = {
     "neighbourhood": False,
     "topology": "gbest",
-    "violation": "inside",
-    "reward_ref": "worst",
-    "ring_unit": "diagonal",
-    "ring_adapt": False,
     "init": "uniform",
-    "init_oversample": 1,
     "init_roadmap": 0.0,
-    "roadmap_role": "particles",
-    "v_clamp": 0.05,
-    "v_init": 0.1,
     "refine": False,
-    "lbest_radius": 1,
-    "neighbour_trials": 0.5,
 }
 
 
@@ -453,20 +452,21 @@ def test_each_switch_changes_behaviour(name: str, value: object) -> None:
     )
 
 
-def test_vrs_and_boundary_and_waypoints_auto_switches() -> None:
+def test_vrs_switch_and_waypoints_raised_for_the_roadmap() -> None:
     world = small_world()
-    for over in ({"vrs": False}, {"boundary": "reflect"}):
-        a, _ = make(world, init="uniform", eta1=2.05, eta2=2.05, inertia=1.2)
-        b, _ = make(world, init="uniform", eta1=2.05, eta2=2.05, inertia=1.2, **over)
-        for _ in range(4):
-            a.step()
-            b.step()
-        assert not np.array_equal(a.x, b.x), over
+    a, _ = make(world, init="uniform", eta1=2.05, eta2=2.05, inertia=1.2)
+    b, _ = make(world, init="uniform", eta1=2.05, eta2=2.05, inertia=1.2, vrs=False)
+    for _ in range(4):
+        a.step()
+        b.step()
+    assert not np.array_equal(a.x, b.x)
+    # K = 1 cannot trace the roadmap's paths around the wall: K rises to their corner count
     a, _ = make(world, waypoints=1)
-    b, _ = make(world, waypoints=1, waypoints_auto=False)
+    b, _ = make(world, waypoints=1, init_roadmap=0.0)
     a.step()
     b.step()
     assert a.k > 1 and b.k == 1
+    assert a.x.shape == (12, a.k, 2) and a.feasible
 
 
 # ------------------------------------------------------------------ parameters
@@ -484,10 +484,14 @@ def test_vrs_and_boundary_and_waypoints_auto_switches() -> None:
         ("rings", (0.1, float("nan"), 0.2, 0.3)),
         ("eta1", float("nan")),
         ("inertia", float("inf")),
-        ("neighbour_trials", float("nan")),
+        ("init_roadmap", 1.5),
         ("topology", "star"),
         ("vrs", 1),
         ("swarm_size", 2.5),
+        ("swarm_size", True),
+        ("seed", -1),
+        ("seed", 2**32),
+        ("seed", 1.0),
     ],
 )
 def test_bad_params_raise_naming_the_field(field: str, value: object) -> None:
@@ -500,6 +504,7 @@ def test_bad_params_raise_naming_the_field(field: str, value: object) -> None:
 def test_params_table_and_replace() -> None:
     names = [s.name for s in PARAMS]
     assert names == list(IMPSOParams.__dataclass_fields__)
+    assert len(names) <= 16  # the issue's bound: the paper's, the modules, what matters, seed
     defaults = IMPSOParams()
     for spec in PARAMS:
         assert spec.default == getattr(defaults, spec.name)
@@ -508,6 +513,52 @@ def test_params_table_and_replace() -> None:
     assert IMPSOParams().replace(swarm_size=80).non_default() == {"swarm_size": 80}
     with pytest.raises(ValueError, match="unknown parameter 'swarmsize'"):
         IMPSOParams().replace(swarmsize=3)
+    # the range is the limit: its ends are accepted, one step beyond is not
+    assert IMPSOParams(swarm_size=10000, iterations=0, inertia=2.0).inertia == 2.0
+    with pytest.raises(ValueError, match=r"IMPSOParams\.inertia: .*\[0, 2\].*2\.01"):
+        IMPSOParams(inertia=2.01)
+    # values are normalised: lists and ints become tuples of floats and floats
+    p = IMPSOParams(p_a=[0.25, 0.25, 0.25, 0.25], eta1=2, seed=7)
+    assert p.p_a == (0.25,) * 4 and type(p.eta1) is float and p.seed == 7
+
+
+def test_param_rows_parse_command_line_text() -> None:
+    rows = {spec.name: spec for spec in PARAMS}
+    assert rows["vrs"].parse("off") is False and rows["vrs"].parse("Yes") is True
+    assert rows["p_a"].parse("0.1, 0.2,0.3,0.4") == (0.1, 0.2, 0.3, 0.4)
+    assert rows["eta1"].parse("2") == 2.0 and rows["swarm_size"].parse(" 30 ") == 30
+    assert rows["seed"].parse("none") is None and rows["seed"].parse("5") == 5
+    assert rows["topology"].parse("gbest") == "gbest"
+    for name, text in (("swarm_size", "2.5"), ("vrs", "maybe"), ("init", "line2"), ("p_a", "1")):
+        with pytest.raises(ValueError, match=rf"IMPSOParams\.{name}"):
+            rows[name].parse(text)
+
+
+def test_readme_parameter_table_is_the_generated_one() -> None:
+    # README.md holds the output of `python -m impso_ompl.swarm` between the two markers
+    readme = (ROOT / "README.md").read_text()
+    begin, end = "<!-- params:begin -->\n", "<!-- params:end -->"
+    assert begin in readme and end in readme
+    assert readme.split(begin, 1)[1].split(end, 1)[0] == markdown_table()
+    out = subprocess.run(
+        [sys.executable, "-m", "impso_ompl.swarm"], capture_output=True, text=True, check=True
+    )
+    assert out.stdout == markdown_table() and out.stderr == ""
+    assert markdown_table().count("\n") == 2 + len(PARAMS)
+
+
+def test_seed_parameter_seeds_the_core_without_an_rng() -> None:
+    world = small_world()
+    obj = PathObjective.from_world(world)
+    b = np.asarray(world.bounds)
+    params = IMPSOParams(swarm_size=12, iterations=10, seed=21)
+    a = SwarmOptimizer(obj, world.start, world.goal, b[:2], b[2:], params).run()
+    c = SwarmOptimizer(obj, world.start, world.goal, b[:2], b[2:], params.replace(seed=None))
+    b2 = SwarmOptimizer(
+        obj, world.start, world.goal, b[:2], b[2:], params, np.random.default_rng(21)
+    ).run()
+    np.testing.assert_array_equal(a, b2)  # seed 21 is default_rng(21)
+    assert not np.array_equal(c.run(), a)  # no seed: fresh entropy
 
 
 def test_optimizer_rejects_bad_arguments() -> None:
@@ -519,13 +570,14 @@ def test_optimizer_rejects_bad_arguments() -> None:
         SwarmOptimizer(obj, np.zeros(2), np.ones(3), np.zeros(2), np.ones(2), p, rng)
     with pytest.raises(ValueError, match="rng"):
         SwarmOptimizer(obj, np.zeros(2), np.ones(2), np.zeros(2), np.ones(2), p, 0)  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="violation"):
-        PathObjective.from_world(small_world(), violation="depth")
+    with pytest.raises(ValueError, match="params"):
+        SwarmOptimizer(obj, np.zeros(2), np.ones(2), np.zeros(2), np.ones(2), {}, rng)  # type: ignore[arg-type]
 
 
 def test_swarm_core_does_not_import_ompl() -> None:
     code = (
-        "import sys, impso_ompl.swarm, impso_ompl.swarm.optimizer, impso_ompl.swarm.violation; "
+        "import sys, impso_ompl.swarm, impso_ompl.swarm.optimizer, impso_ompl.swarm.violation, "
+        "impso_ompl.swarm.work; "
         "print(any(m == 'ompl' or m.startswith('ompl.') for m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -566,32 +618,28 @@ class StopAfter:
         return fired
 
 
-def test_stoppable_batch_equals_the_plain_call_and_stops(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_batch_chunks_equal_the_plain_call_and_a_stop_ends_them(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     # Chunking must not change a single bit (the batch functions are row-independent), so
     # a run that is not stopped is the same with or without should_stop.
-    monkeypatch.setattr(stopping, "CHUNK_SECONDS", 1e-12)  # one row per chunk
+    monkeypatch.setattr(work_module, "CHUNK_SECONDS", 1e-12)  # one row per chunk
     obj = PathObjective.from_world(small_world())
-    rng = np.random.default_rng(3)
-    x = rng.uniform(0.0, 20.0, (57, 6, 2))
+    x = np.random.default_rng(3).uniform(0.0, 20.0, (57, 6, 2))
+    batch = Batch(obj)
     calls = StopAfter(10**9)
-    batch = StoppableBatch(obj, calls)
-    batch(x[:2])  # learns the chunk size: one row
-    cost, viol = batch(x)
+    (cost, viol), stopped = drive(batch(x), calls)
     ref_cost, ref_viol = obj(x)
-    assert np.array_equal(cost, ref_cost) and np.array_equal(viol, ref_viol)
-    assert calls.count == 1 + 57  # it really was chunked, one check per chunk
+    assert not stopped and np.array_equal(cost, ref_cost) and np.array_equal(viol, ref_viol)
+    assert calls.count == 57  # it really was chunked: one stop check before each row
     paths = op.with_endpoints(obj.start, x, obj.goal)
-    pv = StoppableBatch(obj.path_violation, lambda: False)
-    pv(paths[:3])  # learns the (1-row) chunk size
-    assert np.array_equal(pv(paths), obj.path_violation(paths))
+    pv = Batch(obj.path_violation)
+    assert np.array_equal(complete(pv(paths)), obj.path_violation(paths))
+    before = obj.evaluations
     stop = StopAfter(3)
-    chunked = StoppableBatch(obj.path_violation, stop)
-    chunked(paths[:1])
-    with pytest.raises(Interrupted):
-        chunked(paths)
-    assert chunked.stopped and stop.count == 3  # one chunk before, one more, stopped
-    chunked.bind(lambda: False)  # a new stop condition: usable again
-    assert np.array_equal(chunked(paths), obj.path_violation(paths))
+    assert drive(pv(paths), stop) == (None, True)
+    assert stop.count == 3 and obj.evaluations - before == 2  # two rows, then stopped
+    assert np.array_equal(complete(pv(paths)), obj.path_violation(paths))  # usable again
 
 
 def test_run_with_a_stop_that_never_fires_is_identical() -> None:
@@ -604,25 +652,38 @@ def test_run_with_a_stop_that_never_fires_is_identical() -> None:
     assert np.array_equal(a.history["best_cost"], b.history["best_cost"])
 
 
-def test_interrupted_initialisation_stops_promptly_and_leaves_a_swarm() -> None:
+def test_a_stop_at_once_still_leaves_a_swarm() -> None:
+    opt, obj = make(small_world(), seed=1)
+    path = opt.run(lambda: True)
+    assert opt.initialised and opt.iteration == 0 and opt.x.shape == (12, opt.k, 2)
+    assert np.array_equal(path[0], obj.start) and np.array_equal(path[-1], obj.goal)
+    assert math.isclose(obj(path[None, 1:-1])[0][0], opt.best_cost)
+    opt.run()  # the next call goes on from there
+    assert opt.iteration == 10 and opt.feasible
+
+
+def test_interrupted_initialisation_stops_promptly_and_leaves_a_swarm(fixed_chunks: None) -> None:
     world = load_world(ROOT / "worlds" / "terrain1.toml")
-    full, full_obj = make(world, seed=2, swarm_size=40, roadmap_samples=600)
+    full, full_obj = make(world, seed=2, swarm_size=40)
     total = StopAfter(10**9)
-    full.initialise(total)  # counts the checks of a whole initialisation
+    drive(full._initialise(), total)  # counts the stop checks of a whole initialisation
     assert total.count > 10
-    for calls in sorted({1, total.count // 2, *range(total.count - 12, total.count + 1)}):
-        opt, obj = make(world, seed=2, swarm_size=40, roadmap_samples=600)
+    for calls in sorted({1, total.count // 2, *range(total.count - 12, total.count + 2)}):
+        opt, obj = make(world, seed=2, swarm_size=40)
         stop = StopAfter(calls, obj)
-        opt.initialise(stop)
+        _, stopped = drive(opt._initialise(), stop)
+        assert stopped == (calls <= total.count)
         assert opt.initialised and opt.x.shape == (40, opt.k, 2)
         path = opt.best_path()
         assert path.shape == (opt.k + 2, 2)
         assert np.array_equal(path[0], obj.start) and np.array_equal(path[-1], obj.goal)
-        if stop.evaluations_at_stop is None:  # it never fired
+        if not stopped:
             assert obj.evaluations == full_obj.evaluations
+            np.testing.assert_array_equal(path, full.best_path())
             continue
         # after the stop fired: only the N = 40 particles (no oversampling) and at most the
-        # n_rm = 20 archive paths are evaluated
+        # 20 archive paths are evaluated
+        assert stop.evaluations_at_stop is not None
         assert obj.evaluations - stop.evaluations_at_stop <= 40 + 20
         if opt._archive[0].shape[0]:  # the roadmap had connected: its path is kept
             assert opt.feasible
@@ -635,39 +696,44 @@ def test_roadmap_paths_fall_back_to_the_shortest_when_stopped() -> None:
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
     rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(3))
-    rm.grow(150)
-    assert rm.connected()
-    rm.tree(1)  # both trees cached: paths() then checks 3 times before the shortcut begins
-    with pytest.raises(Interrupted):
-        rm.paths(8, StopAfter(3))
-    paths, _ = rm.paths(8, StopAfter(4))  # stopped in the batch shortcut
-    full, _ = rm.paths(8)
-    assert paths.shape[0] == 1 and full.shape[0] == 8
+    complete(rm.grow(150))
+    assert complete(rm.connected())
+    complete(rm.tree(1))  # both trees cached: paths() then checks 3 times before shortcutting
+    assert drive(rm.paths(8), StopAfter(3)) == (None, True)
+    (paths, _), stopped = drive(rm.paths(8), StopAfter(4))  # stopped in the batch shortcut
+    full, _ = complete(rm.paths(8))
+    assert stopped and paths.shape[0] == 1 and full.shape[0] == 8
     assert obj.path_violation(paths)[0] == 0.0
     assert np.array_equal(paths[0, 0], obj.start) and np.array_equal(paths[0, -1], obj.goal)
     # the same shortest roadmap path, shortcut alone instead of in the batch
     assert math.isclose(path_lengths(paths)[0], path_lengths(full)[0], rel_tol=1e-9)
 
 
-def test_interrupted_refinement_keeps_paths_valid_and_never_worse() -> None:
+def test_interrupted_refinement_keeps_paths_valid_and_never_worse(
+    fixed_chunks: None, roadmap_samples: Callable[[int], None]
+) -> None:
+    roadmap_samples(100)
     world = small_world()
+    to_refinement = StopAfter(10**9)
+    make(world, seed=4, refine=False)[0].run(to_refinement)  # the checks before the refinement
+    whole = StopAfter(10**9)
+    complete_run, _ = make(world, seed=4)
+    complete_run.run(whole)
+    assert whole.count > to_refinement.count + 5
+    first = to_refinement.count + 1  # the refinement's first stop check
     results = []
-    for calls in (1, 3, 10, 30, 10_000):
-        opt, obj = make(world, seed=4, iterations=100)  # no automatic refinement
-        for _ in range(10):
-            opt.step()
-        before = opt.best_cost
-        assert opt.feasible
-        opt.finish(StopAfter(calls))
-        assert opt.feasible and opt.best_cost <= before + 1e-12
+    for calls in sorted({first, first + 1, first + 2, first + 4, first + 8, whole.count + 1}):
+        opt, obj = make(world, seed=4)
+        opt.run(StopAfter(calls))
+        before = opt.history["best_cost"][-1]  # after the last iteration
+        assert opt.iteration == 10 and opt.feasible and opt.best_cost <= before + 1e-12
         cost, viol = obj(opt.best_path()[None, 1:-1])
         assert viol[0] == 0.0 and math.isclose(cost[0], opt.best_cost)
-        if calls == 1:
+        if calls == first:
             assert opt.best_cost == before  # stopped before any change
         results.append(opt.best_cost)
-        opt.finish()  # completes what was interrupted; never worse
-        assert opt.best_cost <= results[-1] + 1e-12
-    assert results[-1] < results[0]  # the complete refinement shortened the path
+    assert np.all(np.diff(results) <= 1e-12)  # more refinement is never worse
+    assert results[-1] == complete_run.best_cost < results[0]
 
 
 def test_iterations_zero_means_until_should_stop() -> None:
@@ -675,35 +741,43 @@ def test_iterations_zero_means_until_should_stop() -> None:
     opt, _ = make(world, iterations=0)
     with pytest.raises(ValueError, match="iterations"):
         opt.run()
-    with pytest.raises(ValueError, match="should_stop"):
-        opt.advance(None)
-    stop = StopAfter(40)
-    opt.run(stop)
-    assert stop.count >= 40 and opt.iteration > 0  # iterated until the stop fired
+    opt.run(lambda: opt.iteration >= 30)
+    assert opt.iteration == 30  # iterated until the stop fired (the 31st was discarded)
+    assert opt.history["iteration"].size == 30 and opt.feasible
+
+
+def test_a_second_run_continues_the_search() -> None:
+    world = small_world()
+    opt, _ = make(world, seed=6, iterations=5)
+    opt.run()
+    first = opt.best_cost
+    opt.run()
+    assert opt.iteration == 10 and opt.best_cost <= first
+    np.testing.assert_array_equal(opt.history["iteration"], np.arange(1, 11))
 
 
 # ------------------------------------------------------------------ persistence and roadmap
 
 
-def test_persistence_keeps_searching_until_a_path_is_feasible() -> None:
+def test_persistence_keeps_searching_until_a_path_is_feasible(
+    roadmap_samples: Callable[[int], None],
+) -> None:
+    roadmap_samples(20)  # a roadmap that does not connect the zig-zag at first
     world = serpentine_world()
-    kw = {"swarm_size": 12, "iterations": 5, "roadmap_samples": 20}
-    found = []
     for seed in range(3):
-        on, obj = make(world, seed=seed, **kw)
-        on.run()
-        off, _ = make(world, seed=seed, **kw, persist=False)
-        off.run()
-        assert on.feasible, seed
-        assert on.rounds >= 1 and on.iteration == 5 + 20 * on.rounds
-        assert off.rounds == 0 and off.iteration == 5
-        assert obj(on.best_path()[None, 1:-1])[1][0] == 0.0
-        found.append(off.feasible)
-    assert not all(found)  # the world needs it: without persistence some seeds fail
+        opt, obj = make(world, seed=seed, swarm_size=12, iterations=5)
+        opt.run()
+        assert opt.history["best_violation"][4] > 0.0, seed  # nothing feasible after 5
+        assert opt.feasible, seed
+        assert opt.rounds >= 1 and opt.iteration == 5 + 20 * opt.rounds
+        assert obj(opt.best_path()[None, 1:-1])[1][0] == 0.0
 
 
-def test_persistence_in_a_closed_world_is_bounded_without_should_stop() -> None:
-    opt, _ = make(closed_world(), swarm_size=8, iterations=2, roadmap_samples=20)
+def test_persistence_in_a_closed_world_is_bounded_without_should_stop(
+    roadmap_samples: Callable[[int], None],
+) -> None:
+    roadmap_samples(20)
+    opt, _ = make(closed_world(), swarm_size=8, iterations=2)
     opt.run()
     assert not opt.feasible and opt.rounds == UNSTOPPED_ROUNDS
 
@@ -729,9 +803,9 @@ def test_gap_paths_collide_in_exactly_one_segment() -> None:
     checker = BatchChecker.from_world(world)
     b = np.asarray(world.bounds)
     rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(0))
-    rm.grow(200)
-    assert not rm.connected()
-    paths, _ = rm.gap_paths(5)
+    complete(rm.grow(200))
+    assert not complete(rm.connected())
+    paths, _ = complete(rm.gap_paths(5))
     for p in paths:
         ok = checker.segments_valid(p[:-1], p[1:])
         assert np.count_nonzero(~ok) == 1  # the jump across the wall, nothing else
@@ -739,7 +813,10 @@ def test_gap_paths_collide_in_exactly_one_segment() -> None:
         assert p[jump, 0] < 9.5 and p[jump + 1, 0] > 10.5  # from the start's side to the goal's
 
 
-def test_roadmap_growth_doubles_is_bounded_and_all_or_nothing() -> None:
+def test_roadmap_growth_doubles_is_bounded_and_all_or_nothing(
+    roadmap_samples: Callable[[int], None],
+) -> None:
+    roadmap_samples(50)
     world = small_world()
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
@@ -748,16 +825,15 @@ def test_roadmap_growth_doubles_is_bounded_and_all_or_nothing() -> None:
     )
     drawn = []
     for _ in range(5):
-        rm.expand(50)
+        complete(rm.expand())
         drawn.append(rm.drawn)
         assert rm.nodes.shape[0] <= 2 + 2 * rm.drawn  # at most two states kept per draw
     assert drawn == [50, 100, 200, 200, 200] and rm.rebuilds == 2
     state = (rm.nodes.copy(), rm.eu.copy(), rm.drawn)
     for calls in (1, 2, 5):
-        with pytest.raises(Interrupted):
-            rm.expand(50, StopAfter(calls))
+        assert drive(rm.expand(), StopAfter(calls)) == (None, True)
         assert np.array_equal(rm.nodes, state[0]) and np.array_equal(rm.eu, state[1])
-        assert rm.drawn == state[2]
+        assert rm.drawn == state[2] and rm.rebuilds == 2
     # every edge is a valid motion
     assert np.all(obj.path_violation(np.stack((rm.nodes[rm.eu], rm.nodes[rm.ev]), axis=1)) == 0)
 
@@ -790,7 +866,7 @@ def test_shortest_tree_matches_dijkstra(seed: int) -> None:
     e = int(rng.integers(0, 3 * n))
     eu, ev = rng.integers(0, n, e), rng.integers(0, n, e)
     w = rng.uniform(0.0, 5.0, e)
-    dist, pred = shortest_tree(Graph.from_edges(n, eu, ev, w), 0)
+    dist, pred = complete(shortest_tree(Graph.from_edges(n, eu, ev, w), 0))
     ref = dijkstra(n, eu, ev, w, 0)
     np.testing.assert_allclose(dist, ref, rtol=1e-12)
     assert np.array_equal(np.isfinite(dist), np.isfinite(ref))
@@ -803,12 +879,12 @@ def test_shortest_tree_matches_dijkstra(seed: int) -> None:
 
 def test_grid_neighbours_agree_with_the_exact_search() -> None:
     pts = np.random.default_rng(6).uniform(0.0, 100.0, (2500, 2))
-    grid = grid_nearest_pairs(pts, 20)
-    exact = nearest_pairs(pts[:GRID_MIN_NODES], 20)  # exact below the grid threshold
-    grid_small = grid_nearest_pairs(pts[:GRID_MIN_NODES], 20)
+    grid = complete(grid_nearest_pairs(pts, 20))
+    exact = complete(nearest_pairs(pts[:GRID_MIN_NODES], 20))  # exact below the grid threshold
+    grid_small = complete(grid_nearest_pairs(pts[:GRID_MIN_NODES], 20))
     common = np.intersect1d(grid_small, exact).size
     assert common >= 0.995 * exact.size and grid_small.size <= exact.size * 1.005
-    assert np.array_equal(nearest_pairs(pts, 20), grid)  # the switch above the threshold
+    assert np.array_equal(complete(nearest_pairs(pts, 20)), grid)  # the switch above it
 
 
 # ------------------------------------------------------------------ geometry's public API

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from impso_ompl import world as world_module
+import impso_ompl
 from impso_ompl.geometry import Obstacles, point_distances, segment_distances
 from impso_ompl.hypocycloid import polyline_length
 from impso_ompl.optimal import shortest_path
@@ -484,7 +484,7 @@ def test_random_world_other_sizes_counts_and_radius(kind: str) -> None:
     assert len(small.rectangles) == 4 and grid_path(small) is not None
     empty = random_world(5, n_obstacles=0, kind=kind)
     assert empty.rectangles == () and empty.straight_line_length > 50.0
-    assert world_module.random_world(2, n_obstacles=3, kind=kind) == random_world(
+    assert impso_ompl.random_world(2, n_obstacles=3, kind=kind) == random_world(
         2, n_obstacles=3, kind=kind
     )
 

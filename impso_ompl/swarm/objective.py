@@ -19,9 +19,6 @@ from impso_ompl.swarm.operators import norms, with_endpoints
 
 FloatArray = NDArray[np.float64]
 
-#: Graded violation used unless told otherwise (``IMPSOParams.violation`` default).
-DEFAULT_VIOLATION = "penetration"
-
 #: ``violation_fn(paths (N, L, D)) -> (N,)``, >= 0, 0 iff the path is valid.
 ViolationFn = Callable[[FloatArray], FloatArray]
 
@@ -32,12 +29,6 @@ class Objective(Protocol):
     D)) -> (N,)`` (as :class:`PathObjective`) enables the path refinement."""
 
     def __call__(self, x: FloatArray) -> tuple[FloatArray, FloatArray]: ...
-
-
-class PathExtent(Protocol):
-    """Anything with ``path_violation(paths (N, L, 2)) -> (N,)``, e.g. ``BatchChecker``."""
-
-    def path_violation(self, paths: Any) -> Any: ...
 
 
 def path_lengths(paths: FloatArray) -> FloatArray:
@@ -73,41 +64,19 @@ class PathObjective:
         self.evaluations = 0
 
     @classmethod
-    def from_checker(
-        cls,
-        checker: PathExtent,
-        start: ArrayLike,
-        goal: ArrayLike,
-        *,
-        violation: str = DEFAULT_VIOLATION,
-    ) -> PathObjective:
-        """2-D objective on a ``geometry.BatchChecker``.
+    def from_checker(cls, checker: Any, start: ArrayLike, goal: ArrayLike) -> PathObjective:
+        """2-D objective on a ``geometry.BatchChecker``, graded by the penetration depth
+        (:class:`~impso_ompl.swarm.violation.PenetrationViolation`)."""
+        from impso_ompl.swarm.violation import PenetrationViolation
 
-        Args:
-            checker: the world's ``BatchChecker``.
-            start, goal: (2,) end states.
-            violation: graded term, ``"inside"`` (``checker.path_violation`` itself) or
-                ``"penetration"`` (:class:`~impso_ompl.swarm.violation.PenetrationViolation`);
-                ``IMPSOParams.violation`` carries the choice.
-        """
-        from impso_ompl.swarm.violation import VIOLATION_MODES, PenetrationViolation
-
-        if violation not in VIOLATION_MODES:
-            raise ValueError(
-                f"PathObjective.violation: must be one of {', '.join(VIOLATION_MODES)}, "
-                f"got {violation!r}"
-            )
-        if violation == "inside":
-            return cls(start, goal, checker.path_violation)
         return cls(start, goal, PenetrationViolation(checker))
 
     @classmethod
-    def from_world(cls, world: Any, *, violation: str = DEFAULT_VIOLATION) -> PathObjective:
+    def from_world(cls, world: Any) -> PathObjective:
         """2-D objective for a ``world.World`` (obstacles, robot radius, bounds, start, goal)."""
         from impso_ompl.geometry import BatchChecker
 
-        checker = BatchChecker(world.obstacles, world.robot_radius, world.bounds)
-        return cls.from_checker(checker, world.start, world.goal, violation=violation)
+        return cls.from_checker(BatchChecker.from_world(world), world.start, world.goal)
 
     def path_violation(self, paths: FloatArray) -> FloatArray:
         """(N,) violation of arbitrary (N, L, D) polylines (used by the refinement)."""

@@ -122,19 +122,11 @@ def vrs_velocity(
     return vrs_clamp(v_new, v_at_max, v_at_min)
 
 
-def clamp_speed(v: FloatArray, v_max: FloatArray) -> FloatArray:
-    """Classic clamp of each component into ``[-v_max, v_max]`` (section 3.1); ``v_max`` (D,)."""
-    return clip(v, -v_max, v_max)
-
-
 def keep_in_bounds(
-    x: FloatArray, v: FloatArray, lower: FloatArray, upper: FloatArray, mode: str = "clip"
+    x: FloatArray, v: FloatArray, lower: FloatArray, upper: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """Bring positions back into ``[lower, upper]`` after eq. (5).
-
-    ``"clip"``: a component outside is set on the bound and its velocity zeroed (absorbing
-    wall). ``"reflect"``: mirrored about the bound it crossed (then clipped, for a step
-    longer than the box) and its velocity negated.
+    """Bring positions back into ``[lower, upper]`` after eq. (5): a component outside is set
+    on the bound it crossed and its velocity zeroed (an absorbing wall).
 
     Args:
         x, v: (N, K, D) positions and velocities.
@@ -143,15 +135,8 @@ def keep_in_bounds(
     Returns:
         ``(x, v)`` new arrays, ``lower <= x <= upper``.
     """
-    below = x < lower
-    above = x > upper
-    out = below | above
-    if mode == "clip":
-        return clip(x, lower, upper), np.where(out, 0.0, v)
-    if mode == "reflect":
-        xr = np.where(below, 2.0 * lower - x, np.where(above, 2.0 * upper - x, x))
-        return clip(xr, lower, upper), np.where(out, -v, v)
-    raise ValueError(f"keep_in_bounds: mode must be 'clip' or 'reflect', got {mode!r}")
+    out = (x < lower) | (x > upper)
+    return clip(x, lower, upper), np.where(out, 0.0, v)
 
 
 # ----------------------------------------------------------------------------------------

@@ -1,9 +1,15 @@
-"""IMPSO parameters: one validated, frozen dataclass and one table describing every field.
+"""IMPSO's parameters, each declared once: one field of :class:`IMPSOParams` with its default,
+range, equation, source and meaning.
 
-Paper values (Kumar & Sikander 2022, Table 1 and section 4) are cited with the equation they
-enter; every default the paper does not give is stated with the reason for the choice (see
-``docs/algorithm.md``). The :data:`PARAMS` table (name, default, OMPL-style range, equation,
-source, doc) is what the OMPL adapter and the scripts read; the dataclass validates values.
+That one declaration drives everything else: validation (:meth:`Param.check`, from the range),
+the :data:`PARAMS` table that the OMPL adapter turns into ``setX``/``getX`` pairs, the
+``--param`` parsing of the command line (:meth:`Param.parse`) and the README's parameter
+table (:func:`markdown_table`; ``python -m impso_ompl.swarm`` prints it).
+
+Ranges are OMPL's ``lo:step:hi`` and they are limits, not hints: a value outside raises
+``ValueError``; ``a,b`` lists the choices of a string and ``0,1`` marks a switch. Settings
+that the ablation (``docs/ablation.md``) found not to matter are named constants beside the
+code that uses them, each with the measurement that fixed it.
 """
 
 from __future__ import annotations
@@ -11,461 +17,220 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 from typing import Any
 
-#: Choices of the string-valued parameters.
-INIT_CHOICES = ("uniform", "line", "mixed")
-BOUNDARY_CHOICES = ("clip", "reflect")
-RING_UNIT_CHOICES = ("segment", "diagonal", "absolute")
-VIOLATION_CHOICES = ("inside", "penetration")
-TOPOLOGY_CHOICES = ("gbest", "lbest")
+#: A rule on a whole tuple value: None when it holds, else why not.
+Rule = Callable[[tuple[float, ...]], str | None]
 
 
 @dataclass(frozen=True)
-class ParamSpec:
+class Param:
     """One row of the parameter table.
 
     Attributes:
-        name: field name in :class:`IMPSOParams` (and ``setX``/``getX`` in the planner).
-        default: default value.
-        range: OMPL-style ``"lo:step:hi"`` for numbers, ``"a,b,c"`` for choices, ``"0,1"``
-            for switches; tuples say their length.
+        name: field name in :class:`IMPSOParams` (``setX``/``getX`` in the planner).
+        default: default value (its type is the parameter's type; ``None`` only for the seed).
+        range: ``"lo:step:hi"`` (a tuple's range reads ``"4 x lo:step:hi"``), ``"a,b,c"``
+            for choices, ``"0,1"`` for a switch.
         equation: the paper equation(s) the value enters, or ``"addition"``.
         source: where the default comes from (paper table, literature, measurement).
         doc: one-line meaning, with the unit.
+        rule: a further rule on a tuple value (sums to 1, non-decreasing).
     """
 
     name: str
-    default: object
+    default: Any
     range: str
     equation: str
     source: str
     doc: str
+    rule: Rule | None = None
+
+    def check(self, value: Any) -> Any:
+        """``value`` normalised (tuples of floats, floats as float); ``ValueError`` naming the
+        parameter and the value if it is of the wrong type or outside the range."""
+
+        def fail(why: str) -> ValueError:
+            return ValueError(f"IMPSOParams.{self.name}: {why}, got {value!r}")
+
+        kind = int if self.default is None else type(self.default)  # the seed: None or an int
+        if value is None and self.default is None:
+            return None
+        if kind is bool or kind is str:
+            choices = (True, False) if kind is bool else tuple(self.range.split(","))
+            if not isinstance(value, kind) or value not in choices:
+                raise fail(f"must be one of {self.range}")
+            return value
+        if kind is tuple and not (isinstance(value, (tuple, list)) and len(value) == 4):
+            raise fail("must be a tuple of 4 numbers")
+        lo, _, hi = (float(x) for x in self.range.split(" x ")[-1].split(":"))
+        for k, item in enumerate(value if kind is tuple else (value,)):
+            where = f"element {k} " if kind is tuple else ""
+            if isinstance(item, bool) or not isinstance(item, int if kind is int else (int, float)):
+                raise fail(f"{where}must be {'an int' if kind is int else 'a number'}")
+            if not (math.isfinite(item) and lo <= item <= hi):
+                raise fail(f"{where}must be finite and lie in [{lo:g}, {hi:g}]")
+        if kind is not tuple:
+            return float(value) if kind is float else value
+        normal = tuple(float(item) for item in value)
+        why = self.rule(normal) if self.rule else None
+        if why:
+            raise fail(why)
+        return normal
+
+    def parse(self, text: str) -> Any:
+        """``text`` (a command-line value) read as this parameter's type, then checked: a
+        switch takes ``on/off``, ``true/false``, ``yes/no`` or ``1/0``, a tuple
+        comma-separated numbers, the seed also ``none``."""
+        value: Any = text.strip()
+        low = value.lower()
+        kind = int if self.default is None else type(self.default)
+        try:
+            if kind is bool:
+                value = True if low in _TRUE else False if low in _FALSE else value
+            elif self.default is None and low == "none":
+                value = None
+            elif kind in (int, float):
+                value = kind(value)
+            elif kind is tuple:
+                value = tuple(float(part) for part in value.split(","))
+        except ValueError:
+            raise ValueError(f"IMPSOParams.{self.name}: cannot read {text!r}") from None
+        return self.check(value)
+
+
+_TRUE = ("true", "on", "yes", "1")
+_FALSE = ("false", "off", "no", "0")
+
+
+def _sums_to_one(value: tuple[float, ...]) -> str | None:
+    return None if abs(sum(value) - 1.0) <= 1e-9 else f"must sum to 1 (sums to {sum(value)!r})"
+
+
+def _increasing(value: tuple[float, ...]) -> str | None:
+    if min(value) <= 0.0 or any(b < a for a, b in itertools.pairwise(value)):
+        return "must be > 0 and non-decreasing (mu1 <= mu2 <= mu3 <= mu4)"
+    return None
+
+
+def param(default: Any, range: str, equation: str, source: str, doc: str, **kw: Any) -> Any:
+    """A field of :class:`IMPSOParams` with its table row (the name is filled in below)."""
+    row = Param("", default, range, equation, source, doc, **kw)
+    return field(default=default, metadata={"param": row})
 
 
 @dataclass(frozen=True)
 class IMPSOParams:
-    """Every IMPSO setting. Validated on construction: a bad value raises ``ValueError``
-    naming the field and the value. ``vrs=False, neighbourhood=False`` is standard PSO
-    (eqs. 4-5); the additions beyond the paper each have their own switch.
-    """
+    """Every IMPSO setting, validated on construction (``ValueError`` naming the field and the
+    value). ``vrs=False, neighbourhood=False`` is standard PSO (eqs. 4-5); ``docs/algorithm.md``
+    gives the reading of each equation and the measurement behind each addition."""
 
-    # --- the contract / the paper (section 3, Table 1) ---
-    swarm_size: int = 40
-    iterations: int = 100
-    waypoints: int = 10
-    eta1: float = 2.05
-    eta2: float = 2.05
-    inertia: float = 0.7298
-    p_a: tuple[float, float, float, float] = (0.2, 0.2, 0.4, 0.2)
-    rings: tuple[float, float, float, float] = (0.05, 0.1, 0.2, 0.35)
-    vrs: bool = True
-    neighbourhood: bool = True
-    # --- readings and additions (each switchable; docs/algorithm.md says why) ---
-    waypoints_auto: bool = True
-    topology: str = "lbest"
-    lbest_radius: int = 2
-    violation: str = "penetration"
-    reward_ref: str = "gbest"
-    ring_unit: str = "segment"
-    ring_adapt: bool = True
-    neighbour_trials: float = 1.0
-    init: str = "mixed"
-    init_oversample: int = 4
-    init_roadmap: float = 0.5
-    roadmap_samples: int = 600
-    roadmap_role: str = "archive"
-    v_init: float = 0.0
-    v_clamp: float = 0.0
-    boundary: str = "clip"
-    refine: bool = True
-    refine_screen: int = 16
-    screen_sweeps: int = 3
-    refine_top: int = 4
-    refine_sweeps: int = 40
-    persist: bool = True
+    swarm_size: int = param(
+        40, "1:1:10000", "N in eqs. 13-14", "paper section 4 (N = 40, 80, 120, 160)",
+        "number of particles N",
+    )  # fmt: skip
+    iterations: int = param(
+        100, "0:1:1000000", "Algorithm 1, itr_max", "paper section 4 (100)",
+        "iterations per run (SwarmOptimizer.run) or solve (IMPSO.solve); 0 = no limit, "
+        "iterate until the stop condition (OMPL: the ptc)",
+    )  # fmt: skip
+    waypoints: int = param(
+        10, "1:1:1000", "particle encoding (not in the paper)",
+        "measured: 8 best on terrain 1, 12 on terrain 4", "K intermediate waypoints of a "
+        "particle's path (raised to the corner count of the roadmap's paths when they need more)",
+    )  # fmt: skip
+    eta1: float = param(
+        2.05, "0:0.05:4", "eqs. 4, 9, 12", "Clerc & Kennedy 2002 (phi = 4.1); Table 1 has 1.5, "
+        "with which VRS is a no-op; measured", "personal learning coefficient",
+    )  # fmt: skip
+    eta2: float = param(
+        2.05, "0:0.05:4", "eqs. 4, 10, 12", "Clerc & Kennedy 2002 (phi = 4.1); Table 1 has 1.5, "
+        "with which VRS is a no-op; measured", "global learning coefficient",
+    )  # fmt: skip
+    inertia: float = param(
+        0.7298, "0:0.01:2", "eqs. 4, 6-7 (w, w_RF = w RF)",
+        "not in the paper; Clerc & Kennedy's constricted chi = 0.7298", "inertia weight w",
+    )  # fmt: skip
+    p_a: tuple[float, float, float, float] = param(
+        (0.2, 0.2, 0.4, 0.2), "4 x 0:0.05:1", "Fig. 2 rings, Table 1 P_a", "paper Table 1",
+        "probabilities of drawing a move radius from ring mu1..mu4 (sum 1)", rule=_sums_to_one,
+    )  # fmt: skip
+    rings: tuple[float, float, float, float] = param(
+        (0.05, 0.1, 0.2, 0.35), "4 x 0:0.01:10", "Fig. 2 (mu1..mu4)",
+        "not in the paper; mu4 = 0.35 after Table 1's sensor range 0.35; measured",
+        "ring radii mu1..mu4 (> 0, non-decreasing), in mean segment lengths of the moved path",
+        rule=_increasing,
+    )  # fmt: skip
+    vrs: bool = param(
+        True, "0,1", "eqs. 6-12", "paper 3.2.1",
+        "velocity regularized strategy (off: eq. 4 with w, eta1, eta2)",
+    )  # fmt: skip
+    neighbourhood: bool = param(
+        True, "0,1", "eqs. 13-14", "paper 3.2.2",
+        "reward and roulette neighbourhood search on the personal bests",
+    )  # fmt: skip
+    topology: str = param(
+        "lbest", "gbest,lbest", "eqs. 4, 6-7 (P_g)",
+        "paper: gbest; lbest after Kennedy & Mendes 2002; ablation: gbest +0.8 points on #1",
+        "social attractor: the swarm's best (gbest) or the best personal best of the particles "
+        "within 2 on a ring (lbest)",
+    )  # fmt: skip
+    init: str = param(
+        "mixed", "uniform,line,mixed", "Step 1 of 3.1 (paper: random)",
+        "ablation: uniform +3.6 points on terrain #2", "initial positions: uniform (the "
+        "paper), straight line + noise, or mixed (line, noise at several scales, via-point paths)",
+    )  # fmt: skip
+    init_roadmap: float = param(
+        0.5, "0:0.05:1", "addition", "ablation: 0 raises the median gap on #1, #3, #4 by "
+        "2.6-15.7 points", "archive paths from a random roadmap, as a share of N (0 = off)",
+    )  # fmt: skip
+    refine: bool = param(
+        True, "0,1", "addition", "ablation: off raises the median gap by 1.3-3.3 points",
+        "final refinement of the best paths (shortcuts, chord pulls)",
+    )  # fmt: skip
+    seed: int | None = param(
+        None, "0:1:4294967295", "-", "one seed reaches every random draw",
+        "seed of the swarm's generator; None: drawn from ompl.util.RNG (the planner) or "
+        "from the operating system (the core, without an rng)",
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
-        _validate(self)
+        for row in PARAMS:
+            object.__setattr__(self, row.name, row.check(getattr(self, row.name)))
 
     def replace(self, **changes: Any) -> IMPSOParams:
         """A copy with ``changes`` applied (validated); unknown names raise ``ValueError``."""
-        known = {f.name for f in fields(self)}
         for name in changes:
-            if name not in known:
+            if name not in BY_NAME:
                 raise ValueError(f"IMPSOParams: unknown parameter {name!r}")
         return dataclasses.replace(self, **changes)
 
-    def non_default(self) -> dict[str, object]:
+    def non_default(self) -> dict[str, Any]:
         """The fields whose value differs from the default (for naming configurations)."""
-        base = IMPSOParams()
-        return {
-            f.name: getattr(self, f.name)
-            for f in fields(self)
-            if getattr(self, f.name) != getattr(base, f.name)
-        }
+        return {r.name: getattr(self, r.name) for r in PARAMS if getattr(self, r.name) != r.default}
 
 
-def _fail(name: str, value: object, why: str) -> ValueError:
-    return ValueError(f"IMPSOParams.{name}: {why}, got {value!r}")
-
-
-def _check_int(name: str, value: object, lo: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise _fail(name, value, "must be an int")
-    if value < lo:
-        raise _fail(name, value, f"must be >= {lo}")
-
-
-def _check_float(
-    name: str, value: object, lo: float, hi: float = math.inf, *, open_lo: bool = False
-) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(name, value, "must be a number")
-    if not math.isfinite(value):
-        raise _fail(name, value, "must be finite")
-    if value < lo or (open_lo and value == lo) or value > hi:
-        bracket = "(" if open_lo else "["
-        raise _fail(name, value, f"must lie in {bracket}{lo}, {hi}]")
-
-
-def _check_tuple4(name: str, value: object) -> tuple[float, ...]:
-    if not isinstance(value, (tuple, list)) or len(value) != 4:
-        raise _fail(name, value, "must be a tuple of 4 numbers")
-    for k, item in enumerate(value):
-        if isinstance(item, bool) or not isinstance(item, (int, float)):
-            raise _fail(f"{name}[{k}]", item, "must be a number")
-        if not math.isfinite(item):
-            raise _fail(f"{name}[{k}]", item, "must be finite")
-    return tuple(float(v) for v in value)
-
-
-def _validate(p: IMPSOParams) -> None:
-    _check_int("swarm_size", p.swarm_size, 1)
-    _check_int("iterations", p.iterations, 0)
-    _check_int("waypoints", p.waypoints, 1)
-    _check_float("eta1", p.eta1, 0.0)
-    _check_float("eta2", p.eta2, 0.0)
-    _check_float("inertia", p.inertia, 0.0, 2.0)
-    p_a = _check_tuple4("p_a", p.p_a)
-    for k, v in enumerate(p_a):
-        if v < 0.0:
-            raise _fail(f"p_a[{k}]", v, "must be >= 0")
-    if abs(sum(p_a) - 1.0) > 1e-9:
-        raise _fail("p_a", p.p_a, f"must sum to 1 (sums to {sum(p_a)!r})")
-    rings = _check_tuple4("rings", p.rings)
-    for k, v in enumerate(rings):
-        if v <= 0.0:
-            raise _fail(f"rings[{k}]", v, "must be > 0")
-    if any(b < a for a, b in itertools.pairwise(rings)):
-        raise _fail("rings", p.rings, "must be non-decreasing (mu1 <= mu2 <= mu3 <= mu4)")
-    if p.reward_ref not in ("gbest", "worst"):
-        raise _fail("reward_ref", p.reward_ref, "must be one of gbest, worst")
-    if p.roadmap_role not in ("particles", "archive"):
-        raise _fail("roadmap_role", p.roadmap_role, "must be one of particles, archive")
-    for name in ("vrs", "neighbourhood", "ring_adapt", "refine", "waypoints_auto", "persist"):
-        if not isinstance(getattr(p, name), bool):
-            raise _fail(name, getattr(p, name), "must be a bool")
-    for name, choices in (
-        ("ring_unit", RING_UNIT_CHOICES),
-        ("init", INIT_CHOICES),
-        ("boundary", BOUNDARY_CHOICES),
-        ("violation", VIOLATION_CHOICES),
-        ("topology", TOPOLOGY_CHOICES),
-    ):
-        if getattr(p, name) not in choices:
-            raise _fail(name, getattr(p, name), f"must be one of {', '.join(choices)}")
-    _check_int("lbest_radius", p.lbest_radius, 1)
-    _check_float("neighbour_trials", p.neighbour_trials, 0.0, 10.0)
-    _check_int("init_oversample", p.init_oversample, 1)
-    _check_float("init_roadmap", p.init_roadmap, 0.0, 1.0)
-    _check_int("roadmap_samples", p.roadmap_samples, 1)
-    _check_float("v_init", p.v_init, 0.0, 1.0)
-    _check_float("v_clamp", p.v_clamp, 0.0, 1.0)
-    _check_int("refine_screen", p.refine_screen, 0)
-    _check_int("screen_sweeps", p.screen_sweeps, 0)
-    _check_int("refine_top", p.refine_top, 1)
-    _check_int("refine_sweeps", p.refine_sweeps, 0)
-
-
-_D = IMPSOParams()
-
-#: One row per :class:`IMPSOParams` field, in field order.
-PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(
-        "swarm_size",
-        _D.swarm_size,
-        "1:1:1000",
-        "N in eqs. 13-14",
-        "paper section 4 (N = 40, 80, 120, 160)",
-        "number of particles N",
-    ),
-    ParamSpec(
-        "iterations",
-        _D.iterations,
-        "0:1:10000",
-        "Algorithm 1, itr_max",
-        "paper section 4 (100 iterations)",
-        "swarm iterations per solve (SwarmOptimizer.run / one IMPSO.solve call); 0 = no "
-        "limit: iterate until the stop condition fires (OMPL: the ptc), the same in the core "
-        "(run(should_stop), which refuses 0 without one) and the adapter",
-    ),
-    ParamSpec(
-        "waypoints",
-        _D.waypoints,
-        "1:1:100",
-        "particle encoding (not in paper)",
-        "measured (compare/tune_swarm.py)",
-        "K intermediate waypoints per particle path",
-    ),
-    ParamSpec(
-        "waypoints_auto",
-        _D.waypoints_auto,
-        "0,1",
-        "addition",
-        "measured",
-        "raise K at initialisation to the corner count of the roadmap's paths",
-    ),
-    ParamSpec(
-        "eta1",
-        _D.eta1,
-        "0.:0.05:4.",
-        "eqs. 4, 9, 12",
-        "Clerc & Kennedy 2002 (phi = 4.1); paper Table 1 has 1.5, with which VRS is a no-op; "
-        "measured",
-        "personal learning coefficient",
-    ),
-    ParamSpec(
-        "eta2",
-        _D.eta2,
-        "0.:0.05:4.",
-        "eqs. 4, 10, 12",
-        "Clerc & Kennedy 2002 (phi = 4.1); paper Table 1 has 1.5, with which VRS is a no-op; "
-        "measured",
-        "global learning coefficient",
-    ),
-    ParamSpec(
-        "inertia",
-        _D.inertia,
-        "0.:0.01:2.",
-        "eqs. 4, 6-7 (w, w_RF = w RF)",
-        "not in paper; Clerc & Kennedy 2002 constricted value chi = 0.7298 (w_RF = w RF)",
-        "inertia weight w",
-    ),
-    ParamSpec(
-        "p_a",
-        _D.p_a,
-        "4 x 0.:0.05:1., sum 1",
-        "Fig. 2 rings, Table 1 P_a",
-        "paper Table 1",
-        "probability of drawing a radius from ring mu1..mu4",
-    ),
-    ParamSpec(
-        "rings",
-        _D.rings,
-        "4 x 0.:0.01:10., non-decreasing",
-        "Fig. 2 (mu1..mu4)",
-        "not in paper; mu4 = 0.35 after Table 1 'sensor range 0.35'; measured",
-        "ring radii mu1..mu4 in units of ring_unit",
-    ),
-    ParamSpec(
-        "vrs",
-        _D.vrs,
-        "0,1",
-        "eqs. 6-12",
-        "paper 3.2.1",
-        "velocity regularized strategy (off: eqs. 4-5 with w, eta1, eta2)",
-    ),
-    ParamSpec(
-        "neighbourhood",
-        _D.neighbourhood,
-        "0,1",
-        "eqs. 13-14",
-        "paper 3.2.2",
-        "reward/roulette neighbourhood search on personal bests",
-    ),
-    ParamSpec(
-        "topology",
-        _D.topology,
-        ",".join(TOPOLOGY_CHOICES),
-        "eqs. 4, 6-7 (P_g)",
-        "paper: gbest; lbest ring after Kennedy & Mendes 2002; measured",
-        "social attractor: the swarm's best (gbest) or the best personal best among "
-        "the particles within lbest_radius on a ring (lbest)",
-    ),
-    ParamSpec(
-        "lbest_radius",
-        _D.lbest_radius,
-        "1:1:100",
-        "addition",
-        "measured",
-        "ring neighbours on each side in the lbest topology",
-    ),
-    ParamSpec(
-        "violation",
-        _D.violation,
-        ",".join(VIOLATION_CHOICES),
-        "addition (fitness)",
-        "measured",
-        "graded violation of a colliding segment: length inside the grown "
-        "rectangle, or its penetration depth (shortest separating translation); read by "
-        "PathObjective.from_checker, not by the optimizer",
-    ),
-    ParamSpec(
-        "reward_ref",
-        _D.reward_ref,
-        "gbest,worst",
-        "eq. 13 (cf)",
-        "lead's reading: gbest; alternative measured",
-        "reference fitness cf of the "
-        "reward: gbest's (far = worse particles searched more) or the worst's (better "
-        "particles searched more, as ABC onlookers)",
-    ),
-    ParamSpec(
-        "ring_unit",
-        _D.ring_unit,
-        ",".join(RING_UNIT_CHOICES),
-        "addition",
-        "measured",
-        "rings scale: mean segment length of the path, workspace diagonal, or absolute state units",
-    ),
-    ParamSpec(
-        "ring_adapt",
-        _D.ring_adapt,
-        "0,1",
-        "addition",
-        "1/5-success rule (Rechenberg)",
-        "shrink the rings when neighbour moves stop being accepted, grow when they are",
-    ),
-    ParamSpec(
-        "neighbour_trials",
-        _D.neighbour_trials,
-        "0.:0.05:10.",
-        "eq. 14 (roulette draws)",
-        "measured",
-        "roulette draws per iteration as a multiple of N",
-    ),
-    ParamSpec(
-        "init",
-        _D.init,
-        ",".join(INIT_CHOICES),
-        "Step 1 of 3.1 (paper: random)",
-        "measured",
-        "initial positions: uniform random (paper), straight line + noise, "
-        "or mixed (line, noise at several scales, random via-point paths)",
-    ),
-    ParamSpec(
-        "init_oversample",
-        _D.init_oversample,
-        "1:1:64",
-        "addition",
-        "measured",
-        "draw this many times N initial paths and keep the N best (1 = off)",
-    ),
-    ParamSpec(
-        "init_roadmap",
-        _D.init_roadmap,
-        "0.:0.05:1.",
-        "addition",
-        "measured",
-        "share of particles seeded from random feasible roadmap paths (0 = off)",
-    ),
-    ParamSpec(
-        "roadmap_samples",
-        _D.roadmap_samples,
-        "1:1:10000",
-        "addition",
-        "measured",
-        "random states drawn for the seeding roadmap (doubled once if disconnected; "
-        "persistence rounds double it further)",
-    ),
-    ParamSpec(
-        "roadmap_role",
-        _D.roadmap_role,
-        "particles,archive",
-        "addition",
-        "measured",
-        "roadmap paths join the swarm, or wait in an archive for the final refinement",
-    ),
-    ParamSpec(
-        "v_init",
-        _D.v_init,
-        "0.:0.01:1.",
-        "Step 1 of 3.1",
-        "measured",
-        "initial speed bound, fraction of the bounds' extent per axis",
-    ),
-    ParamSpec(
-        "v_clamp",
-        _D.v_clamp,
-        "0.:0.01:1.",
-        "3.1 ([-v_max, v_max] clamp)",
-        "measured",
-        "velocity clamp, fraction of the bounds' extent per axis (0 = off)",
-    ),
-    ParamSpec(
-        "boundary",
-        _D.boundary,
-        ",".join(BOUNDARY_CHOICES),
-        "3.2.1 (keep inside bounds)",
-        "stated choice",
-        "clip (velocity component zeroed) or reflect (component negated)",
-    ),
-    ParamSpec(
-        "refine",
-        _D.refine,
-        "0,1",
-        "addition",
-        "measured",
-        "local refinement of the best personal bests (shortcuts, chord pulls)",
-    ),
-    ParamSpec(
-        "refine_screen",
-        _D.refine_screen,
-        "0:1:1000",
-        "addition",
-        "measured",
-        "distinct best personal bests screened by the final refinement (with the "
-        "archive's paths): shortcut and screen_sweeps pull sweeps each",
-    ),
-    ParamSpec(
-        "screen_sweeps",
-        _D.screen_sweeps,
-        "0:1:100",
-        "addition",
-        "measured",
-        "pull sweeps of the screening stage",
-    ),
-    ParamSpec(
-        "refine_top",
-        _D.refine_top,
-        "1:1:64",
-        "addition",
-        "measured",
-        "screened paths (shortest first) refined to convergence",
-    ),
-    ParamSpec(
-        "refine_sweeps",
-        _D.refine_sweeps,
-        "0:1:1000",
-        "addition",
-        "measured",
-        "maximum sweeps of the refinement",
-    ),
-    ParamSpec(
-        "persist",
-        _D.persist,
-        "0,1",
-        "addition",
-        "OMPL planners search until solved or ptc; measured on hold-out worlds",
-        "when the iterations end without a feasible path: grow the roadmap (doubling, "
-        "bounded), re-seed the worst particles from its paths and iterate more, until a "
-        "path is feasible or the stop condition fires",
-    ),
+#: The table: one row per :class:`IMPSOParams` field, in field order.
+PARAMS: tuple[Param, ...] = tuple(
+    dataclasses.replace(f.metadata["param"], name=f.name) for f in fields(IMPSOParams)
 )
+BY_NAME: dict[str, Param] = {row.name: row for row in PARAMS}
 
-_BY_NAME = {spec.name: spec for spec in PARAMS}
-if set(_BY_NAME) != {f.name for f in fields(IMPSOParams)}:  # pragma: no cover - a coding slip
-    raise RuntimeError("params.PARAMS and IMPSOParams disagree on the field names")
-PARAMS = tuple(_BY_NAME[f.name] for f in fields(IMPSOParams))
+
+def markdown_table() -> str:
+    """The README's parameter table, generated from :data:`PARAMS`."""
+
+    def text(value: Any) -> str:
+        if isinstance(value, bool):
+            return "on" if value else "off"
+        if isinstance(value, tuple):
+            return ", ".join(f"{v:g}" for v in value)
+        return "from RNG" if value is None else str(value)
+
+    lines = ["| parameter | default | range | paper | source | meaning |", "|---" * 6 + "|"]
+    for r in PARAMS:
+        cells = (f"`{r.name}`", text(r.default), f"`{r.range}`", r.equation, r.source, r.doc)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -17,20 +17,20 @@ is checked with the violation function before it is taken):
 
 Sweeps stop when a sweep shortens the paths by less than ``tol`` (relative) or after
 ``sweeps``. All arrays are (B, L, D) batches; loops run over sweeps and greedy jumps only.
+Both are stages (:mod:`~impso_ompl.swarm.work`): every violation check goes through a
+:class:`~impso_ompl.swarm.work.Batch`, so a stop can come between any two chunks of it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 from numpy.typing import NDArray
 
+from impso_ompl.swarm.objective import path_lengths
 from impso_ompl.swarm.operators import norms
-from impso_ompl.swarm.stopping import Interrupted
+from impso_ompl.swarm.work import Batch, Stop, Work
 
 FloatArray = NDArray[np.float64]
-ViolationFn = Callable[[FloatArray], FloatArray]
 
 #: Pull targets of a waypoint: the foot on its neighbours' chord, the chord's midpoint,
 #: and the two neighbours (sliding along either segment).
@@ -44,24 +44,21 @@ BEND_TOL = 1e-9
 PULL_TOL = 1e-5
 
 
-def _length(paths: FloatArray) -> FloatArray:
-    return norms(np.diff(paths, axis=1)).sum(axis=1)
+def shortcut(
+    paths: FloatArray, check: Batch, window: int | None = None
+) -> Work[tuple[FloatArray, NDArray[np.bool_]]]:
+    """Greedy farthest-visible shortcut of feasible (B, L, D) paths (a stage).
 
+    Args:
+        paths: (B, L, D) feasible paths (not modified).
+        check: violation of (S, 2, D) segments, 0 iff free.
+        window: only jumps of at most this many vertices are tried (``O(L window)``
+            segment checks instead of ``O(L^2)``, for long paths); None tries every pair.
 
-def shortcut(paths: FloatArray, violation: ViolationFn, window: int | None = None) -> FloatArray:
-    """Greedy farthest-visible shortcut of feasible (B, L, D) paths; returns a new array.
-
-    ``window``: only jumps of at most this many vertices are tried (``O(L window)``
-    segment checks instead of ``O(L^2)``, for long paths); ``None`` tries every pair.
+    Returns:
+        ``(paths (B, L, D), corners (B, L))``: the shortcut paths (skipped waypoints spread
+        on the new segments) and the mask of the vertices kept as corners.
     """
-    paths, _ = shortcut_anchors(paths, violation, window)
-    return paths
-
-
-def shortcut_anchors(
-    paths: FloatArray, violation: ViolationFn, window: int | None = None
-) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """:func:`shortcut`, also returning the (B, L) mask of the vertices kept as corners."""
     b, n_v, d = paths.shape
     if n_v < 3:
         return paths.copy(), np.ones((b, n_v), dtype=bool)
@@ -70,7 +67,7 @@ def shortcut_anchors(
         close = j_idx - i_idx <= window
         i_idx, j_idx = i_idx[close], j_idx[close]
     segs = np.stack((paths[:, i_idx], paths[:, j_idx]), axis=2)  # (B, P, 2, D)
-    free = violation(segs.reshape(-1, 2, d)).reshape(b, -1) <= 0.0
+    free = (yield from check(segs.reshape(-1, 2, d))).reshape(b, -1) <= 0.0
     visible = np.zeros((b, n_v, n_v), dtype=bool)
     visible[:, np.arange(n_v - 1), np.arange(1, n_v)] = True  # the path's own segments
     visible[:, i_idx, j_idx] = free
@@ -99,7 +96,7 @@ def shortcut_anchors(
     return np.where(anchor[:, :, None], paths, pa + t * (pb - pa)), anchor
 
 
-def _pull_half_sweep(paths: FloatArray, parity: int, violation: ViolationFn) -> FloatArray:
+def _pull_half_sweep(paths: FloatArray, parity: int, check: Batch) -> Work[FloatArray]:
     n_v, d = paths.shape[1:]
     m = np.arange(1 + parity, n_v - 1, 2)
     if m.size == 0:
@@ -122,7 +119,7 @@ def _pull_half_sweep(paths: FloatArray, parity: int, violation: ViolationFn) -> 
     p3 = np.broadcast_to(prev[:, None, :], cand.shape)
     n3 = np.broadcast_to(nxt[:, None, :], cand.shape)
     sub = np.stack((p3, cand, n3), axis=2).reshape(-1, 3, d)
-    free = violation(sub).reshape(pb.size, -1) <= 0.0
+    free = (yield from check(sub)).reshape(pb.size, -1) <= 0.0
     local = norms(cand - p3) + norms(n3 - cand)
     local = np.where(free, local, np.inf)
     best = np.argmin(local, axis=1)
@@ -133,48 +130,28 @@ def _pull_half_sweep(paths: FloatArray, parity: int, violation: ViolationFn) -> 
     return out
 
 
-def pull(
-    paths: FloatArray, violation: ViolationFn, sweeps: int, tol: float = PULL_TOL
-) -> FloatArray:
-    """Chord-pull sweeps over feasible (B, L, D) paths (see the module docstring).
+def pull(paths: FloatArray, check: Batch, sweeps: int, tol: float = PULL_TOL) -> Work[FloatArray]:
+    """Chord-pull sweeps over feasible (B, L, D) paths (see the module docstring), a stage.
 
-    A path leaves the batch once a sweep shortens it by less than ``tol`` (relative). If
-    ``violation`` raises :class:`~impso_ompl.swarm.stopping.Interrupted` (a stoppable
-    violation whose stop condition fired), the paths are returned as they were after the
-    last complete half sweep (each half sweep keeps them feasible and never longer).
+    A path leaves the batch once a sweep shortens it by less than ``tol`` (relative).
+    Anytime: when :class:`~impso_ompl.swarm.work.Stop` comes, the paths are returned as they
+    were after the last complete half sweep (each half sweep keeps them feasible and never
+    makes them longer).
     """
     out = paths.copy()
     active = np.arange(out.shape[0])
-    before = _length(out)
-    for _ in range(sweeps):
-        if active.size == 0:
-            break
-        try:
-            work = _pull_half_sweep(out[active], 0, violation)
+    before = path_lengths(out)
+    try:
+        for _ in range(sweeps):
+            if active.size == 0:
+                break
+            work = yield from _pull_half_sweep(out[active], 0, check)
             out[active] = work
-            work = _pull_half_sweep(work, 1, violation)
-        except Interrupted:
-            break
-        out[active] = work
-        after = _length(work)
-        going = before - after > tol * np.maximum(before, 1e-300)
-        active, before = active[going], after[going]
-    return out
-
-
-def refine_paths(paths: FloatArray, violation: ViolationFn, sweeps: int) -> FloatArray:
-    """Shortcut, then pull; (B, L, D) feasible paths in, shorter-or-equal feasible paths out.
-
-    The end vertices never move. A path that is infeasible on entry is returned unchanged.
-    """
-    paths = np.asarray(paths, dtype=np.float64)
-    ok = violation(paths) <= 0.0
-    if not ok.any():
-        return paths.copy()
-    work = paths[ok]
-    work = shortcut(work, violation)
-    if sweeps > 0:
-        work = pull(work, violation, sweeps)
-    out = paths.copy()
-    out[ok] = work
+            work = yield from _pull_half_sweep(work, 1, check)
+            out[active] = work
+            after = path_lengths(work)
+            going = before - after > tol * np.maximum(before, 1e-300)
+            active, before = active[going], after[going]
+    except Stop:
+        pass
     return out

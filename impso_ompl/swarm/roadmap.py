@@ -2,15 +2,14 @@
 
 Used twice by :class:`~impso_ompl.swarm.optimizer.SwarmOptimizer`:
 
-* at initialisation (``IMPSOParams.init_roadmap``): ``roadmap_samples`` draws, doubled once
-  if start and goal stay disconnected (:data:`ROADMAP_ATTEMPTS`); its feasible
+* at initialisation (``IMPSOParams.init_roadmap``): :data:`ROADMAP_SAMPLES` draws, doubled
+  once if start and goal stay disconnected (:data:`ROADMAP_ATTEMPTS`); its feasible
   ``start -> via -> goal`` paths fill the archive (:meth:`Roadmap.paths`);
-* by persistence (``IMPSOParams.persist``): while no feasible path is known after the
-  iteration budget, each round doubles the draws (:meth:`Roadmap.expand`) up to
-  :data:`ROADMAP_MAX_SAMPLES` (memory bound); a roadmap at that size that is still
-  disconnected is replaced by a fresh one of the same size. While disconnected,
-  :meth:`Roadmap.gap_paths` gives the swarm seeds that are valid except for one jump
-  between the start's and the goal's components.
+* by persistence: while no feasible path is known after the iteration budget, each round
+  doubles the draws (:meth:`Roadmap.expand`) up to :data:`ROADMAP_MAX_SAMPLES` (memory
+  bound); a roadmap at that size that is still disconnected is replaced by a fresh one of
+  the same size. While disconnected, :meth:`Roadmap.gap_paths` gives the swarm seeds that
+  are valid except for one jump between the start's and the goal's components.
 
 Nodes are the start (index 0), the goal (1) and valid samples: uniform draws plus Gaussian
 boundary and bridge samples (:func:`roadmap_samples`). Each node is joined to its
@@ -19,10 +18,10 @@ computed once and kept when the roadmap grows (every pair ever among a node's ne
 an edge). Shortest paths are exact (label-correcting Bellman-Ford over the nodes whose
 distance changed). Every draw comes from the ``numpy.random.Generator`` passed in.
 
-Stopping: every method takes ``should_stop`` and raises
-:class:`~impso_ompl.swarm.stopping.Interrupted` between blocks of work (sample checks and
-edge checks in row chunks, nearest-neighbour blocks, shortest-path sweeps); :meth:`expand`
-and :meth:`grow` then leave the roadmap as it was before the call.
+Every method is a stage (:mod:`~impso_ompl.swarm.work`) that yields between blocks of
+work (sample and edge checks in row chunks, nearest-neighbour blocks, shortest-path
+sweeps); :meth:`grow` and :meth:`expand` commit only at their end, so a stop leaves the
+roadmap as it was.
 """
 
 from __future__ import annotations
@@ -33,16 +32,19 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from impso_ompl.swarm.init import fit_waypoints, kept_first
+from impso_ompl.swarm.init import kept_first
 from impso_ompl.swarm.operators import norms
-from impso_ompl.swarm.refine import shortcut_anchors
-from impso_ompl.swarm.stopping import BatchSites, Interrupted, StopFn, check
+from impso_ompl.swarm.refine import shortcut
+from impso_ompl.swarm.work import Batch, Stop, Work, complete
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 ViolationFn = Callable[[FloatArray], FloatArray]
 
+#: Sample draws of the initial roadmap (the parameter ``roadmap_samples`` until the ablation
+#: of docs/ablation.md, where it was never varied; 600 was chosen on the tuning worlds).
+ROADMAP_SAMPLES = 600
 #: Nearest neighbours tried per roadmap node.
 ROADMAP_NEIGHBOURS = 20
 #: Via nodes are drawn among those whose detour (start -> via -> goal) is at most this
@@ -57,10 +59,10 @@ SAMPLE_SIGMAS = (0.01, 0.03)
 #: Roadmap attempts at initialisation: ``samples`` states, then as many again (the roadmap
 #: doubles once if start and goal are disconnected). Bounded, so that an unsolvable or very
 #: narrow problem costs the initialisation at most about twice a normal roadmap; further
-#: growth is the persistence rounds' job (``IMPSOParams.persist``).
+#: growth is the persistence rounds' job.
 ROADMAP_ATTEMPTS = 2
 #: Most sample draws one roadmap holds (about as many nodes and 20 edges per node): the
-#: memory bound of the persistence rounds (unless ``2 x roadmap_samples`` is larger).
+#: memory bound of the persistence rounds.
 ROADMAP_MAX_SAMPLES = 9600
 #: Distances computed per block of the nearest-neighbour search (0.5 MB of float64; a block
 #: takes about 1 ms, the stop latency there).
@@ -109,14 +111,12 @@ class Graph:
         return cls(n_nodes, u, v, ww, indptr, v[order], ww[order])
 
 
-def shortest_tree(
-    graph: Graph, source: int, should_stop: StopFn | None = None
-) -> tuple[FloatArray, IntArray]:
-    """Single-source shortest paths.
+def shortest_tree(graph: Graph, source: int) -> Work[tuple[FloatArray, IntArray]]:
+    """Single-source shortest paths (a stage: one unit per sweep).
 
     Label-correcting Bellman-Ford: each sweep relaxes the arcs out of the nodes whose
     distance changed in the previous one (vectorised); exact, since the fixed point is
-    unique. ``should_stop`` is checked before each sweep.
+    unique.
 
     Returns:
         ``(dist (V,), pred (V,))``; unreachable nodes have ``inf`` and pred -1.
@@ -127,7 +127,7 @@ def shortest_tree(
     dist[source] = 0.0
     active = np.array([source], dtype=np.int64)
     while active.size:
-        check(should_stop)
+        yield
         lo = indptr[active]
         cnt = indptr[active + 1] - lo
         total = int(cnt.sum())
@@ -144,7 +144,7 @@ def shortest_tree(
         mark = np.zeros(n_nodes, dtype=bool)
         mark[tgt] = True
         active = np.flatnonzero(mark)
-    check(should_stop)
+    yield
     cand = dist[u] + ww
     pred = np.full(n_nodes, -1, dtype=np.int64)
     # dist[u] < dist[v] keeps the tree acyclic even with zero-length edges
@@ -168,8 +168,8 @@ def tree_paths(pred: IntArray, leaves: IntArray, max_len: int) -> IntArray:
 
 
 def roadmap_samples(
-    m: int, lower: FloatArray, upper: FloatArray, violation: ViolationFn, rng: np.random.Generator
-) -> FloatArray:
+    m: int, lower: FloatArray, upper: FloatArray, check: Batch, rng: np.random.Generator
+) -> Work[FloatArray]:
     """Valid states: ``m`` uniform draws kept where valid, plus boundary and bridge samples.
 
     For each uniform ``q1`` a partner ``q2 = q1 + N(0, sigma^2 I)`` is drawn (sigma a
@@ -191,7 +191,7 @@ def roadmap_samples(
     q2 = np.clip(q1 + sigma[:, None] * rng.standard_normal((m, d)), lower, upper)
     mid = 0.5 * (q1 + q2)
     three = np.concatenate((q1, q2, mid), axis=0)
-    ok = violation(np.stack((three, three), axis=1)) <= 0.0
+    ok = (yield from check(np.stack((three, three), axis=1))) <= 0.0
     ok1, ok2, ok3 = ok[:m], ok[m : 2 * m], ok[2 * m :]
     boundary = np.concatenate((q1[ok1 & ~ok2], q2[ok2 & ~ok1]), axis=0)
     bridge = mid[~ok1 & ~ok2 & ok3]
@@ -215,23 +215,23 @@ def unique_rows(pts: FloatArray) -> FloatArray:
     return np.unique(flat).view(np.float64).reshape(-1, 2)
 
 
-def nearest_pairs(nodes: FloatArray, k: int, should_stop: StopFn | None = None) -> IntArray:
+def nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
     """Sorted distinct codes ``i * CODE_BASE + j`` (i < j) of every node's k nearest others.
 
     Exact, computed in row blocks of at most :data:`KNN_BLOCK_ENTRIES` distances (memory
-    bound), for up to :data:`GRID_MIN_NODES` nodes or D != 2; beyond, the grid search of
-    :func:`grid_nearest_pairs`. ``should_stop`` is checked before each block.
+    bound; one unit of work each), for up to :data:`GRID_MIN_NODES` nodes or D != 2;
+    beyond, the grid search of :func:`grid_nearest_pairs`.
     """
     v_n = nodes.shape[0]
     nb = min(k, v_n - 1)
     if nb < 1:
         return np.zeros(0, dtype=np.int64)
     if v_n > GRID_MIN_NODES and nodes.shape[1] == 2:
-        return grid_nearest_pairs(nodes, nb, should_stop)
+        return (yield from grid_nearest_pairs(nodes, nb))
     rows = max(1, KNN_BLOCK_ENTRIES // v_n)
     codes = []
     for r0 in range(0, v_n, rows):
-        check(should_stop)
+        yield
         r1 = min(v_n, r0 + rows)
         diff = nodes[r0:r1, None, :] - nodes[None, :, :]
         dist2 = np.einsum("ijk,ijk->ij", diff, diff)
@@ -244,7 +244,7 @@ def nearest_pairs(nodes: FloatArray, k: int, should_stop: StopFn | None = None) 
     return sorted_unique(np.concatenate(codes))
 
 
-def grid_nearest_pairs(nodes: FloatArray, k: int, should_stop: StopFn | None = None) -> IntArray:
+def grid_nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
     """Approximate k nearest neighbours of (V, 2) nodes in linear time; codes as
     :func:`nearest_pairs`.
 
@@ -252,7 +252,7 @@ def grid_nearest_pairs(nodes: FloatArray, k: int, should_stop: StopFn | None = N
     candidates are the nodes of the 3 x 3 cells around its own, and its k nearest
     candidates are kept (exact whenever its k-th nearest neighbour lies within one cell
     side; a node in a sparse region may get fewer). Blocks of nodes with about
-    :data:`GRID_BLOCK_PAIRS` candidate pairs; ``should_stop`` is checked before each.
+    :data:`GRID_BLOCK_PAIRS` candidate pairs, one unit of work each.
     """
     v_n = nodes.shape[0]
     lo = nodes.min(axis=0)
@@ -271,7 +271,7 @@ def grid_nearest_pairs(nodes: FloatArray, k: int, should_stop: StopFn | None = N
     per_node = max(1, GRID_BLOCK_PAIRS // (len(offsets) * max(k, 1)))
     codes = []
     for b0 in range(0, v_n, per_node):
-        check(should_stop)
+        yield
         blk = np.arange(b0, min(v_n, b0 + per_node))
         nc = cell[blk][None, :, :] + offsets[:, None, :]  # (9, B, 2) neighbour cells
         ok = np.all((nc >= 0) & (nc < g), axis=2)
@@ -311,7 +311,8 @@ class Roadmap:
         max_samples: most draws this roadmap holds (:meth:`expand` starts afresh beyond).
 
     Attributes:
-        nodes: (V, D); ``drawn``: sample draws so far; ``eu``, ``ev``, ``w``: (E,) free edges.
+        nodes: (V, D); ``drawn``: sample draws so far; ``eu``, ``ev``, ``w``: (E,) free edges;
+        ``rebuilds``: times :meth:`expand` started afresh.
     """
 
     def __init__(
@@ -330,12 +331,10 @@ class Roadmap:
         self.rng = rng
         self.max_samples = max_samples
         self.rebuilds = 0
-        self._sites = BatchSites(violation)  # chunked checks under a stop condition
-        self._reset()
-
-    def _reset(self) -> None:
-        d = self.start.shape[0]
-        self.nodes = np.concatenate((self.start[None], self.goal[None], np.zeros((0, d))))
+        # one chunked checker per kind of row, each learning its own chunk size
+        self._check = {site: Batch(violation) for site in ("samples", "edges", "simplify")}
+        d = start.shape[0]
+        self.nodes = np.concatenate((start[None], goal[None], np.zeros((0, d))))
         self.drawn = 0
         self._checked = np.zeros(0, dtype=np.int64)  # sorted pair codes already checked
         self.eu = np.zeros(0, dtype=np.int64)
@@ -346,29 +345,27 @@ class Roadmap:
 
     # ------------------------------------------------------------------ growth
 
-    def grow(self, draws: int, should_stop: StopFn | None = None) -> None:
-        """Add the valid states of ``draws`` sample draws and the new nearest-neighbour edges.
-
-        All or nothing: when ``should_stop`` fires (``Interrupted``), nothing is added.
-        """
-        pts = roadmap_samples(
-            draws, self.lower, self.upper, self._sites.get("samples", should_stop), self.rng
+    def grow(self, draws: int | None = None) -> Work[None]:
+        """Add the valid states of ``draws`` sample draws (None: :data:`ROADMAP_SAMPLES`) and
+        the new nearest-neighbour edges. All or nothing: a stop adds nothing."""
+        draws = ROADMAP_SAMPLES if draws is None else draws
+        pts = yield from roadmap_samples(
+            draws, self.lower, self.upper, self._check["samples"], self.rng
         )
         nodes = np.concatenate((self.nodes, pts), axis=0)  # earlier samples are kept
-        codes = nearest_pairs(nodes, ROADMAP_NEIGHBOURS, should_stop)
-        check(should_stop)
+        codes = yield from nearest_pairs(nodes, ROADMAP_NEIGHBOURS)
+        yield
         new = codes[~np.isin(codes, self._checked, assume_unique=True)]
         eu, ev = new // CODE_BASE, new % CODE_BASE
-        edges = self._sites.get("edges", should_stop)
-        free = edges(np.stack((nodes[eu], nodes[ev]), axis=1)) <= 0.0
+        free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
         eu, ev = eu[free], ev[free]
         checked = sorted_unique(np.concatenate((self._checked, new)))
-        check(should_stop)
+        yield
         w = np.concatenate((self.w, norms(nodes[eu] - nodes[ev])))
         eu = np.concatenate((self.eu, eu))
         ev = np.concatenate((self.ev, ev))
         graph = Graph.from_edges(nodes.shape[0], eu, ev, w)
-        check(should_stop)
+        yield
         # commit (nothing above changed the roadmap)
         self.nodes = nodes
         self.drawn += draws
@@ -377,53 +374,55 @@ class Roadmap:
         self._graph = graph
         self._trees = {}
 
-    def expand(self, samples: int, should_stop: StopFn | None = None) -> None:
-        """One persistence growth: ``samples`` draws into an empty roadmap, else as many draws
-        as it holds (doubling) up to ``max_samples``; a full roadmap is replaced by a fresh one
-        with ``max_samples`` draws (bounded memory, a new chance). All or nothing."""
+    def expand(self) -> Work[None]:
+        """One persistence growth: :data:`ROADMAP_SAMPLES` draws into an empty roadmap, else
+        as many draws as it holds (doubling) up to ``max_samples``; a full roadmap is
+        replaced by a fresh one with ``max_samples`` draws (bounded memory, a new chance).
+        All or nothing."""
         if self.drawn == 0:
-            self.grow(min(samples, self.max_samples), should_stop)
+            yield from self.grow(min(ROADMAP_SAMPLES, self.max_samples))
         elif self.drawn < self.max_samples:
-            self.grow(min(self.drawn, self.max_samples - self.drawn), should_stop)
+            yield from self.grow(min(self.drawn, self.max_samples - self.drawn))
         else:
-            saved = self.__dict__.copy()
-            self._reset()
-            try:
-                self.grow(self.max_samples, should_stop)
-            except Interrupted:
-                self.__dict__.update(saved)
-                raise
-            self.rebuilds += 1
+            fresh = Roadmap(
+                self.start, self.goal, self.lower, self.upper, self.violation, self.rng,
+                self.max_samples,
+            )  # fmt: skip
+            fresh._check = self._check  # keeps the chunk sizes learned
+            yield from fresh.grow(self.max_samples)
+            fresh.rebuilds = self.rebuilds + 1
+            self.__dict__.update(fresh.__dict__)
 
     # ------------------------------------------------------------------ queries
 
-    def tree(self, root: int, should_stop: StopFn | None = None) -> tuple[FloatArray, IntArray]:
+    def tree(self, root: int) -> Work[tuple[FloatArray, IntArray]]:
         """``(dist (V,), pred (V,))`` of the shortest-path tree from node ``root`` (cached)."""
         if root not in self._trees:
-            self._trees[root] = shortest_tree(self._graph, root, should_stop)
+            self._trees[root] = yield from shortest_tree(self._graph, root)
         return self._trees[root]
 
-    def connected(self, should_stop: StopFn | None = None) -> bool:
+    def connected(self) -> Work[bool]:
         """Whether the goal is reachable from the start on the roadmap."""
-        return bool(np.isfinite(self.tree(0, should_stop)[0][1]))
+        dist, _ = yield from self.tree(0)
+        return bool(np.isfinite(dist[1]))
 
-    def paths(self, n: int, should_stop: StopFn | None = None) -> tuple[FloatArray, BoolArray]:
+    def paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """``n`` feasible ``start -> via -> goal`` paths, shortcut; the roadmap must connect.
 
         The first is the roadmap's shortest path; the others go through via nodes whose
         detour is at most ``ROADMAP_DETOUR`` times the shortest, drawn with probability
         growing with their distance from the shortest path (squared), so that the paths
-        spread over homotopy classes. If ``should_stop`` fires while the paths are being
-        shortcut, the shortest path alone is returned (it is shortcut first, unstoppably).
+        spread over homotopy classes. If a stop comes while the paths are being shortcut,
+        the shortest path alone is returned (it is shortcut first, on its own).
 
         Returns:
             ``(paths (m, L, D), corners (m, L) bool)`` for ``init.fit_waypoints``; m = n.
         """
         nodes = self.nodes
         v_n = nodes.shape[0]
-        ds, ps = self.tree(0, should_stop)
-        dg, pg = self.tree(1, should_stop)
-        check(should_stop)
+        ds, ps = yield from self.tree(0)
+        dg, pg = yield from self.tree(1)
+        yield
         detour = ds + dg
         # Via nodes off the shortest path, drawn with probability growing with their distance
         # from it (squared), so that the paths spread over the map rather than repeat the
@@ -439,13 +438,13 @@ class Roadmap:
         else:
             extra = np.full(max(n - 1, 0), 1)
         vias = np.concatenate(([1], extra))[:n]
-        check(should_stop)
+        yield
         to_start = tree_paths(ps, vias, v_n)[:, ::-1]  # start ... via (start-padded front)
         to_goal = tree_paths(pg, vias, v_n)  # via ... goal (goal-padded end)
         seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
-        return self._simplified(self._polylines(seq), should_stop)
+        return (yield from self._simplified(self._polylines(seq)))
 
-    def gap_paths(self, n: int, should_stop: StopFn | None = None) -> tuple[FloatArray, BoolArray]:
+    def gap_paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """Seeds for a disconnected roadmap: ``start -> a``, one jump ``a -> b``, ``b -> goal``.
 
         ``a`` runs over the start's component and ``b`` is the node of the goal's component
@@ -458,8 +457,8 @@ class Roadmap:
         """
         nodes = self.nodes
         v_n = nodes.shape[0]
-        ds, ps = self.tree(0, should_stop)
-        dg, pg = self.tree(1, should_stop)
+        ds, ps = yield from self.tree(0)
+        dg, pg = yield from self.tree(1)
         s_nodes = np.flatnonzero(np.isfinite(ds))
         g_nodes = np.flatnonzero(np.isfinite(dg))
         if s_nodes.size * g_nodes.size > GAP_MAX_ENTRIES:  # memory and time bound
@@ -472,7 +471,7 @@ class Roadmap:
         jump = np.empty(s_nodes.size)
         partner = np.empty(s_nodes.size, dtype=np.int64)
         for r0 in range(0, s_nodes.size, rows):
-            check(should_stop)
+            yield
             blk = s_nodes[r0 : r0 + rows]
             diff = nodes[blk, None, :] - nodes[None, g_nodes, :]
             dist2 = np.einsum("ijk,ijk->ij", diff, diff)
@@ -480,11 +479,11 @@ class Roadmap:
             partner[r0 : r0 + rows] = g_nodes[j]
             jump[r0 : r0 + rows] = dist2[np.arange(blk.size), j]
         pick = np.resize(np.argsort(jump, kind="stable")[:n], n)
-        check(should_stop)
+        yield
         to_start = tree_paths(ps, s_nodes[pick], v_n)[:, ::-1]  # start ... a
         to_goal = tree_paths(pg, partner[pick], v_n)  # b ... goal
         seq = np.concatenate((to_start, to_goal), axis=1)
-        return self._simplified(self._polylines(seq), should_stop)
+        return (yield from self._simplified(self._polylines(seq)))
 
     # ------------------------------------------------------------------ internals
 
@@ -500,72 +499,17 @@ class Roadmap:
         seq = np.where(np.arange(width)[None, :] < length[:, None], seq, 1)  # pad with goal
         return self.nodes[seq]
 
-    def _simplified(
-        self, polys: FloatArray, should_stop: StopFn | None
-    ) -> tuple[FloatArray, BoolArray]:
-        if should_stop is None:
-            return simplify(polys, self.violation)
-        check(should_stop)
-        first = simplify(polys[:1], self.violation)  # the shortest path, whatever happens
+    def _simplified(self, polys: FloatArray) -> Work[tuple[FloatArray, BoolArray]]:
+        """:func:`simplify`; under a stop, the first polyline simplified alone (done first)."""
+        yield
+        first = complete(simplify(polys[:1], self._check["simplify"]))
         try:
-            return simplify(polys, self._sites.get("simplify", should_stop))
-        except Interrupted:
+            return (yield from simplify(polys, self._check["simplify"]))
+        except Stop:
             return first
 
 
-def roadmap_polylines(
-    n: int,
-    start: FloatArray,
-    goal: FloatArray,
-    lower: FloatArray,
-    upper: FloatArray,
-    violation: ViolationFn,
-    rng: np.random.Generator,
-    samples: int,
-) -> tuple[FloatArray, BoolArray]:
-    """Feasible-by-construction random paths from a small random roadmap.
-
-    A :class:`Roadmap` of ``samples`` draws (doubled once if start and goal are
-    disconnected, :data:`ROADMAP_ATTEMPTS`) and its :meth:`Roadmap.paths`.
-
-    Returns:
-        ``(paths (m, L, D), corners (m, L) bool)``, ready for ``init.fit_waypoints``; m = n,
-        or m = 0 when start and goal stay disconnected.
-    """
-    rm = Roadmap(start, goal, lower, upper, violation, rng)
-    for _ in range(ROADMAP_ATTEMPTS):
-        rm.grow(samples)
-        if rm.connected():
-            return rm.paths(n)
-    d = start.shape[0]
-    return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool)
-
-
-def roadmap_paths(
-    n: int,
-    k: int,
-    start: FloatArray,
-    goal: FloatArray,
-    lower: FloatArray,
-    upper: FloatArray,
-    violation: ViolationFn,
-    rng: np.random.Generator,
-    samples: int,
-) -> FloatArray:
-    """(m, K, D) roadmap paths (:func:`roadmap_polylines`) traced with K waypoints."""
-    polys, anchor = roadmap_polylines(n, start, goal, lower, upper, violation, rng, samples)
-    if polys.shape[0] == 0:
-        return np.zeros((0, k, start.shape[0]))
-    return fit_waypoints(polys, anchor, k)
-
-
-def compact(paths: FloatArray, keep: BoolArray) -> FloatArray:
-    """(B, L', D) the ``keep`` vertices of each (B, L, D) path moved to the front, padded
-    with the path's last vertex; L' = the largest count kept."""
-    return kept_first(paths, keep)[:, : int(keep.sum(axis=1).max())]
-
-
-def simplify(polys: FloatArray, violation: ViolationFn) -> tuple[FloatArray, BoolArray]:
+def simplify(polys: FloatArray, check: Batch) -> Work[tuple[FloatArray, BoolArray]]:
     """Shortcut long polylines cheaply; returns (paths, corner mask) for
     ``init.fit_waypoints``. Windowed shortcuts (``SHORTCUT_WINDOW`` vertices ahead) with
     compaction repeat while they remove vertices; a final all-pairs shortcut follows once
@@ -574,13 +518,13 @@ def simplify(polys: FloatArray, violation: ViolationFn) -> tuple[FloatArray, Boo
     for _ in range(polys.shape[1]):
         if polys.shape[1] <= SHORTCUT_FULL:
             break
-        short, anchor = shortcut_anchors(polys, violation, SHORTCUT_WINDOW)
+        short, anchor = yield from shortcut(polys, check, SHORTCUT_WINDOW)
         anchor[:, 1:-1] &= _bends(short)
-        reduced = compact(short, anchor)
+        reduced = kept_first(short, anchor)[:, : int(anchor.sum(axis=1).max())]
         if reduced.shape[1] >= polys.shape[1]:
             break
         polys = reduced
-    short, anchor = shortcut_anchors(polys, violation)
+    short, anchor = yield from shortcut(polys, check)
     anchor[:, 1:-1] &= _bends(short)
     return short, anchor
 

@@ -23,9 +23,6 @@ from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
-#: Graded terms per colliding (segment, rectangle) pair.
-VIOLATION_MODES = ("inside", "penetration")
-
 
 class PenetrationViolation:
     """``(N, L, 2) paths -> (N,)``: bounds excess + sum over colliding pairs of

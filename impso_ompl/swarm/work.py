@@ -1,0 +1,110 @@
+"""Interruptible work: the core's long stages are generators, and one driver stops them.
+
+A stage (the initialisation, an iteration, a persistence round, the refinement, and the
+roadmap and refinement helpers they call) is a generator that ``yield``\\ s between units of
+work: a chunk of a batch evaluation, a block of a nearest-neighbour search, a shortest-path
+sweep, a refinement half sweep. It never sees the stop condition. :func:`drive` runs it and
+asks ``should_stop()`` at every ``yield``; once that fires (it is not asked again), it
+throws :class:`Stop` into the stage at each of its later ``yield``\\ s until the stage ends.
+A stage that keeps a partial result catches :class:`Stop` where it can and finishes without
+yielding (through :func:`complete`); anything else unwinds, and nothing is committed that
+was not complete. A stage's value is its generator's return value
+(``value = yield from stage``).
+
+:class:`Batch` applies a row-independent batch function (row i of the result depends on
+row i of the input only) to row chunks of about :data:`CHUNK_SECONDS`, with a ``yield``
+before each chunk. Chunking never changes a result, and :func:`drive` with or without a stop
+condition runs the very same code, so a run that is not stopped is identical either way.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Generator
+from typing import Any, TypeVar
+
+import numpy as np
+
+T = TypeVar("T")
+#: A stage: yields ``None`` between units of work, returns its value.
+Work = Generator[None, None, T]
+#: ``should_stop() -> True`` once the caller wants the core to return (OMPL: the ``ptc``).
+StopFn = Callable[[], bool]
+
+#: Target duration of one chunk of a batch evaluation (seconds): the latency of a stop there.
+#: Each chunk is one call of the batch function, whose fixed cost dominates small batches:
+#: measured, 2 ms chunks cost +25 % CPU time at N = 160 when every call began with a small
+#: chunk; 3 ms with the chunk size learned per call site costs no measurable time.
+CHUNK_SECONDS = 0.003
+#: Most rows of one chunk (bounds the memory of a very cheap function's chunk).
+MAX_CHUNK_ROWS = 1 << 20
+
+
+class Stop(Exception):
+    """Thrown into a stage by :func:`drive` once the stop condition has fired."""
+
+
+def drive(work: Work[T], should_stop: StopFn | None = None) -> tuple[T | None, bool]:
+    """Run ``work`` to its end, asking ``should_stop`` at each of its ``yield``\\ s.
+
+    Returns:
+        ``(value, stopped)``: the stage's return value (None if :class:`Stop` unwound it)
+        and whether the stop condition fired.
+    """
+    stopped = False
+    try:
+        next(work)
+        while True:
+            stopped = stopped or (should_stop is not None and bool(should_stop()))
+            if stopped:
+                work.throw(Stop())
+            else:
+                next(work)
+    except StopIteration as end:
+        return end.value, stopped
+    except Stop:
+        return None, True
+
+
+def complete(work: Work[T]) -> T:
+    """The value of ``work`` run to its end without a stop condition."""
+    value, _ = drive(work)
+    return value  # type: ignore[return-value]
+
+
+class Batch:
+    """``fn`` over row chunks of its first argument, as a stage (``out = yield from b(x)``).
+
+    The first chunk is one row; each later chunk is sized for :data:`CHUNK_SECONDS` at the
+    rate the previous chunk measured, and the size carries over to the next call, so a batch
+    function that is slow per row (a Python validity checker in 6-D) is cut as finely as
+    one that is fast (the vectorised checker), and a call site pays for the learning once.
+
+    Args:
+        fn: ``fn(x (B, ...)) -> (B,)`` array or a tuple of (B,) arrays, row-independent.
+    """
+
+    def __init__(self, fn: Callable[[Any], Any]) -> None:
+        self.fn = fn
+        self.rows = 1
+
+    def __call__(self, x: Any) -> Work[Any]:
+        x = np.asarray(x)
+        parts: list[Any] = []
+        i = 0
+        while i < x.shape[0] or not parts:  # an empty batch still calls fn once (its shape)
+            yield
+            j = min(x.shape[0], i + self.rows)
+            t = time.perf_counter()
+            parts.append(self.fn(x[i:j]))
+            if j > i:
+                rate = (j - i) / max(time.perf_counter() - t, 1e-6)
+                self.rows = int(min(max(rate * CHUNK_SECONDS, 1), MAX_CHUNK_ROWS))
+            i = j
+            if x.shape[0] == 0:
+                break
+        if len(parts) == 1:
+            return parts[0]
+        if isinstance(parts[0], tuple):
+            return tuple(np.concatenate(cols) for cols in zip(*parts, strict=True))
+        return np.concatenate([np.asarray(p) for p in parts])
