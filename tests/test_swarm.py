@@ -756,6 +756,35 @@ def test_a_second_run_continues_the_search() -> None:
     np.testing.assert_array_equal(opt.history["iteration"], np.arange(1, 11))
 
 
+def test_added_paths_join_the_archive_before_and_after_the_initialisation() -> None:
+    # A candidate path (here the exact optimum's, as a navigation loop would hand in the
+    # rest of its previous plan) counts for the reported best at once and is refined.
+    from impso_ompl.optimal import shortest_path
+
+    world = small_world()
+    best = shortest_path(world).path  # (L, 2), collision-free, start to goal
+    corners = int(roadmap_module.bends(best[None]).sum())
+    assert corners > 1
+    for when in ("before", "after"):
+        opt, obj = make(world, seed=2, waypoints=1, init_roadmap=0.0, iterations=3)
+        if when == "before":
+            opt.add_paths(best)
+            assert opt.k == 1 and not opt.initialised  # waiting for the initialisation
+        opt.step()
+        if when == "after":
+            opt.add_paths(best)
+        assert opt.k == corners and opt.feasible and opt.x.shape == (12, corners, 2)
+        assert opt.best_cost <= path_lengths(best[None])[0] + 1e-9
+        opt.run()
+        cost, viol = obj(opt.best_path()[None, 1:-1])
+        assert viol[0] == 0.0 and math.isclose(cost[0], opt.best_cost)
+        assert opt.best_cost <= path_lengths(best[None])[0] + 1e-9
+    with pytest.raises(ValueError, match="start to goal"):
+        opt.add_paths(best[::-1])
+    with pytest.raises(ValueError, match="shape"):
+        opt.add_paths(best[:, :1])
+
+
 # ------------------------------------------------------------------ persistence and roadmap
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from impso_ompl.swarm.operators import norms
+from impso_ompl.swarm.operators import norms, with_endpoints
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -92,9 +92,7 @@ def via_paths(
     count = rng.integers(1, MAX_VIAS + 1, size=n)
     unused = np.arange(MAX_VIAS)[None, :] >= count[:, None]
     vias = np.where(unused[:, :, None], goal, vias)  # unused vias collapse onto the goal
-    polys = np.concatenate(
-        (np.broadcast_to(start, (n, 1, d)), vias, np.broadcast_to(goal, (n, 1, d))), axis=1
-    )
+    polys = with_endpoints(start, vias, goal)
     diag = float(np.linalg.norm(upper - lower))
     return resample_polylines(polys, k) + VIA_JITTER * diag * rng.standard_normal((n, k, d))
 

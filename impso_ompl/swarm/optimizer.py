@@ -1,27 +1,13 @@
 """SwarmOptimizer: the IMPSO loop (Algorithm 1 of Kumar & Sikander 2022), pure numpy.
 
-:meth:`SwarmOptimizer.run` is the one driver. Its search (:meth:`SwarmOptimizer._search`)
-names the stages in the order they run:
-
-1. **initialise** (line 1): the roadmap archive (``init_roadmap``), then N particles
-   (``init``), drawn :data:`INIT_OVERSAMPLE` times over and the N best kept;
-2. **iterate** (lines 2-17), ``iterations`` times, each one :meth:`_iteration`:
-   velocity and position update (eq. 4, or the regularized velocity of eqs. 6-12 with
-   ``vrs``; the social attractor by ``topology``; eq. 5; back into the bounds), the
-   neighbourhood candidates (``neighbourhood``: rewards of eq. 13, probabilities of eq. 14,
-   roulette draws, one ring move each), one evaluation of both, personal bests, greedy
-   acceptance of the candidates, the global and the reported best;
-3. **persist** while no path is feasible: the roadmap grows, the worst particles are
-   re-seeded from it and :data:`PERSIST_ITERATIONS` more iterations run, until a path is
-   feasible or the stop condition fires (without one: at most :data:`UNSTOPPED_ROUNDS`);
-4. **refine** (``refine``): shortcuts and chord pulls of the best paths.
-
-Every stage is a generator that yields between units of work (:mod:`~impso_ompl.swarm.work`);
-``run`` alone asks ``should_stop`` there. A stop keeps the best state reached: an interrupted
-initialisation still leaves a swarm (with the roadmap's shortest path if it had one), an
-interrupted iteration or persistence round is discarded, an interrupted refinement keeps what
-it improved. A run that is not stopped is identical with and without ``should_stop``.
-``docs/algorithm.md`` states every reading and addition, and what the ablation measured.
+:meth:`SwarmOptimizer.run` is the one driver; :meth:`SwarmOptimizer._search` names the
+stages in the order they run: **initialise** (the roadmap archive, then the particles),
+**iterate** (:meth:`~SwarmOptimizer._iteration`: velocity and position update by eq. 4 or
+VRS, eqs. 6-12; the neighbourhood search, eqs. 13-14; one evaluation; personal, global and
+reported bests), **persist** while no path is feasible, **refine**. Every stage is a
+generator that yields between units of work (:mod:`~impso_ompl.swarm.work`) and ``run``
+alone asks ``should_stop`` there; a stop keeps the best state reached (each stage says
+how). ``docs/algorithm.md`` states every reading and addition and what the ablation measured.
 """
 
 from __future__ import annotations
@@ -36,7 +22,7 @@ from impso_ompl.swarm.init import fit_waypoints, initial_positions
 from impso_ompl.swarm.objective import Objective, path_lengths
 from impso_ompl.swarm.params import IMPSOParams
 from impso_ompl.swarm.refine import pull, shortcut
-from impso_ompl.swarm.roadmap import ROADMAP_ATTEMPTS, Roadmap
+from impso_ompl.swarm.roadmap import ROADMAP_ATTEMPTS, Roadmap, bends
 from impso_ompl.swarm.work import Batch, Stop, StopFn, Work, complete, drive
 
 FloatArray = NDArray[np.float64]
@@ -139,6 +125,7 @@ class SwarmOptimizer:
         self._hist: dict[str, list[float]] = {key: [] for key in _HISTORY_KEYS}
         self._ring_scale = 1.0
         self._archive = (np.zeros((0, self.k, d)), np.zeros(0), np.zeros(0))
+        self._pending: list[FloatArray] = []  # add_paths before the initialisation
         self._evaluate_rows = Batch(objective)
         self._path_violation = getattr(objective, "path_violation", None)
         pv = self._path_violation
@@ -172,6 +159,28 @@ class SwarmOptimizer:
         if not self.initialised:
             complete(self._initialise())
         complete(self._iteration())
+
+    def add_paths(self, paths: ArrayLike) -> None:
+        """Candidate paths for the archive, e.g. the rest of a previous plan when the start
+        has moved (a new optimizer for the new start): (B, L, D) or (L, D) polylines from
+        ``start`` to ``goal``, traced exactly with K waypoints (K rises to their corner
+        count), evaluated. They count for the reported best and compete in the refinement;
+        before the initialisation they wait for it."""
+        polys = np.array(paths, dtype=np.float64)
+        polys = polys[None] if polys.ndim == 2 else polys
+        if polys.ndim != 3 or polys.shape[1] < 2 or polys.shape[2] != self.dim:
+            raise ValueError(
+                f"SwarmOptimizer.add_paths: expected (B, L >= 2, {self.dim}) paths, got shape "
+                f"{np.shape(paths)}"
+            )
+        ends = np.concatenate((polys[:, 0] - self.start, polys[:, -1] - self.goal))
+        if not (np.all(np.isfinite(polys)) and np.allclose(ends, 0.0)):
+            raise ValueError("SwarmOptimizer.add_paths: paths must be finite, start to goal")
+        polys[:, 0], polys[:, -1] = self.start, self.goal
+        if self.initialised:
+            self._adopt(polys)
+        else:
+            self._pending.append(polys)
 
     def _search(self, max_rounds: int | None) -> Work[None]:
         """Algorithm 1 with this project's additions, stage by stage."""
@@ -275,6 +284,9 @@ class SwarmOptimizer:
         self.v = np.zeros_like(self.x)
         self.pb_x, self.pb_cost, self.pb_viol = self.x.copy(), self.cost.copy(), self.viol.copy()
         self._update_gbest()
+        for polys in self._pending:
+            self._adopt(polys)
+        self._pending = []
 
     def _roadmap_paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """``n`` paths of a new roadmap (doubled once if disconnected); none if it stays so."""
@@ -330,10 +342,7 @@ class SwarmOptimizer:
             seeds = fit_waypoints(polys, corners, self.k)
         cost, viol = complete(self._evaluate(seeds))
         if connected:
-            self._archive = tuple(
-                np.concatenate((old, new))
-                for old, new in zip(self._archive, (seeds, cost, viol), strict=True)
-            )  # type: ignore[assignment]
+            self._archive_add(seeds, cost, viol)
         worst = np.lexsort(op.order_key(self.pb_cost, self.pb_viol))[::-1][: seeds.shape[0]]
         self.x[worst], self.v[worst] = seeds, 0.0
         self.cost[worst], self.viol[worst] = cost, viol
@@ -460,6 +469,22 @@ class SwarmOptimizer:
         b = (self.start, self.goal, self.lower, self.upper)
         self.roadmap = Roadmap(*b, self._path_violation, self.rng)  # type: ignore[arg-type]
         return self.roadmap
+
+    def _adopt(self, polys: FloatArray) -> None:
+        """(B, L, D) start-to-goal polylines into the archive (K raised to their corners)."""
+        corners = np.ones(polys.shape[:2], dtype=bool)
+        corners[:, 1:-1] = bends(polys)
+        if int(corners.sum(axis=1).max()) - 2 > self.k:
+            self._raise_k(int(corners.sum(axis=1).max()) - 2)
+        x = fit_waypoints(polys, corners, self.k)
+        self._archive_add(x, *complete(self._evaluate(x)))
+        self._update_gbest()
+
+    def _archive_add(self, x: FloatArray, cost: FloatArray, viol: FloatArray) -> None:
+        self._archive = tuple(  # type: ignore[assignment]
+            np.concatenate((old, new))
+            for old, new in zip(self._archive, (x, cost, viol), strict=True)
+        )
 
     def _raise_k(self, k: int) -> None:
         """Give every particle, personal best and archive path k > K waypoints (the same

@@ -519,17 +519,17 @@ def simplify(polys: FloatArray, check: Batch) -> Work[tuple[FloatArray, BoolArra
         if polys.shape[1] <= SHORTCUT_FULL:
             break
         short, anchor = yield from shortcut(polys, check, SHORTCUT_WINDOW)
-        anchor[:, 1:-1] &= _bends(short)
+        anchor[:, 1:-1] &= bends(short)
         reduced = kept_first(short, anchor)[:, : int(anchor.sum(axis=1).max())]
         if reduced.shape[1] >= polys.shape[1]:
             break
         polys = reduced
     short, anchor = yield from shortcut(polys, check)
-    anchor[:, 1:-1] &= _bends(short)
+    anchor[:, 1:-1] &= bends(short)
     return short, anchor
 
 
-def _bends(paths: FloatArray) -> BoolArray:
+def bends(paths: FloatArray) -> BoolArray:
     """(B, L-2) True at interior vertices where the polyline turns (not collinear/repeated)."""
     a = paths[:, 1:-1] - paths[:, :-2]
     b = paths[:, 2:] - paths[:, 1:-1]
