@@ -65,7 +65,7 @@ def roadmap_samples(monkeypatch: pytest.MonkeyPatch) -> Callable[[int], None]:
 
 @pytest.fixture
 def fixed_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Chunk sizes independent of timing (a first chunk of one row, then the whole rest), so
+    """Chunk sizes independent of timing (one row, then CHUNK_GROWTH times the last), so
     that the number of stop checks of a run is the same every time."""
     monkeypatch.setattr(work_module, "CHUNK_SECONDS", 1e9)
 

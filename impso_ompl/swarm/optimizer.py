@@ -261,7 +261,9 @@ class SwarmOptimizer:
             m = n * INIT_OVERSAMPLE
         except Stop:
             m = n
-        if polys.shape[0]:  # enough waypoints for the roadmap's paths (their interior corners)
+        # K rises to the roadmap's corner count (formerly waypoints_auto: off moved the
+        # ablation's medians by <= 0.1 point, but zig-zag worlds need it: golden corridor K = 21)
+        if polys.shape[0]:
             self.k = max(self.k, int(corners.sum(axis=1).max()) - 2)
         x = initial_positions(
             p.init, m, self.k, self.start, self.goal, self.lower, self.upper, self.rng

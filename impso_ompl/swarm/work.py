@@ -38,6 +38,11 @@ StopFn = Callable[[], bool]
 CHUNK_SECONDS = 0.003
 #: Most rows of one chunk (bounds the memory of a very cheap function's chunk).
 MAX_CHUNK_ROWS = 1 << 20
+#: Largest growth of a chunk over the last one requested, so that a run of cheap rows (a
+#: memoised segment costs nothing) cannot size the next chunk far beyond its time. Measured
+#: on the terrains (one process, interleaved): 2 costs 4-8 % CPU per default solve (more
+#: chunks after each slow measurement), 4 costs 1-2.5 %, no bound 0.
+CHUNK_GROWTH = 4
 
 
 class Stop(Exception):
@@ -76,9 +81,11 @@ class Batch:
     """``fn`` over row chunks of its first argument, as a stage (``out = yield from b(x)``).
 
     The first chunk is one row; each later chunk is sized for :data:`CHUNK_SECONDS` at the
-    rate the previous chunk measured, and the size carries over to the next call, so a batch
-    function that is slow per row (a Python validity checker in 6-D) is cut as finely as
-    one that is fast (the vectorised checker), and a call site pays for the learning once.
+    rate the previous chunk measured, but at most :data:`CHUNK_GROWTH` times as large (a run
+    of cheap rows, such as memoised segments, must not make the next chunk overshoot), and
+    the size carries over to the next call. So a batch function that is slow per row (a
+    Python validity checker in 6-D) is cut as finely as a fast one, and a call site pays for
+    the learning once.
 
     Args:
         fn: ``fn(x (B, ...)) -> (B,)`` array or a tuple of (B,) arrays, row-independent.
@@ -97,9 +104,11 @@ class Batch:
             j = min(x.shape[0], i + self.rows)
             t = time.perf_counter()
             parts.append(self.fn(x[i:j]))
-            if j > i:
+            if j > i:  # at the measured rate, at most CHUNK_GROWTH times the last request
                 rate = (j - i) / max(time.perf_counter() - t, 1e-6)
-                self.rows = int(min(max(rate * CHUNK_SECONDS, 1), MAX_CHUNK_ROWS))
+                self.rows = int(
+                    min(max(rate * CHUNK_SECONDS, 1), CHUNK_GROWTH * self.rows, MAX_CHUNK_ROWS)
+                )
             i = j
             if x.shape[0] == 0:
                 break
