@@ -185,22 +185,22 @@ class SwarmOptimizer:
     def _search(self, max_rounds: int | None) -> Work[None]:
         """Algorithm 1 with this project's additions, stage by stage."""
         if not self.initialised:
-            yield from self._initialise()
+            yield from self._initialise()  # line 1: the archive and the particles
         if self.params.iterations == 0:  # no limit: iterate, persisting, until stopped
             while True:
                 for _ in range(PERSIST_ITERATIONS):
                     yield from self._iteration()
                 if not self.feasible:
                     yield from self._persist_round()
-        for _ in range(self.params.iterations):
+        for _ in range(self.params.iterations):  # lines 2-17: the paper's loop
             yield from self._iteration()
         rounds = 0
         while not self.feasible and (max_rounds is None or rounds < max_rounds):
-            yield from self._persist_round()
+            yield from self._persist_round()  # no path yet: more roadmap, new seeds
             for _ in range(PERSIST_ITERATIONS):
                 yield from self._iteration()
             rounds += 1
-        yield from self._refine()
+        yield from self._refine()  # the best paths shortened
 
     # ------------------------------------------------------------------ results
 
@@ -300,10 +300,10 @@ class SwarmOptimizer:
         return np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
 
     def _iteration(self) -> Work[None]:
-        """Algorithm 1, lines 3-17: positions and neighbourhood candidates, evaluated in one
-        batch (the candidates come from the personal bests as they stood at the start of the
-        iteration: one objective call, whose fixed cost dominates at this size); a stop
-        during the evaluation discards the iteration."""
+        """Algorithm 1, lines 4-17, for all particles at once: positions and neighbourhood
+        candidates, evaluated in one batch (the candidates come from the personal bests as
+        they stood at the start of the iteration: one objective call, whose fixed cost
+        dominates at this size); a stop during the evaluation discards the iteration."""
         x, v = self._move()
         owner, cand = self._neighbour_candidates()
         cost, viol = yield from self._evaluate(np.concatenate((x, cand), axis=0))
