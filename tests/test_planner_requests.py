@@ -131,7 +131,7 @@ def test_goal_states_use_the_first_valid_one() -> None:
 
 def test_unreachable_goal_gives_an_approximate_path_or_timeout() -> None:
     ss = make_setup(walled_goal_world())
-    # Like OMPL's planners, IMPSO keeps searching (persist) until the limit: keep it short.
+    # Like OMPL's planners, IMPSO keeps searching (persistence) until the limit: keep it short.
     status, elapsed = solve_timed(ss, impso(ss.getSpaceInformation()), 0.5)
     assert elapsed >= 0.5  # it did not give up early
     assert status in (S.APPROXIMATE_SOLUTION, S.TIMEOUT)

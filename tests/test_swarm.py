@@ -58,7 +58,7 @@ def small_world() -> World:
 
 
 @pytest.fixture
-def roadmap_samples(monkeypatch: pytest.MonkeyPatch) -> Callable[[int], None]:
+def roadmap_draws(monkeypatch: pytest.MonkeyPatch) -> Callable[[int], None]:
     """Sets the roadmap's draws (``roadmap.ROADMAP_SAMPLES``, 600) for one test."""
     return lambda draws: monkeypatch.setattr(roadmap_module, "ROADMAP_SAMPLES", draws)
 
@@ -710,9 +710,9 @@ def test_roadmap_paths_fall_back_to_the_shortest_when_stopped() -> None:
 
 
 def test_interrupted_refinement_keeps_paths_valid_and_never_worse(
-    fixed_chunks: None, roadmap_samples: Callable[[int], None]
+    fixed_chunks: None, roadmap_draws: Callable[[int], None]
 ) -> None:
-    roadmap_samples(100)
+    roadmap_draws(100)
     world = small_world()
     to_refinement = StopAfter(10**9)
     make(world, seed=4, refine=False)[0].run(to_refinement)  # the checks before the refinement
@@ -789,9 +789,9 @@ def test_added_paths_join_the_archive_before_and_after_the_initialisation() -> N
 
 
 def test_persistence_keeps_searching_until_a_path_is_feasible(
-    roadmap_samples: Callable[[int], None],
+    roadmap_draws: Callable[[int], None],
 ) -> None:
-    roadmap_samples(20)  # a roadmap that does not connect the zig-zag at first
+    roadmap_draws(20)  # a roadmap that does not connect the zig-zag at first
     world = serpentine_world()
     for seed in range(3):
         opt, obj = make(world, seed=seed, swarm_size=12, iterations=5)
@@ -803,9 +803,9 @@ def test_persistence_keeps_searching_until_a_path_is_feasible(
 
 
 def test_persistence_in_a_closed_world_is_bounded_without_should_stop(
-    roadmap_samples: Callable[[int], None],
+    roadmap_draws: Callable[[int], None],
 ) -> None:
-    roadmap_samples(20)
+    roadmap_draws(20)
     opt, _ = make(closed_world(), swarm_size=8, iterations=2)
     opt.run()
     assert not opt.feasible and opt.rounds == UNSTOPPED_ROUNDS
@@ -843,9 +843,9 @@ def test_gap_paths_collide_in_exactly_one_segment() -> None:
 
 
 def test_roadmap_growth_doubles_is_bounded_and_all_or_nothing(
-    roadmap_samples: Callable[[int], None],
+    roadmap_draws: Callable[[int], None],
 ) -> None:
-    roadmap_samples(50)
+    roadmap_draws(50)
     world = small_world()
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
