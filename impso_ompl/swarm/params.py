@@ -191,9 +191,9 @@ class IMPSOParams:
         "final refinement of the best paths (shortcuts, chord pulls)",
     )  # fmt: skip
     seed: int | None = param(
-        None, "0:1:4294967295", "-", "one seed reaches every random draw",
-        "seed of the swarm's generator; None: drawn from ompl.util.RNG (the planner) or "
-        "from the operating system (the core, without an rng)",
+        None, "0:1:4294967295", "-", "unset: drawn per swarm from ompl.util.RNG, as OMPL's "
+        "planners seed themselves", "seed of the swarm's random generator, every draw's "
+        "source (the core without an rng and without a seed uses fresh OS entropy)",
     )  # fmt: skip
 
     def __post_init__(self) -> None:
