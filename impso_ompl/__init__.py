@@ -17,7 +17,7 @@ _EXPORTS = {
     "WorldError": "impso_ompl.world",
     "load_world": "impso_ompl.world",
     "load_map": "impso_ompl.maps",
-    "random_world": "impso_ompl.world",
+    "random_world": "impso_ompl.world_gen",
     "make_setup": "impso_ompl.problem",
     "BatchChecker": "impso_ompl.geometry",
     "FCLWorld": "impso_ompl.collision",
