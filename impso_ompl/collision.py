@@ -246,8 +246,10 @@ class DiscValidityChecker(ob.StateValidityChecker):
         super().__init__(si)
         self.fcl_world = _fcl_world_of(world)
         self.world = self.fcl_world.world
+        self.checks = 0  # isValid calls (the benchmark's collision-check count)
 
     def isValid(self, state: ob.State) -> bool:
+        self.checks += 1
         return self.fcl_world.state_valid((state[0], state[1]))
 
     def clearance(self, state: ob.State) -> float:
@@ -275,6 +277,8 @@ class CapsuleMotionValidator(ob.MotionValidator):
         self.fcl_world = _fcl_world_of(world)
         self.world = self.fcl_world.world
         self.batch = BatchChecker.from_world(self.world)
+        self.checks = 0  # checkMotion calls (the benchmark's collision-check count)
 
     def checkMotion(self, s1: ob.State, s2: ob.State) -> bool:
+        self.checks += 1
         return self.fcl_world.segment_valid((s1[0], s1[1]), (s2[0], s2[1]))

@@ -83,6 +83,10 @@ BASE_NAME = "IMPSO"
 SHORT_LABELS = {"swarm_size": "N", "waypoints": "K", "iterations": "it"}
 #: Largest seed drawn from ``ompl.util.RNG`` when no seed is set (C++ ``int`` range).
 MAX_DRAWN_SEED = 2**31 - 1
+#: Intermediate reports (OMPL verification + ``addSolutionPath``) may take at most this share
+#: of a solve's time; the best path is always reported when ``solve`` ends. The core's
+#: trajectory does not depend on it (reports only read the core's best path).
+PUBLISH_SHARE = 0.05
 
 
 def accessor_names(name: str) -> tuple[str, str]:
@@ -229,6 +233,22 @@ class IMPSO(ob.Planner):
         return self._optimizer.convergence_iteration(rel_tol)
 
     @property
+    def batch_checks(self) -> int:
+        """Segments the swarm checked in numpy batches (the project's vectorised checker;
+        a zero-length segment is a state check) since the swarm was created; 0 with the
+        fallback objective, whose checks are OMPL's ``isValid``/``checkMotion`` calls. With
+        the project's checkers, IMPSO's collision checks are this plus the OMPL calls its
+        verification made (``problem.collision_checks``)."""
+        opt = self._optimizer
+        return 0 if opt is None or self._objective_kind != "batch" else opt.checks
+
+    @property
+    def improvements(self) -> dict[str, FloatArray]:
+        """The current swarm's improvements of the best cost (``time`` since the swarm was
+        created, ``iteration``, ``checks``, ``cost``); empty before the first ``solve``."""
+        return {} if self._optimizer is None else self._optimizer.improvements
+
+    @property
     def iterations_last_solve(self) -> int:
         """Swarm iterations run by the last ``solve`` call (persistence rounds' included)."""
         return self._last_iterations
@@ -250,6 +270,12 @@ class IMPSO(ob.Planner):
         self._swarm_seed: int | None = None
         self._last_iterations = 0
         self._last_profile: dict[str, float] = {}
+        self._published_cost = float("inf")  # best cost added to the problem definition
+        self._exact = False  # an exact solution of the current swarm was added
+        self._satisfied = False  # the objective's isSatisfied held for the last one added
+        self._last_publish = 0.0
+        self._verify_last = 0.0
+        self._verify_seconds = 0.0
 
     def _rename(self) -> None:
         if self._auto_name:
@@ -344,6 +370,7 @@ class IMPSO(ob.Planner):
 
         if self._optimizer is None:
             self._optimizer = self._new_optimizer()
+            self._published_cost, self._exact = float("inf"), False
         opt = self._optimizer
         t_swarm = time.perf_counter()
         self._last_iterations = 0
@@ -352,66 +379,111 @@ class IMPSO(ob.Planner):
             self._last_profile = {"total": elapsed, "swarm": 0.0, "verify": 0.0}
             return _status(ob.PlannerStatus.TIMEOUT)
 
-        def should_stop() -> bool:
-            return bool(ptc())
+        self._verify_seconds = 0.0
+        self._satisfied = False
+        objective = pdef.getOptimizationObjective() if pdef.hasOptimizationObjective() else None
+
+        def should_stop() -> bool:  # the core's one stop check; improvements go out here
+            if opt.feasible and opt.best_cost < self._published_cost and self._publish_now():
+                self._publish(opt, goal, objective)
+            return self._satisfied or bool(ptc())
 
         before = opt.iteration
         opt.params = self._params  # differs from the swarm's at most in the budget, iterations
         opt.run(should_stop)
         self._last_iterations = opt.iteration - before
         t_verify = time.perf_counter()
-        status = self._report(opt.best_path(), goal)
+        status = self._finish(opt, goal, objective)
         t_end = time.perf_counter()
         self._last_profile = {
             "total": t_end - t_begin,
-            "swarm": t_verify - t_swarm,
-            "verify": t_end - t_verify,
+            "swarm": t_verify - t_swarm - self._verify_seconds,
+            "verify": t_end - t_verify + self._verify_seconds,
         }
         return status
 
-    def _report(self, path: FloatArray, goal: ob.Goal) -> ob.PlannerStatus:
-        """Verify ``path`` (L, D) with OMPL's checkers and add it (or its valid prefix)."""
+    def _publish_now(self) -> bool:
+        """Whether an intermediate report is due: its verification may cost at most
+        :data:`PUBLISH_SHARE` of the time since the last one (a report at the end of
+        ``solve`` is always made)."""
+        return time.perf_counter() - self._last_publish >= self._verify_last / PUBLISH_SHARE
+
+    def _publish(self, opt: SwarmOptimizer, goal: ob.Goal, objective: Any) -> bool:
+        """Verify the core's best path with OMPL's checkers and add it to the problem
+        definition as an exact solution (False, and nothing added, if OMPL rejects it);
+        checks the objective's ``isSatisfied`` on its cost."""
+        t = time.perf_counter()
+        cost = opt.best_cost
+        path = opt.best_path()
+        solution, valid = self._verified(path)
+        if valid == path.shape[0] and goal.isSatisfied(solution.getState(valid - 1)):
+            self.getProblemDefinition().addSolutionPath(solution, False, 0.0, self.getName())
+            self._published_cost = cost
+            if objective is not None:
+                self._satisfied = bool(objective.isSatisfied(solution.cost(objective)))
+            accepted = True
+        else:
+            self._published_cost = min(self._published_cost, cost)  # do not retry this one
+            ou.OMPL_WARN(f"{self.getName()}: OMPL's checkers reject a path the swarm accepts")
+            accepted = False
+        self._last_publish = time.perf_counter()
+        self._verify_last = self._last_publish - t
+        self._verify_seconds += self._verify_last
+        self._exact = self._exact or accepted
+        return accepted
+
+    def _finish(self, opt: SwarmOptimizer, goal: ob.Goal, objective: Any) -> ob.PlannerStatus:
+        """The status of a solve: the best path published if it is not yet; an exact solution
+        if one was ever published; else the valid prefix of the best path (approximate)."""
+        if opt.feasible and opt.best_cost < self._published_cost:
+            self._publish(opt, goal, objective)
+        if self._exact:
+            return _status(ob.PlannerStatus.EXACT_SOLUTION)
+        return self._report(opt.best_path(), goal)
+
+    def _verified(self, path: FloatArray) -> tuple[og.PathGeometric, int]:
+        """``(solution, valid)``: the longest prefix of ``path`` (L, D) whose vertices pass
+        ``si.satisfiesBounds`` and ``si.isValid`` and whose segments pass ``si.checkMotion``,
+        as an ``og.PathGeometric`` of ``valid`` states (``valid == L``: all of it)."""
         si = self.getSpaceInformation()
         states = [si.allocState(), si.allocState()]
         dim = path.shape[1]
+        rows = path.tolist()
 
         def load(k: int) -> ob.State:
             s = states[k % 2]
             for i in range(dim):
-                s[i] = float(path[k, i])
+                s[i] = rows[k][i]
             return s
 
-        valid = 0  # number of leading vertices forming a valid path
+        solution = og.PathGeometric(si)
+        valid = 0
         for k in range(path.shape[0]):
             s = load(k)
             if not (si.satisfiesBounds(s) and si.isValid(s)):
                 break
-            if k > 0 and not si.checkMotion(load(k - 1), load(k)):
+            if k > 0 and not si.checkMotion(load(k - 1), s):
                 break
+            solution.append(s)  # append copies the state
             valid = k + 1
+        return solution, valid
 
-        distances = [goal.distanceGoal(load(k)) for k in range(valid)]
-        exact = valid == path.shape[0] and goal.isSatisfied(load(valid - 1))
-        if exact:
-            keep, approximate = valid, False
-        else:
-            best = int(np.argmin(distances)) if distances else 0
-            if best == 0:  # no vertex beyond the start gets closer to the goal
-                return _status(ob.PlannerStatus.TIMEOUT)
-            keep, approximate = best + 1, True
-        solution = og.PathGeometric(si)
-        for k in range(keep):
-            solution.append(load(k))  # append copies the state
-        difference = float(distances[keep - 1])
+    def _report(self, path: FloatArray, goal: ob.Goal) -> ob.PlannerStatus:
+        """No exact solution: add the valid prefix of ``path`` (L, D), cut at its vertex
+        closest to the goal, as an approximate solution (``TIMEOUT`` when no vertex beyond
+        the start gets closer)."""
+        solution, valid = self._verified(path)
+        distances = [goal.distanceGoal(solution.getState(k)) for k in range(valid)]
+        best = int(np.argmin(distances)) if distances else 0
+        if best == 0:  # no vertex beyond the start gets closer to the goal
+            return _status(ob.PlannerStatus.TIMEOUT)
+        prefix = og.PathGeometric(self.getSpaceInformation())
+        for k in range(best + 1):
+            prefix.append(solution.getState(k))
         self.getProblemDefinition().addSolutionPath(
-            solution, approximate, difference, self.getName()
+            prefix, True, float(distances[best]), self.getName()
         )
-        kind = (
-            ob.PlannerStatus.APPROXIMATE_SOLUTION
-            if approximate
-            else ob.PlannerStatus.EXACT_SOLUTION
-        )
-        return _status(kind)
+        return _status(ob.PlannerStatus.APPROXIMATE_SOLUTION)
 
 
 def _install_accessors(cls: type[IMPSO]) -> None:

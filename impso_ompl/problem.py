@@ -19,7 +19,7 @@ from impso_ompl.collision import CapsuleMotionValidator, DiscValidityChecker, FC
 if TYPE_CHECKING:
     from impso_ompl.world import World
 
-__all__ = ["array_to_path", "make_setup", "path_to_array", "world_space"]
+__all__ = ["array_to_path", "collision_checks", "make_setup", "path_to_array", "world_space"]
 
 
 def world_space(world: World | Any) -> ob.RealVectorStateSpace:
@@ -63,6 +63,20 @@ def make_setup(world: World | Any) -> og.SimpleSetup:
     ss.setOptimizationObjective(objective)
     ss.impso_refs = (space, fcl_world, checker, motion, objective)
     return ss
+
+
+def collision_checks(ss: og.SimpleSetup, reset: bool = False) -> int:
+    """``isValid`` plus ``checkMotion`` calls made so far through the checkers of a
+    :func:`make_setup` problem (one state or one motion each: the benchmark's collision
+    checks of an OMPL planner; IMPSO's batched segments are ``IMPSO.batch_checks``).
+    ``reset``: start counting afresh after reading."""
+    refs = getattr(ss, "impso_refs", ())
+    counters = [r for r in refs if isinstance(r, (DiscValidityChecker, CapsuleMotionValidator))]
+    total = sum(c.checks for c in counters)
+    if reset:
+        for c in counters:
+            c.checks = 0
+    return total
 
 
 def path_to_array(path: og.PathGeometric, dim: int = 2) -> NDArray[np.float64]:

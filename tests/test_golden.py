@@ -1,7 +1,8 @@
 """Golden paths: IMPSO's exact output on fixed seeds, recorded once, reproduced bit for bit.
 
-The swarm core (``SwarmOptimizer.run()`` with the default ``IMPSOParams``, no stop condition)
-and the OMPL adapter (``IMPSO`` in ``make_setup``, a time limit far beyond the iteration
+The paper's protocol (``anytime=False``: 100 iterations, the refinement, stop; every other
+parameter at its default) of the swarm core (``SwarmOptimizer.run()``, no stop condition)
+and of the OMPL adapter (``IMPSO`` in ``make_setup``, a time limit far beyond the iteration
 budget) must give the very paths stored in ``tests/golden/impso_paths.json`` on the four
 terrains and two random worlds. A refactoring that keeps the defaults' behaviour keeps these
 numbers; a change of behaviour on purpose re-records them (and says so, with the ablation
@@ -59,7 +60,7 @@ def _core_path(world: World, seed: int) -> np.ndarray:
         world.goal,
         (b[0], b[1]),
         (b[2], b[3]),
-        IMPSOParams(),
+        IMPSOParams(anytime=False),
         np.random.default_rng(seed),
     )
     return opt.run()
@@ -72,7 +73,7 @@ def _planner_path(world: World, seed: int) -> np.ndarray:
     from impso_ompl.problem import make_setup
 
     ss = make_setup(world)
-    planner = IMPSO(ss.getSpaceInformation(), seed=seed)
+    planner = IMPSO(ss.getSpaceInformation(), seed=seed, anytime=False)
     ss.setPlanner(planner)
     status = ss.solve(60.0)
     assert status == ob.PlannerStatus.EXACT_SOLUTION, str(status)

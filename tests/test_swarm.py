@@ -72,7 +72,7 @@ def fixed_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def make(world: World, seed: int = 0, **over: object) -> tuple[SwarmOptimizer, PathObjective]:
     """A small swarm (N = 12, 10 iterations) with ``over`` applied."""
-    params = IMPSOParams(swarm_size=12, iterations=10).replace(**over)
+    params = IMPSOParams(swarm_size=12, iterations=10, anytime=False).replace(**over)
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
     rng = np.random.default_rng(seed)

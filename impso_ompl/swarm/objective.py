@@ -42,12 +42,25 @@ class PathObjective:
     Args:
         start, goal: (D,) fixed end states.
         violation_fn: ``(N, L, D) -> (N,)`` graded violation, >= 0, 0 iff the path is valid.
+            An ``expensive`` attribute that is True (the OMPL fallback's) tells the optimizer
+            to check lazily where laziness changes no result.
+        landmarks: (M, D) points inside the obstacles (2-D: the class signatures of
+            :mod:`~impso_ompl.swarm.classes`), or None.
 
     Attributes:
         evaluations: number of paths evaluated so far (whole paths and sub-paths alike).
+        segments: number of segments checked so far (a path of L vertices counts L - 1; a
+            zero-length segment is a state check): the collision checks of the fair clock.
+        expensive: whether a check costs a Python callback (see ``violation_fn``).
     """
 
-    def __init__(self, start: ArrayLike, goal: ArrayLike, violation_fn: ViolationFn) -> None:
+    def __init__(
+        self,
+        start: ArrayLike,
+        goal: ArrayLike,
+        violation_fn: ViolationFn,
+        landmarks: ArrayLike | None = None,
+    ) -> None:
         self.start = np.array(start, dtype=np.float64).reshape(-1)
         self.goal = np.array(goal, dtype=np.float64).reshape(-1)
         if self.start.shape != self.goal.shape:
@@ -62,6 +75,12 @@ class PathObjective:
             raise ValueError(f"PathObjective.violation_fn: must be callable, got {violation_fn!r}")
         self.violation_fn = violation_fn
         self.evaluations = 0
+        self.segments = 0
+        self.expensive = bool(getattr(violation_fn, "expensive", False))
+        self.landmarks = None
+        if landmarks is not None:
+            marks = np.array(landmarks, dtype=np.float64).reshape(-1, self.start.shape[0])
+            self.landmarks = marks if marks.shape[0] else None
 
     @classmethod
     def from_checker(cls, checker: Any, start: ArrayLike, goal: ArrayLike) -> PathObjective:
@@ -69,7 +88,7 @@ class PathObjective:
         (:class:`~impso_ompl.swarm.violation.PenetrationViolation`)."""
         from impso_ompl.swarm.violation import PenetrationViolation
 
-        return cls(start, goal, PenetrationViolation(checker))
+        return cls(start, goal, PenetrationViolation(checker), checker.obstacles.centers)
 
     @classmethod
     def from_world(cls, world: Any) -> PathObjective:
@@ -81,9 +100,18 @@ class PathObjective:
     def path_violation(self, paths: FloatArray) -> FloatArray:
         """(N,) violation of arbitrary (N, L, D) polylines (used by the refinement)."""
         self.evaluations += paths.shape[0]
+        self.segments += paths.shape[0] * max(paths.shape[1] - 1, 1)
         return np.asarray(self.violation_fn(paths), dtype=np.float64).reshape(paths.shape[0])
+
+    def paths(self, x: FloatArray) -> FloatArray:
+        """(N, K + 2, D) polylines ``start, x[i], goal`` of (N, K, D) waypoints."""
+        return with_endpoints(self.start, x, self.goal)
+
+    def lengths(self, x: FloatArray) -> FloatArray:
+        """(N,) costs of (N, K, D) waypoints without checking them (the lazy evaluation)."""
+        return path_lengths(self.paths(x))
 
     def __call__(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``x`` (N, K, D) waypoints -> ``(cost (N,), violation (N,))``."""
-        paths = with_endpoints(self.start, x, self.goal)
+        paths = self.paths(x)
         return path_lengths(paths), self.path_violation(paths)

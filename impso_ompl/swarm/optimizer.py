@@ -1,28 +1,35 @@
 """SwarmOptimizer: the IMPSO loop (Algorithm 1 of Kumar & Sikander 2022), pure numpy.
 
 :meth:`SwarmOptimizer.run` is the one driver; :meth:`SwarmOptimizer._search` names the
-stages in the order they run: **initialise** (the roadmap archive, then the particles),
-**iterate** (:meth:`~SwarmOptimizer._iteration`: velocity and position update by eq. 4 or
-VRS, eqs. 6-12; the neighbourhood search, eqs. 13-14; one evaluation; personal, global and
-reported bests), **persist** while no path is feasible, **refine**. Every stage is a
-generator that yields between units of work (:mod:`~impso_ompl.swarm.work`) and ``run``
-alone asks ``should_stop`` there; a stop keeps the best state reached (each stage says
-how). ``docs/algorithm.md`` states every reading and addition and what the ablation measured.
+stages in the order they run: **initialise** (the roadmap archive; anytime: its shortest
+path polished at once; then the particles), **iterate** (:meth:`~SwarmOptimizer._iteration`:
+velocity and position update by eq. 4 or VRS, eqs. 6-12; the neighbourhood search, eqs.
+13-14; one lazy evaluation; personal, global and reported bests), **persist** while no path
+is feasible, **refine**, and with ``anytime`` (the default) **improve** rounds until the stop
+condition: polish the incumbent, grow the roadmap, seed the swarm from homotopy classes not
+seen yet, iterate, refine the new candidates, keep the best. Every stage is a generator that
+yields between units of work (:mod:`~impso_ompl.swarm.work`) and ``run`` alone asks
+``should_stop`` there; a stop keeps the best state reached (each stage says how). Every
+stage's size is a count, never a time, so a seed gives the same sequence of improvements on
+any machine (only the stop point moves). ``docs/algorithm.md`` states every reading and
+addition and what the ablation measured.
 """
 
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from impso_ompl.swarm import operators as op
+from impso_ompl.swarm.classes import class_keys, key_bytes, landmarks, path_angles
 from impso_ompl.swarm.init import fit_waypoints, initial_positions
 from impso_ompl.swarm.objective import Objective, path_lengths
 from impso_ompl.swarm.params import IMPSOParams
-from impso_ompl.swarm.refine import pull, shortcut
-from impso_ompl.swarm.roadmap import ROADMAP_ATTEMPTS, Roadmap, bends
+from impso_ompl.swarm.refine import pull, shortcut, split_bends
+from impso_ompl.swarm.roadmap import ROADMAP_ATTEMPTS, ROADMAP_MAX_SAMPLES, Roadmap, bends
 from impso_ompl.swarm.work import Batch, Stop, StopFn, Work, complete, drive
 
 FloatArray = NDArray[np.float64]
@@ -60,7 +67,32 @@ SCREEN_SWEEPS = 3
 REFINE_TOP = 4
 REFINE_SWEEPS = 40
 
+#: Anytime: improvement rounds without a gain after which a run without a stop condition
+#: returns (with ``should_stop`` the rounds go on until it fires).
+UNSTOPPED_IMPROVE = 3
+#: Anytime: swarm iterations per improvement round, after its new seeds (as persistence's).
+IMPROVE_ITERATIONS = 20
+#: Anytime: paths of new homotopy classes per round, as a share of N (they replace the
+#: worst personal bests, as persistence's seeds do).
+IMPROVE_SEEDS = 0.25
+#: Anytime: most sample draws of the roadmap (about as many nodes, PRM*'s ~40 edges each:
+#: ~80 MB with the edge index); beyond, fresh roadmaps of this size (bounded memory, new
+#: independent chances for a better class).
+ANYTIME_MAX_SAMPLES = 4 * ROADMAP_MAX_SAMPLES
+#: Polish: pull sweeps after each split, and the relative gain of a sweep below which a path
+#: counts as pulled tight (as ``refine.PULL_TOL``, finer: the splits make small steps).
+POLISH_SWEEPS = 200
+POLISH_TOL = 1e-7
+#: Polish: a split-and-pull that shortens the incumbent by less than this (relative) ends
+#: its polishing until the incumbent changes; and the most vertices a polished path gets.
+POLISH_GAIN = 1e-6
+POLISH_MAX_VERTICES = 4096
+#: Violation of a candidate that was not checked (lazy evaluation, or cut by a stop): no
+#: checked candidate is worse, so it can never win a comparison.
+UNKNOWN = np.inf
+
 _HISTORY_KEYS = ("iteration", "time", "best_cost", "best_violation", "feasible", "mean_cost")
+_IMPROVEMENT_KEYS = ("time", "iteration", "checks", "cost")
 
 
 class SwarmOptimizer:
@@ -69,7 +101,8 @@ class SwarmOptimizer:
     Args:
         objective: ``f(X (N, K, D)) -> (cost (N,), violation (N,))``, row-independent; with
             a ``path_violation(paths (N, L, D))`` method the roadmap and the refinement are
-            available.
+            available, with ``lengths(X)`` and ``paths(X)`` (a
+            :class:`~impso_ompl.swarm.objective.PathObjective`) the evaluation is lazy.
         start, goal: (D,) end states (not optimised).
         lower, upper: (D,) position bounds of every waypoint.
         params: :class:`IMPSOParams`; ``params.iterations`` is read by each :meth:`run`, so
@@ -78,11 +111,12 @@ class SwarmOptimizer:
         rng: the only source of randomness (None: ``default_rng(params.seed)``).
 
     Attributes:
-        iteration: completed iterations; ``rounds``: persistence rounds run.
-        k: waypoints per particle: ``params.waypoints``, raised (at initialisation or by a
-            persistence round) to the corner count of the roadmap's paths.
+        iteration: completed iterations; ``rounds``: persistence rounds run;
+            ``improve_rounds``: anytime rounds run.
+        k: waypoints per particle: ``params.waypoints``, raised (at initialisation, by a
+            persistence or improvement round) to the corner count of the roadmap's paths.
         best_cost, best_violation: of the reported best (:meth:`best_path`), which covers the
-            personal bests and the archive and never gets worse.
+            personal bests, the archive and the polished incumbent, and never gets worse.
         x, v, pb_x: (N, K, D) positions, velocities, personal bests (after initialisation).
         roadmap: the :class:`~impso_ompl.swarm.roadmap.Roadmap` (None before one is built).
         refine_time: seconds spent in the refinement so far.
@@ -116,41 +150,63 @@ class SwarmOptimizer:
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"SwarmOptimizer.rng: expected numpy.random.Generator, got {rng!r}")
         self.objective, self.params, self.rng, self.dim = objective, params, rng, d
-        self.iteration = self.rounds = 0
+        self.iteration = self.rounds = self.improve_rounds = 0
         self.k = params.waypoints
         self.refine_time = 0.0
         self.best_cost = self.best_violation = float("inf")
         self.roadmap: Roadmap | None = None
         self._t0: float | None = None
+        self._ready = False  # the swarm exists
+        self._first_done = False  # anytime: the first phase (iterations, refinement) is over
         self._hist: dict[str, list[float]] = {key: [] for key in _HISTORY_KEYS}
+        self._improved: dict[str, list[float]] = {key: [] for key in _IMPROVEMENT_KEYS}
         self._ring_scale = 1.0
         self._archive = (np.zeros((0, self.k, d)), np.zeros(0), np.zeros(0))
+        self._a_fresh = np.zeros(0, dtype=bool)  # archive entries not refined yet
         self._pending: list[FloatArray] = []  # add_paths before the initialisation
+        # the polished incumbent: a verified feasible polyline of any length (anytime)
+        self._line: FloatArray | None = None
+        self._line_cost = float("inf")
+        self._polish_floor = float("inf")  # an incumbent this long is polished out
+        self._best_is_line = False
         self._evaluate_rows = Batch(objective)
         self._path_violation = getattr(objective, "path_violation", None)
         pv = self._path_violation
-        self._check = None if pv is None else {"shortcut": Batch(pv), "pull": Batch(pv)}
+        self._check = (
+            None if pv is None else {site: Batch(pv) for site in ("shortcut", "pull", "split")}
+        )
+        self._violation_rows = None if pv is None else Batch(pv)
+        lazy = all(hasattr(objective, m) for m in ("lengths", "paths")) and pv is not None
+        self._lazy = lazy  # lengths first, violations only where they can matter
+        self._expensive = bool(getattr(objective, "expensive", False))
+        self._marks = landmarks(getattr(objective, "landmarks", None), d)
+        self._reference: FloatArray | None = None  # class signatures are relative to it
+        self._classes: set[bytes] = set()  # homotopy classes seeded or refined
         self.w_rf, self.c1, self.c2 = op.vrs_coefficients(params.inertia, params.eta1, params.eta2)
 
     # ------------------------------------------------------------------ the driver
 
     def run(self, should_stop: StopFn | None = None) -> FloatArray:
-        """Search: initialise (first call only), ``params.iterations`` more iterations (0: until
-        ``should_stop``), persistence rounds while no path is feasible, the refinement.
+        """Search: initialise (first call only), ``params.iterations`` iterations,
+        persistence rounds while no path is feasible, the refinement; then, with
+        ``params.anytime``, improvement rounds until ``should_stop`` fires (without it,
+        until :data:`UNSTOPPED_IMPROVE` rounds in a row gained nothing). Without
+        ``anytime`` (the paper's protocol) every call runs ``params.iterations`` more
+        iterations (0: until ``should_stop``), persistence, the refinement, and returns.
 
-        A second call continues the search (as OMPL's second ``solve``). ``should_stop`` is
-        asked between units of work (every few milliseconds); once it fires the search
-        returns, keeping the best state reached.
+        A second call continues the search (as OMPL's second ``solve``): anytime, with more
+        improvement rounds. ``should_stop`` is asked between units of work (every few
+        milliseconds); once it fires the search returns, keeping the best state reached.
 
         Returns:
             :meth:`best_path`.
         """
-        if self.params.iterations == 0 and should_stop is None:
+        if not self.params.anytime and self.params.iterations == 0 and should_stop is None:
             raise ValueError(
                 "SwarmOptimizer.run: params.iterations = 0 means no iteration limit "
                 "(until should_stop fires); pass should_stop or set iterations >= 1"
             )
-        drive(self._search(None if should_stop is not None else UNSTOPPED_ROUNDS), should_stop)
+        drive(self._search(unstopped=should_stop is None), should_stop)
         return self.best_path()
 
     def step(self) -> None:
@@ -182,32 +238,41 @@ class SwarmOptimizer:
         else:
             self._pending.append(polys)
 
-    def _search(self, max_rounds: int | None) -> Work[None]:
+    def _search(self, unstopped: bool) -> Work[None]:
         """Algorithm 1 with this project's additions, stage by stage."""
+        p = self.params
         if not self.initialised:
             yield from self._initialise()  # line 1: the archive and the particles
-        if self.params.iterations == 0:  # no limit: iterate, persisting, until stopped
+        yield from self._settle()  # personal bests a stopped initialisation left unchecked
+        if not p.anytime and p.iterations == 0:  # the paper's loop without limit: until stopped
             while True:
                 for _ in range(PERSIST_ITERATIONS):
                     yield from self._iteration()
                 if not self.feasible:
                     yield from self._persist_round()
-        for _ in range(self.params.iterations):  # lines 2-17: the paper's loop
-            yield from self._iteration()
-        rounds = 0
-        while not self.feasible and (max_rounds is None or rounds < max_rounds):
-            yield from self._persist_round()  # no path yet: more roadmap, new seeds
-            for _ in range(PERSIST_ITERATIONS):
-                yield from self._iteration()
-            rounds += 1
-        yield from self._refine()  # the best paths shortened
+        if not self._first_done:  # the paper's protocol: every run; anytime: the first
+            for _ in range(p.iterations - (self.iteration if p.anytime else 0)):
+                yield from self._iteration()  # lines 2-17: the paper's loop
+            rounds = 0
+            while not self.feasible and not (unstopped and rounds >= UNSTOPPED_ROUNDS):
+                yield from self._persist_round()  # no path yet: more roadmap, new seeds
+                for _ in range(PERSIST_ITERATIONS):
+                    yield from self._iteration()
+                rounds += 1
+            yield from self._refine(fresh_only=p.anytime)  # the best paths shortened
+            self._first_done = p.anytime
+        stale = 0
+        while p.anytime and not (unstopped and stale >= UNSTOPPED_IMPROVE):
+            before = self.best_cost
+            yield from self._improve()  # polish, roadmap, new classes, swarm, refine
+            stale = 0 if self.best_cost < before else stale + 1
 
     # ------------------------------------------------------------------ results
 
     @property
     def initialised(self) -> bool:
         """Whether the swarm exists (the first stage has run)."""
-        return self._t0 is not None
+        return self._ready
 
     @property
     def feasible(self) -> bool:
@@ -215,10 +280,28 @@ class SwarmOptimizer:
         return self.best_violation <= 0.0
 
     def best_path(self) -> FloatArray:
-        """(K + 2, D) reported best path including start and goal (K = :attr:`k`)."""
-        if self._t0 is None:
+        """(L, D) reported best path including start and goal: ``L = K + 2`` (K =
+        :attr:`k`) for a particle's or the archive's path; a polished incumbent (anytime)
+        has as many vertices as its polishing gave it."""
+        if not (self._ready or self._best_is_line or hasattr(self, "best_x")):
             raise RuntimeError("SwarmOptimizer.best_path: call run() or step() first")
+        if self._best_is_line and self._line is not None:
+            return self._line.copy()
         return np.concatenate((self.start[None], self.best_x, self.goal[None]), axis=0)
+
+    @property
+    def checks(self) -> int:
+        """Segments checked so far by the objective (``PathObjective.segments``; a zero-length
+        segment is a state check): the collision checks of the fair clock; 0 if unknown."""
+        return int(getattr(self.objective, "segments", 0))
+
+    @property
+    def improvements(self) -> dict[str, FloatArray]:
+        """Each improvement of the best feasible cost, in order: ``time`` (s since the
+        initialisation began), ``iteration`` (iterations completed then), ``checks``
+        (:attr:`checks` then) and ``cost``. The same seed gives the same sequence on any
+        machine (the schedule is in counts, not seconds); only the times differ."""
+        return {k: np.asarray(v, dtype=np.float64) for k, v in self._improved.items()}
 
     @property
     def history(self) -> dict[str, FloatArray]:
@@ -247,36 +330,59 @@ class SwarmOptimizer:
     # ------------------------------------------------------------------ the stages
 
     def _initialise(self) -> Work[None]:
-        """Algorithm 1, line 1: the archive from the roadmap, then the particles. Under a
-        stop: the roadmap's shortest path if it had one, N particles without oversampling."""
+        """Algorithm 1, line 1: the archive from the roadmap (anytime: its shortest path
+        polished at once, the first refined answer), then the particles. A stop abandons
+        the roadmap (keeping its shortest path if it connected), and evaluates only the
+        particles and archive paths it has reached (the rest count as unchecked); the swarm
+        exists afterwards in any case."""
         self._t0 = time.perf_counter()
+        yield from self._start_archive()
+        if self.params.anytime:  # a refined answer before the swarm's first iteration
+            yield from self._polish()  # the roadmap's shortest path
+            yield from self._refine(fresh_only=True)  # and one path of each archive class
+        yield from self._start_swarm()
+
+    def _start_archive(self) -> Work[None]:
+        """The archive: ``init_roadmap`` N paths of a new roadmap (K raised to their corner
+        count), evaluated; anytime, the roadmap's shortest path is also the first
+        incumbent (a verified polyline: roadmap edges and checked shortcuts)."""
         p = self.params
-        n = p.swarm_size
-        n_roadmap = round(p.init_roadmap * n) if self._path_violation is not None else 0
+        n_roadmap = round(p.init_roadmap * p.swarm_size) if self._path_violation is not None else 0
         polys, corners = np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
         try:
             if n_roadmap > 0:
                 polys, corners = yield from self._roadmap_paths(n_roadmap)
             yield
-            m = n * INIT_OVERSAMPLE
         except Stop:
-            m = n
+            pass
         # K rises to the roadmap's corner count (formerly waypoints_auto: off moved the
         # ablation's medians by <= 0.1 point, but zig-zag worlds need it: golden corridor K = 21)
         if polys.shape[0]:
             self.k = max(self.k, int(corners.sum(axis=1).max()) - 2)
+        self._archive = (np.zeros((0, self.k, self.dim)), np.zeros(0), np.zeros(0))
+        self._a_fresh = np.zeros(0, dtype=bool)
+        if polys.shape[0]:
+            seeded = fit_waypoints(polys, corners, self.k)
+            if p.anytime:
+                self._set_line(polys[0][corners[0]])
+                cost, viol = yield from self._evaluate(seeded, partial=True)
+            else:  # the paper's protocol as recorded (tests/test_golden.py)
+                cost, viol = complete(self._evaluate(seeded))
+            self._archive = (seeded, cost, viol)
+            self._a_fresh = np.ones(seeded.shape[0], dtype=bool)
+        self._update_gbest()
+
+    def _start_swarm(self) -> Work[None]:
+        """The particles: ``INIT_OVERSAMPLE`` N initial paths (N with an expensive
+        objective), the N best kept (feasibility first), shuffled along the lbest ring;
+        velocities 0; paths added before the initialisation join the archive."""
+        p = self.params
+        n = p.swarm_size
+        m = n * (1 if self._expensive else INIT_OVERSAMPLE)
         x = initial_positions(
             p.init, m, self.k, self.start, self.goal, self.lower, self.upper, self.rng
         )
-        self._archive = (np.zeros((0, self.k, self.dim)), np.zeros(0), np.zeros(0))
-        if polys.shape[0]:
-            seeded = fit_waypoints(polys, corners, self.k)
-            self._archive = (seeded, *complete(self._evaluate(seeded)))
-        try:
-            cost, viol = yield from self._evaluate(x)
-        except Stop:  # oversampling cut short, or no time at all: the first N are enough
-            x = x[:n]
-            cost, viol = complete(self._evaluate(x))
+        cost, viol = yield from self._evaluate(x, partial=True)  # a stop: unchecked rows last
         keep = np.lexsort(op.order_key(cost, viol))[:n] if x.shape[0] > n else np.arange(n)
         keep = self.rng.permutation(keep)  # mix the seeds along the lbest ring
         self.x, self.cost, self.viol = x[keep], cost[keep], viol[keep]
@@ -285,34 +391,71 @@ class SwarmOptimizer:
         self.rng.uniform(-1.0, 1.0, size=self.x.shape)
         self.v = np.zeros_like(self.x)
         self.pb_x, self.pb_cost, self.pb_viol = self.x.copy(), self.cost.copy(), self.viol.copy()
+        self._pb_fresh = np.ones(n, dtype=bool)  # personal bests not refined yet
+        self._ready = True
         self._update_gbest()
         for polys in self._pending:
             self._adopt(polys)
         self._pending = []
 
+    def _settle(self) -> Work[None]:
+        """Check the personal bests (and archive paths) that a stop during the
+        initialisation left unchecked (violation :data:`UNKNOWN`); nothing to do otherwise.
+        A stop keeps the rows checked so far."""
+        todo = np.flatnonzero(self.pb_viol == UNKNOWN)
+        if todo.size:
+            cost, viol = yield from self._evaluate(self.pb_x[todo], partial=True)
+            self.pb_cost[todo], self.pb_viol[todo] = cost, viol
+            at_x = np.all(self.x[todo] == self.pb_x[todo], axis=(1, 2))
+            self.cost[todo[at_x]], self.viol[todo[at_x]] = cost[at_x], viol[at_x]
+        a_todo = np.flatnonzero(self._archive[2] == UNKNOWN)
+        if a_todo.size:
+            cost, viol = yield from self._evaluate(self._archive[0][a_todo], partial=True)
+            self._archive[1][a_todo], self._archive[2][a_todo] = cost, viol
+        if todo.size or a_todo.size:
+            self._update_gbest()
+
     def _roadmap_paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
-        """``n`` paths of a new roadmap (doubled once if disconnected); none if it stays so."""
+        """``n`` paths of a new roadmap (doubled once if disconnected); none if it stays so.
+        Anytime with class signatures: the shortest path of each of the ``n`` shortest
+        classes (fewer if the roadmap has fewer), instead of vias spread at random."""
         rm = self._new_roadmap()
         for _ in range(ROADMAP_ATTEMPTS):
             yield from rm.grow()
             if (yield from rm.connected()):
-                return (yield from rm.paths(n))
+                if not (self.params.anytime and self._marks is not None):
+                    return (yield from rm.paths(n))
+                polys, corners = yield from rm.paths(1)  # the shortest: the reference class
+                self._know(polys)
+                more, more_c, keys = yield from rm.class_paths(
+                    n - 1, self._marks, self._reference, self._classes
+                )
+                self._classes.update(key_bytes(keys))
+                return _stacked(polys, corners, more, more_c)
         return np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
 
     def _iteration(self) -> Work[None]:
         """Algorithm 1, lines 4-17, for all particles at once: positions and neighbourhood
         candidates, evaluated in one batch (the candidates come from the personal bests as
         they stood at the start of the iteration: one objective call, whose fixed cost
-        dominates at this size); a stop during the evaluation discards the iteration."""
+        dominates at this size), lazily: a candidate is checked only if it is shorter than
+        the personal best it competes with, or that one is infeasible (else it cannot win;
+        every personal best comes out as an eager evaluation would leave it). A stop during
+        the evaluation discards the iteration."""
         x, v = self._move()
         owner, cand = self._neighbour_candidates()
-        cost, viol = yield from self._evaluate(np.concatenate((x, cand), axis=0))
         n = x.shape[0]
+        bar = (
+            np.concatenate((self.pb_cost, self.pb_cost[owner])),
+            np.concatenate((self.pb_viol, self.pb_viol[owner])),
+        )
+        cost, viol = yield from self._evaluate(np.concatenate((x, cand), axis=0), bar=bar)
         self.x, self.v, self.cost, self.viol = x, v, cost[:n], viol[:n]
         win = op.better(self.cost, self.viol, self.pb_cost, self.pb_viol)
         self.pb_x[win] = x[win]
         self.pb_cost[win] = self.cost[win]
         self.pb_viol[win] = self.viol[win]
+        self._pb_fresh |= win
         if owner.shape[0]:
             self._accept_neighbours(owner, cand, cost[n:], viol[n:])
         self._update_gbest()
@@ -325,7 +468,7 @@ class SwarmOptimizer:
         :data:`PERSIST_RESEED` share of the personal bests, else its one-jump paths
         (:meth:`Roadmap.gap_paths`, next to the missing passage) do; K rises to their corner
         count. Without ``path_violation`` the worst particles are drawn anew. A stop before
-        the seeds are made changes nothing."""
+        the seeds are evaluated changes nothing but K."""
         p = self.params
         n_seed = max(1, round(PERSIST_RESEED * p.swarm_size))
         self.rounds += 1
@@ -342,38 +485,40 @@ class SwarmOptimizer:
             if need > self.k:
                 self._raise_k(need)
             seeds = fit_waypoints(polys, corners, self.k)
-        cost, viol = complete(self._evaluate(seeds))
+        cost, viol = yield from self._evaluate(seeds)
         if connected:
             self._archive_add(seeds, cost, viol)
-        worst = np.lexsort(op.order_key(self.pb_cost, self.pb_viol))[::-1][: seeds.shape[0]]
-        self.x[worst], self.v[worst] = seeds, 0.0
-        self.cost[worst], self.viol[worst] = cost, viol
-        self.pb_x[worst] = seeds
-        self.pb_cost[worst], self.pb_viol[worst] = cost, viol
-        self._update_gbest()
+        self._reseed(seeds, cost, viol)
 
-    def _refine(self) -> Work[None]:
-        """The final refinement (an addition): the :data:`REFINE_SCREEN` best distinct
-        feasible personal bests and the feasible archive paths are shortcut and pulled
+    def _refine(self, fresh_only: bool = False) -> Work[None]:
+        """The refinement (an addition): the :data:`REFINE_SCREEN` best distinct feasible
+        personal bests and the feasible archive paths are shortcut and pulled
         :data:`SCREEN_SWEEPS` times, the :data:`REFINE_TOP` shortest of each source (so that
         a class the swarm found is not crowded out by roadmap paths, or the reverse) pulled
         for up to :data:`REFINE_SWEEPS` sweeps; each replaces its original where shorter.
-        A stop keeps what was reached (every accepted move keeps a path feasible)."""
+        ``fresh_only`` (anytime): only the paths not refined before. Every segment of a
+        result has been checked as it is (``shortcut(exact=True)``, pull moves), so it needs
+        no evaluation. A stop keeps what was reached (every accepted move keeps a path
+        feasible and never longer)."""
         if not self.params.refine or self._check is None:
             return
         t = time.perf_counter()
-        feasible = np.nonzero(self.pb_viol <= 0.0)[0]
-        order = feasible[np.argsort(self.pb_cost[feasible], kind="stable")]
-        _, first = np.unique(np.round(self.pb_cost[order], 9), return_index=True)
-        pick = order[np.sort(first)][:REFINE_SCREEN]  # distinct costs, best first
-        a_ok = np.nonzero(self._archive[2] <= 0.0)[0]
-        cand = np.concatenate((self.pb_x[pick], self._archive[0][a_ok]), axis=0)
+        pick = np.zeros(0, dtype=np.int64)  # before the swarm exists: the archive alone
+        if self._ready:
+            feasible = np.nonzero((self.pb_viol <= 0.0) & (self._pb_fresh | (not fresh_only)))[0]
+            order = feasible[np.argsort(self.pb_cost[feasible], kind="stable")]
+            _, first = np.unique(np.round(self.pb_cost[order], 9), return_index=True)
+            pick = order[np.sort(first)][:REFINE_SCREEN]  # distinct costs, best first
+        a_ok = np.nonzero((self._archive[2] <= 0.0) & (self._a_fresh | (not fresh_only)))[0]
+        pb_x = self.pb_x[pick] if self._ready else self._archive[0][:0]
+        cand = np.concatenate((pb_x, self._archive[0][a_ok]), axis=0)
         if cand.shape[0] == 0:
             return
         paths = op.with_endpoints(self.start, cand, self.goal)
         n_pb = pick.shape[0]
+        stopped = False
         try:
-            paths, _ = yield from shortcut(paths, self._check["shortcut"])
+            paths, _ = yield from shortcut(paths, self._check["shortcut"], exact=True)
             paths = yield from pull(paths, self._check["pull"], SCREEN_SWEEPS)
             length = path_lengths(paths)
             top = np.concatenate(
@@ -384,18 +529,109 @@ class SwarmOptimizer:
             )
             paths[top] = yield from pull(paths[top], self._check["pull"], REFINE_SWEEPS)
         except Stop:
-            pass  # keep what was reached
+            stopped = True  # keep what was reached
         refined = paths[:, 1:-1]
-        cost, viol = complete(self._evaluate(refined))
-        win = op.better(cost[:n_pb], viol[:n_pb], self.pb_cost[pick], self.pb_viol[pick])
-        self.pb_x[pick[win]] = refined[:n_pb][win]
-        self.pb_cost[pick[win]], self.pb_viol[pick[win]] = cost[:n_pb][win], viol[:n_pb][win]
+        cost, viol = path_lengths(paths), np.zeros(paths.shape[0])  # feasible as checked
+        if self._ready:
+            win = op.better(cost[:n_pb], viol[:n_pb], self.pb_cost[pick], self.pb_viol[pick])
+            self.pb_x[pick[win]] = refined[:n_pb][win]
+            self.pb_cost[pick[win]] = cost[:n_pb][win]
+            self.pb_viol[pick[win]] = viol[:n_pb][win]
         a_x, a_cost, a_viol = self._archive
         a_win = op.better(cost[n_pb:], viol[n_pb:], a_cost[a_ok], a_viol[a_ok])
         a_x[a_ok[a_win]] = refined[n_pb:][a_win]
         a_cost[a_ok[a_win]], a_viol[a_ok[a_win]] = cost[n_pb:][a_win], viol[n_pb:][a_win]
+        if not stopped:
+            if self._ready:
+                self._pb_fresh[pick] = False
+            self._a_fresh[a_ok] = False
+            self._know(paths)
         self._update_gbest()
         self.refine_time += time.perf_counter() - t
+
+    # ------------------------------------------------------------------ anytime stages
+
+    def _improve(self) -> Work[None]:
+        """One round of the anytime phase: polish the incumbent (:meth:`_polish`), grow the
+        roadmap and seed the swarm from classes not seen yet (:meth:`_new_classes`),
+        :data:`IMPROVE_ITERATIONS` iterations, refine the new candidates (the personal bests
+        that moved, the new archive paths); the reported best keeps the shortest."""
+        self.improve_rounds += 1
+        yield from self._polish()
+        if self._path_violation is not None:
+            yield from self._new_classes()
+        for _ in range(IMPROVE_ITERATIONS):
+            yield from self._iteration()
+        yield from self._refine(fresh_only=True)
+
+    def _new_classes(self) -> Work[None]:
+        """The roadmap grows (PRM*'s neighbour count, up to :data:`ANYTIME_MAX_SAMPLES`
+        draws, then fresh roadmaps); its shortest paths of up to :data:`IMPROVE_SEEDS` N
+        homotopy classes not seeded or refined before (2-D with landmarks; else of via
+        nodes spread over the map) join the archive and replace the worst personal bests.
+        All or nothing: a stop before the seeds are evaluated changes nothing but K."""
+        rm = self.roadmap if self.roadmap is not None else self._new_roadmap()
+        if ANYTIME_MAX_SAMPLES > 0:  # 0: no growth in the anytime phase (an ablation)
+            rm.max_samples = max(rm.max_samples, ANYTIME_MAX_SAMPLES)
+            yield from rm.expand(prm_star=True)
+        if not (yield from rm.connected()):
+            return  # still no path: persistence's business
+        n_seed = max(1, round(IMPROVE_SEEDS * self.params.swarm_size))
+        if self._marks is not None:
+            if self._reference is None:
+                self._know(self.best_path()[None])  # the incumbent's class is known
+            ref = self._reference
+            assert ref is not None
+            found = yield from rm.class_paths(n_seed, self._marks, ref, self._classes)
+            polys, corners, keys = found
+        else:
+            polys, corners = yield from rm.paths(n_seed)
+            keys = None
+        if polys.shape[0] == 0:
+            return
+        need = int(corners.sum(axis=1).max()) - 2
+        if need > self.k:
+            self._raise_k(need)
+        seeds = fit_waypoints(polys, corners, self.k)
+        cost, viol = yield from self._evaluate(seeds)
+        if keys is not None:
+            self._classes.update(key_bytes(keys))
+        self._archive_add(seeds, cost, viol)
+        self._reseed(seeds, cost, viol)
+
+    def _polish(self) -> Work[None]:
+        """The incumbent's class optimum, more finely: its bends split in two
+        (:func:`~impso_ompl.swarm.refine.split_bends`) and pulled tight (up to
+        :data:`POLISH_SWEEPS` sweeps); the result (any vertex count, at most
+        :data:`POLISH_MAX_VERTICES`) becomes the incumbent where shorter. A polish that
+        gains less than :data:`POLISH_GAIN` leaves this incumbent alone from then on. A stop
+        keeps what was reached (splits and pulls never lengthen, never collide)."""
+        if not (self.params.refine and self._check is not None and self.feasible):
+            return
+        path = self.best_path()
+        if self.best_cost >= self._polish_floor or path.shape[0] >= POLISH_MAX_VERTICES:
+            return
+        keep = np.ones(path.shape[0], dtype=bool)  # repeated vertices dropped (exact)
+        keep[1:] = np.any(path[1:] != path[:-1], axis=1)
+        keep[-1] = True
+        path = path[keep]
+        before = self.best_cost
+        try:
+            path = yield from split_bends(path, self._check["split"])
+        except Stop:
+            return
+        out = (yield from pull(path[None], self._check["pull"], POLISH_SWEEPS, POLISH_TOL))[0]
+        try:
+            yield  # pull keeps its progress under a stop: was it cut short?
+            pulled_tight = True
+        except Stop:
+            pulled_tight = False
+        length = float(path_lengths(out[None])[0])
+        if length < before:
+            self._set_line(out)
+            self._update_gbest()
+        if pulled_tight and length > before * (1.0 - POLISH_GAIN):
+            self._polish_floor = min(before, length)
 
     # ------------------------------------------------------------------ the operators' use
 
@@ -425,6 +661,9 @@ class SwarmOptimizer:
             return np.zeros(0, dtype=np.int64), self.x[:0]
         n_draws = NEIGHBOUR_DRAWS * p.swarm_size
         fit = op.scalar_fitness(self.pb_cost, self.pb_viol)
+        unknown = ~np.isfinite(fit)  # unchecked personal bests (a stopped initialisation)
+        if unknown.any():
+            fit = np.where(unknown, np.max(fit[~unknown], initial=0.0), fit)
         ref = float(fit[op.best_index(self.pb_cost, self.pb_viol)])
         owner = op.roulette(op.utilisation_probability(op.reward(fit, ref)), n_draws, self.rng)
         radius, _ = op.ring_radii(p.rings, p.p_a, n_draws, self.rng)
@@ -447,25 +686,109 @@ class SwarmOptimizer:
 
     def _update_gbest(self) -> None:
         """Social attractor ``gbest_x`` (best personal best) and the reported best (best of
-        the personal bests and the archive; it never gets worse)."""
-        g = op.best_index(self.pb_cost, self.pb_viol)
-        self.gbest_x = self.pb_x[g].copy()
+        the personal bests, the archive and the polished incumbent; it never gets worse);
+        a better feasible cost is logged in :attr:`improvements`."""
         a_x, a_cost, a_viol = self._archive
-        cost = np.concatenate(([self.pb_cost[g]], a_cost))
-        viol = np.concatenate(([self.pb_viol[g]], a_viol))
-        b = op.best_index(cost, viol)
-        self.best_x = self.gbest_x if b == 0 else a_x[b - 1].copy()
-        self.best_cost = float(cost[b])
-        self.best_violation = float(viol[b])
+        if self._ready:
+            g = op.best_index(self.pb_cost, self.pb_viol)
+            self.gbest_x = self.pb_x[g].copy()
+            cost = np.concatenate(([self.pb_cost[g]], a_cost))
+            viol = np.concatenate(([self.pb_viol[g]], a_viol))
+            xs = [self.gbest_x]
+        else:  # the archive alone (the particles come next)
+            cost, viol, xs = a_cost, a_viol, []
+        if cost.shape[0]:
+            b = op.best_index(cost, viol)
+            self.best_x = xs[0] if b < len(xs) else a_x[b - len(xs)].copy()
+            self.best_cost, self.best_violation = float(cost[b]), float(viol[b])
+        line_wins = self._line is not None and bool(
+            op.better(np.array([self._line_cost]), np.zeros(1), *_pair(self))[0]
+        )
+        self._best_is_line = line_wins or (self._line is not None and cost.shape[0] == 0)
+        if self._best_is_line:
+            self.best_cost, self.best_violation = self._line_cost, 0.0
+        log = self._improved
+        if self.feasible and (not log["cost"] or self.best_cost < log["cost"][-1]):
+            assert self._t0 is not None
+            log["time"].append(time.perf_counter() - self._t0)
+            log["iteration"].append(self.iteration)
+            log["checks"].append(self.checks)
+            log["cost"].append(self.best_cost)
+
+    def _set_line(self, poly: FloatArray) -> None:
+        """A verified feasible (L, D) start-to-goal polyline as a candidate incumbent."""
+        length = float(path_lengths(poly[None])[0])
+        if length < self._line_cost:
+            self._line, self._line_cost = poly.copy(), length
+
+    def _reseed(self, seeds: FloatArray, cost: FloatArray, viol: FloatArray) -> None:
+        """(B, K, D) evaluated seeds in place of the B worst personal bests (positions and
+        personal bests; velocities zeroed)."""
+        worst = np.lexsort(op.order_key(self.pb_cost, self.pb_viol))[::-1][: seeds.shape[0]]
+        self.x[worst], self.v[worst] = seeds, 0.0
+        self.cost[worst], self.viol[worst] = cost, viol
+        self.pb_x[worst] = seeds
+        self.pb_cost[worst], self.pb_viol[worst] = cost, viol
+        self._pb_fresh[worst] = True
+        self._update_gbest()
+
+    def _know(self, paths: FloatArray) -> None:
+        """Mark the classes of (B, L, D) feasible paths as known (2-D with landmarks); the
+        first path known is the reference of every signature."""
+        if self._marks is None or paths.shape[0] == 0:
+            return
+        angles = path_angles(paths, self._marks)
+        if self._reference is None:
+            self._reference = angles[0].copy()
+        self._classes.update(key_bytes(class_keys(angles, self._reference)))
 
     # ------------------------------------------------------------------ helpers
 
-    def _evaluate(self, x: FloatArray) -> Work[tuple[FloatArray, FloatArray]]:
-        """``(cost (B,), violation (B,))`` of (B, K, D) waypoints, in chunks (a stage)."""
-        cost, viol = yield from self._evaluate_rows(x)
-        cost = np.asarray(cost, dtype=np.float64).reshape(x.shape[0])
-        viol = np.asarray(viol, dtype=np.float64).reshape(x.shape[0])
-        return cost, np.where(np.isfinite(viol), viol, np.finfo(np.float64).max)
+    def _evaluate(
+        self,
+        x: FloatArray,
+        bar: tuple[FloatArray, FloatArray] | None = None,
+        partial: bool = False,
+    ) -> Work[tuple[FloatArray, FloatArray]]:
+        """``(cost (B,), violation (B,))`` of (B, K, D) waypoints, in chunks (a stage).
+
+        Lazy when the objective has ``lengths``: all costs first; with ``bar = (cost (B,),
+        violation (B,))`` of what each row competes with, only the rows that could beat it
+        (shorter, or it is infeasible) are checked, the others get :data:`UNKNOWN`.
+        ``partial``: a stop ends the checks with the rows done (the rest UNKNOWN) instead of
+        unwinding the caller.
+        """
+        b = x.shape[0]
+        checked = np.zeros(b, dtype=bool)
+        if not self._lazy:  # an objective without lengths: the whole objective, row chunks
+            if partial:
+                out, m = yield from self._evaluate_rows.prefix(x)
+            else:
+                out, m = (yield from self._evaluate_rows(x)), b
+            cost, viol = np.full(b, np.inf), np.full(b, UNKNOWN)
+            if m:
+                cost[:m] = np.asarray(out[0], dtype=np.float64).reshape(m)
+                viol[:m] = np.asarray(out[1], dtype=np.float64).reshape(m)
+                checked[:m] = True
+        else:
+            obj: Any = self.objective
+            cost = np.asarray(obj.lengths(x), dtype=np.float64).reshape(b)
+            viol = np.full(b, UNKNOWN)
+            rows = np.arange(b)
+            if bar is not None:
+                rows = np.flatnonzero((bar[1] > 0.0) | (cost < bar[0]))
+            assert self._violation_rows is not None
+            check = self._violation_rows
+            paths = obj.paths(x[rows])
+            if partial:
+                out, m = yield from check.prefix(paths)
+            else:
+                out, m = (yield from check(paths)), rows.shape[0]
+            if m:
+                viol[rows[:m]] = np.asarray(out, dtype=np.float64).reshape(m)
+                checked[rows[:m]] = True
+        viol[checked & ~np.isfinite(viol)] = np.finfo(np.float64).max
+        return cost, viol
 
     def _new_roadmap(self) -> Roadmap:
         b = (self.start, self.goal, self.lower, self.upper)
@@ -487,6 +810,7 @@ class SwarmOptimizer:
             np.concatenate((old, new))
             for old, new in zip(self._archive, (x, cost, viol), strict=True)
         )
+        self._a_fresh = np.concatenate((self._a_fresh, np.ones(x.shape[0], dtype=bool)))
 
     def _raise_k(self, k: int) -> None:
         """Give every particle, personal best and archive path k > K waypoints (the same
@@ -513,8 +837,33 @@ class SwarmOptimizer:
         h["time"].append(time.perf_counter() - self._t0)
         h["best_cost"].append(self.best_cost)
         h["best_violation"].append(self.best_violation)
-        h["feasible"].append(int(np.count_nonzero(self.viol <= 0.0)))
+        h["feasible"].append(int(np.count_nonzero(self.viol <= 0.0)))  # known to be
         h["mean_cost"].append(float(np.mean(self.cost)))
+
+
+def _stacked(
+    polys: FloatArray, corners: BoolArray, more: FloatArray, more_c: BoolArray
+) -> tuple[FloatArray, BoolArray]:
+    """(B1 + B2, L, D) polylines and corner masks of two batches, the shorter padded at its
+    end (the last vertex repeated, not a corner)."""
+    width = max(polys.shape[1], more.shape[1])
+
+    def pad(p: FloatArray, c: BoolArray) -> tuple[FloatArray, BoolArray]:
+        extra = width - p.shape[1]
+        if extra == 0:
+            return p, c
+        p = np.concatenate((p, np.repeat(p[:, -1:], extra, axis=1)), axis=1)
+        c = np.concatenate((c, np.zeros((c.shape[0], extra), dtype=bool)), axis=1)
+        c[:, width - extra - 1], c[:, -1] = False, True  # the goal's last copy is the corner
+        return p, c
+
+    (a, ac), (b, bc) = pad(polys, corners), pad(more, more_c)
+    return np.concatenate((a, b)), np.concatenate((ac, bc))
+
+
+def _pair(opt: SwarmOptimizer) -> tuple[FloatArray, FloatArray]:
+    """(cost (1,), violation (1,)) of the best particle or archive path (inf before any)."""
+    return np.array([opt.best_cost]), np.array([opt.best_violation])
 
 
 def _vector(name: str, value: ArrayLike) -> FloatArray:

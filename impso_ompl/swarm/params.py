@@ -133,8 +133,8 @@ class IMPSOParams:
     )  # fmt: skip
     iterations: int = param(
         100, "0:1:1000000", "Algorithm 1, itr_max", "paper section 4 (100)",
-        "iterations per run (SwarmOptimizer.run) or solve (IMPSO.solve); 0 = no limit, "
-        "iterate until the stop condition (OMPL: the ptc)",
+        "swarm iterations before the first full refinement; anytime off: per run "
+        "(SwarmOptimizer.run) or solve (IMPSO.solve), 0 = no limit (until the stop condition)",
     )  # fmt: skip
     waypoints: int = param(
         10, "1:1:1000", "particle encoding (not in the paper)",
@@ -189,6 +189,12 @@ class IMPSOParams:
     refine: bool = param(
         True, "0,1", "addition", "ablation: off raises the median gap by 1.3-3.3 points",
         "final refinement of the best paths (shortcuts, chord pulls)",
+    )  # fmt: skip
+    anytime: bool = param(
+        True, "0,1", "addition", "OMPL's optimizing planners (RRT*, BIT*, PRM*) use the whole "
+        "time limit; off = the paper's protocol (section 4)", "keep improving after the first "
+        "refined path until the stop condition (roadmap growth, new homotopy classes, swarm, "
+        "refinement); off: iterations, the refinement, stop",
     )  # fmt: skip
     seed: int | None = param(
         None, "0:1:4294967295", "-", "unset: drawn per swarm from ompl.util.RNG, as OMPL's "

@@ -45,7 +45,7 @@ PULL_TOL = 1e-5
 
 
 def shortcut(
-    paths: FloatArray, check: Batch, window: int | None = None
+    paths: FloatArray, check: Batch, window: int | None = None, exact: bool = False
 ) -> Work[tuple[FloatArray, NDArray[np.bool_]]]:
     """Greedy farthest-visible shortcut of feasible (B, L, D) paths (a stage).
 
@@ -54,6 +54,10 @@ def shortcut(
         check: violation of (S, 2, D) segments, 0 iff free.
         window: only jumps of at most this many vertices are tried (``O(L window)``
             segment checks instead of ``O(L^2)``, for long paths); None tries every pair.
+        exact: also check the segments between the spread waypoints (interpolated, so a
+            rounding error away from the checked segment); a path whose check fails keeps
+            its input. Then every segment of the result has been checked as it is, and the
+            result is feasible without a further evaluation.
 
     Returns:
         ``(paths (B, L, D), corners (B, L))``: the shortcut paths (skipped waypoints spread
@@ -93,7 +97,15 @@ def shortcut(
     pb = paths[rows[:, None], right]
     span = np.maximum(right - left, 1)
     t = ((cols[None, :] - left) / span)[:, :, None]
-    return np.where(anchor[:, :, None], paths, pa + t * (pb - pa)), anchor
+    out = np.where(anchor[:, :, None], paths, pa + t * (pb - pa))
+    if exact:
+        spread = ~(anchor[:, :-1] & anchor[:, 1:])  # segments with an interpolated end
+        sb, sj = np.nonzero(spread)
+        if sb.size:
+            segs = np.stack((out[sb, sj], out[sb, sj + 1]), axis=1)
+            bad = np.unique(sb[(yield from check(segs)) > 0.0])
+            out[bad], anchor[bad] = paths[bad], True
+    return out, anchor
 
 
 def _pull_half_sweep(paths: FloatArray, parity: int, check: Batch) -> Work[FloatArray]:
@@ -155,3 +167,63 @@ def pull(paths: FloatArray, check: Batch, sweeps: int, tol: float = PULL_TOL) ->
     except Stop:
         pass
     return out
+
+
+#: Distances at which a bend is split, as fractions of its shorter segment (the largest free
+#: one wins): a tight bend wraps an obstacle corner whose rounding (the robot radius) may be
+#: far smaller than the segments, so the fractions go down to 2^-12.
+SPLIT_FRACTIONS = tuple(2.0**-k for k in range(2, 13))
+
+
+def split_bends(path: FloatArray, check: Batch) -> Work[FloatArray]:
+    """Each bend of a feasible (L, D) polyline replaced by two vertices, one on each of its
+    segments (a stage); :func:`pull` then wraps the obstacle corner more tightly.
+
+    Bend ``v`` between ``a`` and ``b`` becomes ``q1 = v + s (a - v) / |a - v|`` and
+    ``q2 = v + s (b - v) / |b - v|`` for the largest ``s`` of :data:`SPLIT_FRACTIONS` times
+    the shorter of the two segments for which the sub-path ``a, q1, q2, b`` is free; a
+    bend with none stays. Every other bend goes in a first pass, the rest in a second, so
+    each checked sub-path is final (its ends do not move in that pass): the result is
+    feasible as it is, and never longer (the chord cuts the corner). Returns (L', D),
+    L <= L' <= 2 L - 2.
+    """
+    done = np.zeros(path.shape[0], dtype=bool)  # split, made by a split, or tried
+    for parity in (0, 1):
+        bend = np.zeros(path.shape[0], dtype=bool)
+        bend[1:-1] = _bends(path)
+        idx = np.flatnonzero(bend & ~done)
+        if parity == 0:
+            idx = idx[::2]
+        if idx.size == 0:
+            continue
+        a, v, b = path[idx - 1], path[idx], path[idx + 1]
+        la, lb = norms(a - v)[:, None], norms(b - v)[:, None]
+        step = np.asarray(SPLIT_FRACTIONS)[None, :] * np.minimum(la, lb)  # (P, F)
+        q1 = v[:, None] + (step / la)[..., None] * (a - v)[:, None]
+        q2 = v[:, None] + (step / lb)[..., None] * (b - v)[:, None]
+        n_f = step.shape[1]
+        ends = (np.repeat(a[:, None], n_f, axis=1), np.repeat(b[:, None], n_f, axis=1))
+        sub = np.stack((ends[0], q1, q2, ends[1]), axis=2).reshape(-1, 4, path.shape[1])
+        free = (yield from check(sub)).reshape(-1, n_f) <= 0.0
+        first = np.argmax(free, axis=1)  # the largest free split of each bend
+        ok = free[np.arange(idx.size), first]
+        count = np.ones(path.shape[0], dtype=np.int64)
+        count[idx[ok]] = 2  # a split bend becomes two vertices
+        path = np.repeat(path, count, axis=0)
+        mark = np.repeat(done, count)
+        mark[np.repeat(np.isin(np.arange(count.size), idx), count)] = True
+        pos = np.cumsum(count) - count  # where each old vertex starts in the new path
+        rows = np.flatnonzero(ok)
+        path[pos[idx[rows]]] = q1[rows, first[rows]]
+        path[pos[idx[rows]] + 1] = q2[rows, first[rows]]
+        done = mark
+    return path
+
+
+def _bends(path: FloatArray) -> NDArray[np.bool_]:
+    """(L - 2,) True at interior vertices where the (L, D) polyline turns."""
+    a = path[1:-1] - path[:-2]
+    b = path[2:] - path[1:-1]
+    la, lb = norms(a), norms(b)
+    cos = np.sum(a * b, axis=1) / np.maximum(la * lb, 1e-300)
+    return (la > 1e-12) & (lb > 1e-12) & (cos < 1.0 - 1e-9)

@@ -26,12 +26,14 @@ roadmap as it was.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from impso_ompl.swarm.classes import class_keys, tree_angles
 from impso_ompl.swarm.init import kept_first
 from impso_ompl.swarm.operators import norms
 from impso_ompl.swarm.refine import shortcut
@@ -77,6 +79,18 @@ GRID_BLOCK_PAIRS = 1 << 15
 #: Most (start component x goal component) distances :meth:`Roadmap.gap_paths` computes;
 #: larger components are subsampled (uniformly, from the roadmap's generator).
 GAP_MAX_ENTRIES = 1 << 23
+#: Via nodes of :meth:`Roadmap.class_paths` have a roadmap detour of at most this factor
+#: times the shortest roadmap path: a class whose roadmap path is 50 % longer rarely
+#: refines below the incumbent (refinement shortens roadmap paths by 3-15 % on the terrains).
+CLASS_DETOUR = 1.5
+
+
+def prm_star_neighbours(nodes: int, dim: int) -> int:
+    """PRM*'s neighbour count ``ceil(e (1 + 1/d) log n)`` (Karaman & Frazzoli 2011), with
+    which the roadmap's shortest path converges to the optimum as n grows; never fewer than
+    :data:`ROADMAP_NEIGHBOURS`."""
+    k = math.ceil(math.e * (1.0 + 1.0 / dim) * math.log(max(nodes, 2)))
+    return max(ROADMAP_NEIGHBOURS, k)
 
 
 def _ranges(first: IntArray, count: IntArray) -> IntArray:
@@ -342,18 +356,20 @@ class Roadmap:
         self.w = np.zeros(0)
         self._graph = Graph.from_edges(self.nodes.shape[0], self.eu, self.ev, self.w)
         self._trees: dict[int, tuple[FloatArray, IntArray]] = {}
+        self._angles: dict[int, FloatArray] = {}  # per tree root, for the landmarks in use
 
     # ------------------------------------------------------------------ growth
 
-    def grow(self, draws: int | None = None) -> Work[None]:
+    def grow(self, draws: int | None = None, neighbours: int = ROADMAP_NEIGHBOURS) -> Work[None]:
         """Add the valid states of ``draws`` sample draws (None: :data:`ROADMAP_SAMPLES`) and
-        the new nearest-neighbour edges. All or nothing: a stop adds nothing."""
+        the new edges among every node's ``neighbours`` nearest. All or nothing: a stop adds
+        nothing."""
         draws = ROADMAP_SAMPLES if draws is None else draws
         pts = yield from roadmap_samples(
             draws, self.lower, self.upper, self._check["samples"], self.rng
         )
         nodes = np.concatenate((self.nodes, pts), axis=0)  # earlier samples are kept
-        codes = yield from nearest_pairs(nodes, ROADMAP_NEIGHBOURS)
+        codes = yield from nearest_pairs(nodes, neighbours)
         yield
         new = codes[~np.isin(codes, self._checked, assume_unique=True)]
         eu, ev = new // CODE_BASE, new % CODE_BASE
@@ -373,25 +389,30 @@ class Roadmap:
         self.eu, self.ev, self.w = eu, ev, w
         self._graph = graph
         self._trees = {}
+        self._angles = {}
 
-    def expand(self) -> Work[None]:
-        """One persistence growth: :data:`ROADMAP_SAMPLES` draws into an empty roadmap, else
-        as many draws as it holds (doubling) up to ``max_samples``; a full roadmap is
-        replaced by a fresh one with ``max_samples`` draws (bounded memory, a new chance).
-        All or nothing."""
-        if self.drawn == 0:
-            yield from self.grow(min(ROADMAP_SAMPLES, self.max_samples))
-        elif self.drawn < self.max_samples:
-            yield from self.grow(min(self.drawn, self.max_samples - self.drawn))
-        else:
+    def expand(self, prm_star: bool = False) -> Work[None]:
+        """One growth: :data:`ROADMAP_SAMPLES` draws into an empty roadmap, else as many
+        draws as it holds (doubling) up to ``max_samples``; a full roadmap is replaced by a
+        fresh one with ``max_samples`` draws (bounded memory, a new chance). ``prm_star``:
+        every node joined to its :func:`prm_star_neighbours` nearest (the anytime phase),
+        else to :data:`ROADMAP_NEIGHBOURS` (persistence). All or nothing."""
+        if self.drawn >= self.max_samples:
             fresh = Roadmap(
                 self.start, self.goal, self.lower, self.upper, self.violation, self.rng,
                 self.max_samples,
             )  # fmt: skip
             fresh._check = self._check  # keeps the chunk sizes learned
-            yield from fresh.grow(self.max_samples)
+            yield from fresh.grow(self.max_samples, self._neighbours(self.max_samples, prm_star))
             fresh.rebuilds = self.rebuilds + 1
             self.__dict__.update(fresh.__dict__)
+            return
+        draws = ROADMAP_SAMPLES if self.drawn == 0 else self.drawn
+        draws = min(draws, self.max_samples - self.drawn)
+        yield from self.grow(draws, self._neighbours(self.drawn + draws, prm_star))
+
+    def _neighbours(self, draws: int, prm_star: bool) -> int:
+        return prm_star_neighbours(draws, self.start.shape[0]) if prm_star else ROADMAP_NEIGHBOURS
 
     # ------------------------------------------------------------------ queries
 
@@ -443,6 +464,50 @@ class Roadmap:
         to_goal = tree_paths(pg, vias, v_n)  # via ... goal (goal-padded end)
         seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
         return (yield from self._simplified(self._polylines(seq)))
+
+    def class_paths(
+        self, n: int, marks: FloatArray, reference: FloatArray, known: set[bytes]
+    ) -> Work[tuple[FloatArray, BoolArray, IntArray]]:
+        """Shortest roadmap paths of up to ``n`` homotopy classes not in ``known``.
+
+        Every node ``v`` with a detour ``start -> v -> goal`` of at most
+        :data:`CLASS_DETOUR` times the shortest is a candidate via; the class signature of
+        its path (:mod:`~impso_ompl.swarm.classes`, relative to ``reference``, the angles
+        (M,) of one path from start to goal) comes from the two shortest-path trees at once.
+        Per class the via with the shortest detour is taken; classes in ``known`` (signature
+        bytes) are skipped; the ``n`` shortest remain. The roadmap must connect.
+
+        Returns:
+            ``(paths (m, L, D), corners (m, L), keys (m, M))``, m <= n, shortest first,
+            shortcut (as :meth:`paths`), with the signature keys of the roadmap paths.
+        """
+        ds, ps = yield from self.tree(0)
+        dg, pg = yield from self.tree(1)
+        th_s = yield from self._tree_angles(0, ps, marks)
+        th_g = yield from self._tree_angles(1, pg, marks)
+        yield
+        detour = ds + dg
+        eligible = np.flatnonzero(detour <= CLASS_DETOUR * ds[1])
+        keys = class_keys(th_s[eligible] - th_g[eligible], reference)
+        order = np.argsort(detour[eligible], kind="stable")
+        _, first = np.unique(keys[order], axis=0, return_index=True)
+        best = order[np.sort(first)]  # one via per class, shortest detour first
+        new = [i for i in best if keys[i].tobytes() not in known][:n]
+        d = self.nodes.shape[1]
+        if not new:
+            return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys[:0]
+        vias = eligible[np.asarray(new)]
+        v_n = self.nodes.shape[0]
+        to_start = tree_paths(ps, vias, v_n)[:, ::-1]
+        to_goal = tree_paths(pg, vias, v_n)
+        seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        polys, corners = yield from self._simplified(self._polylines(seq))
+        return polys, corners, keys[np.asarray(new)][: polys.shape[0]]
+
+    def _tree_angles(self, root: int, pred: IntArray, marks: FloatArray) -> Work[FloatArray]:
+        if root not in self._angles or self._angles[root].shape[1] != marks.shape[0]:
+            self._angles[root] = yield from tree_angles(self.nodes, pred, marks)
+        return self._angles[root]
 
     def gap_paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """Seeds for a disconnected roadmap: ``start -> a``, one jump ``a -> b``, ``b -> goal``.

@@ -96,11 +96,26 @@ class Batch:
         self.rows = 1
 
     def __call__(self, x: Any) -> Work[Any]:
+        out, _ = yield from self._chunks(x, keep=False)
+        return out
+
+    def prefix(self, x: Any) -> Work[tuple[Any, int]]:
+        """Like calling the batch, but a :class:`Stop` ends it with the rows done so far:
+        ``(out, m)``, ``out`` the results of rows ``0 .. m-1`` (None when m = 0). Whoever
+        catches the stop must then finish without yielding (see the module docstring)."""
+        return (yield from self._chunks(x, keep=True))
+
+    def _chunks(self, x: Any, keep: bool) -> Work[tuple[Any, int]]:
         x = np.asarray(x)
         parts: list[Any] = []
         i = 0
         while i < x.shape[0] or not parts:  # an empty batch still calls fn once (its shape)
-            yield
+            try:
+                yield
+            except Stop:
+                if not keep:
+                    raise
+                return (_joined(parts) if parts else None), i
             j = min(x.shape[0], i + self.rows)
             t = time.perf_counter()
             parts.append(self.fn(x[i:j]))
@@ -112,8 +127,13 @@ class Batch:
             i = j
             if x.shape[0] == 0:
                 break
-        if len(parts) == 1:
-            return parts[0]
-        if isinstance(parts[0], tuple):
-            return tuple(np.concatenate(cols) for cols in zip(*parts, strict=True))
-        return np.concatenate([np.asarray(p) for p in parts])
+        return _joined(parts), i
+
+
+def _joined(parts: list[Any]) -> Any:
+    """One result from the chunks' results (arrays, or tuples of arrays)."""
+    if len(parts) == 1:
+        return parts[0]
+    if isinstance(parts[0], tuple):
+        return tuple(np.concatenate(cols) for cols in zip(*parts, strict=True))
+    return np.concatenate([np.asarray(p) for p in parts])
