@@ -56,6 +56,7 @@ from compare.paper import (
     add_impso_time,
     csv_rows,
     impso_defaults_text,
+    PROTOCOL,
     impso_name,
     load_average,
     machine_line,
@@ -134,6 +135,7 @@ def _addition_switches() -> tuple[dict[str, tuple[Any, str]], tuple[str, ...]]:
             and spec.default
             and spec.equation.startswith("addition")
             and spec.name not in switches
+            and spec.name not in PROTOCOL  # the protocol, not a module
         ):
             switches[spec.name] = (False, f"{spec.name} off")
     return switches, tuple(k for k in KNOWN_SWITCHES if k not in fields)
@@ -554,7 +556,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for v in VARIANTS:
         if v.runs_of is not None:
             continue
-        params = {"swarm_size": swarm, "iterations": iterations, **v.params}
+        params = {"swarm_size": swarm, "iterations": iterations, **PROTOCOL, **v.params}
         names[v.key] = impso_name(params)
         texts[v.key] = "IMPSO:" + ",".join(f"{k}={_param_text(val)}" for k, val in params.items())
     if len(set(names.values())) != len(names):
@@ -679,7 +681,9 @@ def _held_text() -> str:
     held = [
         f"{spec.name}={_param_text(spec.default)}"
         for spec in PARAMS
-        if spec.equation.startswith("addition") and spec.name not in SWITCHES
+        if spec.equation.startswith("addition")
+        and spec.name not in SWITCHES
+        and spec.name not in PROTOCOL
     ]
     text = (
         "Additions without an off value, held at their defaults in every variant: "

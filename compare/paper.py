@@ -71,6 +71,7 @@ __all__ = [
     "RUN_FIELDS",
     "Group",
     "impso_defaults_text",
+    "PROTOCOL",
     "impso_name",
     "load_average",
     "machine_line",
@@ -250,17 +251,23 @@ def protocol_groups() -> list[Group]:
     return groups
 
 
+#: The paper's protocol (a fixed iteration budget, then the refinement, then stop): IMPSO's
+#: anytime mode off in every run of the paper tables and of the ablation.
+PROTOCOL: Mapping[str, Any] = {"anytime": False}
+
+
 def impso_text(n: int, iterations: int) -> str:
     """The planner text of IMPSO with ``n`` particles and ``iterations`` iterations."""
-    return f"IMPSO:N={n},it={iterations}"
+    return f"IMPSO:N={n},it={iterations},anytime=off"
 
 
 def impso_name(params: Mapping[str, Any]) -> str:
-    """The database name of IMPSO with ``params`` (``geometric_IMPSO[N=80]``)."""
+    """The database name of IMPSO with ``params`` under :data:`PROTOCOL`
+    (``geometric_IMPSO[N=80,anytime=off]``)."""
     from impso_ompl.planner import configuration_name
     from impso_ompl.swarm.params import IMPSOParams
 
-    return "geometric_" + configuration_name(IMPSOParams(**params))
+    return "geometric_" + configuration_name(IMPSOParams(**{**PROTOCOL, **params}))
 
 
 def terrain_infos(terrains: Iterable[int]) -> dict[int, tuple[Any, WorldInfo]]:
@@ -277,7 +284,7 @@ def impso_defaults_text() -> str:
     defaults = IMPSOParams()
     items = []
     for field in dataclasses.fields(defaults):
-        if field.name in ("swarm_size", "iterations", "seed"):
+        if field.name in ("swarm_size", "iterations", "seed", *PROTOCOL):
             continue
         value = getattr(defaults, field.name)
         if isinstance(value, bool):

@@ -29,9 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 SEED = 7
 RUNS = 2
 IMPSO_ITERATIONS = 15
-PLANNERS = f"IMPSO:N=10,it={IMPSO_ITERATIONS},RRT,PRM,TestRaise"
+# the paper's protocol (anytime off): a fixed iteration budget, so runs repeat exactly
+PLANNERS = f"IMPSO:N=10,it={IMPSO_ITERATIONS},anytime=off,RRT,PRM,TestRaise"
 DB_PLANNERS = {
-    f"geometric_IMPSO[N=10,it={IMPSO_ITERATIONS}]",
+    f"geometric_IMPSO[N=10,it={IMPSO_ITERATIONS},anytime=off]",
     "geometric_RRT",
     "geometric_PRM",
     "geometric_TestRaise",
@@ -235,7 +236,7 @@ def test_jobs_modes_give_the_same_rows(
     assert len(runs1) == len(runs2) == len(runs0) == len(DB_PLANNERS) * RUNS
     # Isolated parts are seeded alike whatever --jobs: IMPSO (seeded per run, iteration
     # budget within the time limit) and RRT (stops at its first solution) repeat exactly.
-    for planner in ("geometric_IMPSO[N=10,it=15]", "geometric_RRT"):
+    for planner in ("geometric_IMPSO[N=10,it=15,anytime=off]", "geometric_RRT"):
         one = [r["raw_length"] for r in runs1 if r["planner"] == planner]
         two = [r["raw_length"] for r in runs2 if r["planner"] == planner]
         assert one == two, planner

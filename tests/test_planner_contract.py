@@ -50,8 +50,8 @@ Factory = Callable[[ob.SpaceInformation], ob.Planner]
 
 
 def impso_small(si: ob.SpaceInformation) -> ob.Planner:
-    """IMPSO as shipped, smaller (the contract holds for any valid setting)."""
-    return IMPSO(si, seed=3, swarm_size=20, iterations=40)
+    """IMPSO's paper protocol, smaller (the contract holds for any valid setting)."""
+    return IMPSO(si, seed=3, swarm_size=20, iterations=40, anytime=False)
 
 
 def rrt(si: ob.SpaceInformation) -> ob.Planner:
@@ -183,7 +183,8 @@ def test_five_benchmark_runs_record_exact_solutions(factory: Factory) -> None:
     "factory",
     [
         pytest.param(
-            lambda si: IMPSO(si, seed=5, swarm_size=15, waypoints=3, iterations=15), id="IMPSO"
+            lambda si: IMPSO(si, seed=5, swarm_size=15, waypoints=3, iterations=15, anytime=False),
+            id="IMPSO",
         ),
         pytest.param(rrt, id="RRT"),
     ],
@@ -243,9 +244,9 @@ kind = sys.argv[2]
 if kind == "RRT":
     planner = og.RRT(si)
 elif kind == "IMPSO":  # no seed: drawn from ompl.util.RNG
-    planner = IMPSO(si, swarm_size=20, iterations=30)
+    planner = IMPSO(si, swarm_size=20, iterations=30, anytime=False)
 else:
-    planner = IMPSO(si, seed=int(kind), swarm_size=20, iterations=30)
+    planner = IMPSO(si, seed=int(kind), swarm_size=20, iterations=30, anytime=False)
 ss.setPlanner(planner)
 status = ss.solve(10.0)
 p = ss.getSolutionPath()
@@ -282,6 +283,8 @@ def test_same_ompl_seed_same_path_in_new_processes(kind: str) -> None:
 
 
 def solve_impso(world: World, **kw: object) -> tuple[IMPSO, og.SimpleSetup, np.ndarray]:
+    """``kw`` as IMPSO's keywords; the paper's protocol unless ``anytime`` is given."""
+    kw.setdefault("anytime", False)
     ss = make_setup(world)
     planner = IMPSO(ss.getSpaceInformation(), **kw)
     ss.setPlanner(planner)
@@ -292,7 +295,7 @@ def solve_impso(world: World, **kw: object) -> tuple[IMPSO, og.SimpleSetup, np.n
 def test_impso_explicit_seed_same_path_in_process_new_process_and_benchmark() -> None:
     terrain = ROOT / "worlds" / "terrain4.toml"
     world = load_world(terrain)
-    kw = {"seed": 77, "swarm_size": 20, "iterations": 30}
+    kw = {"seed": 77, "swarm_size": 20, "iterations": 30, "anytime": False}
     _, _, a = solve_impso(world, **kw)
     _, _, b = solve_impso(world, **kw)
     np.testing.assert_array_equal(a, b)
@@ -313,7 +316,7 @@ def test_impso_path_is_the_swarm_cores_path() -> None:
     # run directly on the same world gives the same vertices, although the adapter passes
     # ptc as should_stop and the core runs without one.
     world = load_world(ROOT / "worlds" / "terrain2.toml")
-    params = IMPSOParams(swarm_size=20, iterations=30)
+    params = IMPSOParams(swarm_size=20, iterations=30, anytime=False)
     planner, _, arr = solve_impso(world, seed=9, swarm_size=20, iterations=30)
     assert planner.objective_kind == "batch"
     b = world.bounds

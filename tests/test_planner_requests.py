@@ -32,7 +32,7 @@ SHORT_RETURN = 0.05
 
 
 def impso(si: ob.SpaceInformation) -> ob.Planner:
-    return IMPSO(si, seed=1, swarm_size=20, iterations=20)
+    return IMPSO(si, seed=1, swarm_size=20, iterations=20, anytime=False)
 
 
 def setup_with(
@@ -191,7 +191,7 @@ def test_unsolvable_world_returns_at_its_limit(iterations: int) -> None:
     # Persistence (a growing roadmap, re-seeded particles) runs until ptc; every stage
     # checks ptc, so 0.5 s returns by 0.55 s. Best of up to 3 attempts (shared machine).
     ss = make_setup(walled_goal_world())
-    planner = IMPSO(ss.getSpaceInformation(), seed=0, iterations=iterations)
+    planner = IMPSO(ss.getSpaceInformation(), seed=0, iterations=iterations, anytime=False)
     ss.setPlanner(planner)
     ss.setup()
     times: list[float] = []
@@ -306,7 +306,7 @@ def test_exceptions_inside_solve_become_crash() -> None:
 
 def test_a_changed_parameter_starts_a_fresh_swarm_but_iterations_do_not() -> None:
     ss = make_setup(load_world(TERRAIN1))
-    planner = IMPSO(ss.getSpaceInformation(), seed=2, swarm_size=10, iterations=5)
+    planner = IMPSO(ss.getSpaceInformation(), seed=2, swarm_size=10, iterations=5, anytime=False)
     ss.setPlanner(planner)
     ss.solve(10.0)
     swarm = planner.optimizer
@@ -327,7 +327,9 @@ def test_keeps_searching_until_a_path_is_found(monkeypatch: pytest.MonkeyPatch) 
     ss = make_setup(serpentine_world())
     for seed in range(3):
         ss.clear()
-        planner = IMPSO(ss.getSpaceInformation(), seed=seed, swarm_size=12, iterations=5)
+        planner = IMPSO(
+            ss.getSpaceInformation(), seed=seed, swarm_size=12, iterations=5, anytime=False
+        )
         status, _ = solve_timed(ss, planner, 10.0)
         assert status == S.EXACT_SOLUTION, seed
         assert planner.history["best_violation"][4] > 0.0  # nothing feasible after the budget

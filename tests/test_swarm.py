@@ -18,7 +18,10 @@ from hypothesis import strategies as st
 
 from impso_ompl.geometry import BatchChecker, Obstacles
 from impso_ompl.swarm import PARAMS, IMPSOParams, PathObjective, SwarmOptimizer, path_lengths
+from impso_ompl.swarm import classes as classes_module
 from impso_ompl.swarm import operators as op
+from impso_ompl.swarm import optimizer as optimizer_module
+from impso_ompl.swarm import refine as refine_module
 from impso_ompl.swarm import roadmap as roadmap_module
 from impso_ompl.swarm import work as work_module
 from impso_ompl.swarm.init import fit_waypoints, initial_positions
@@ -950,3 +953,180 @@ def test_penetration_violation_uses_only_the_public_near_pairs() -> None:
     assert math.isclose(near.dist[0], 2.0)
     with pytest.raises(ValueError, match="L >= 2"):
         box.near_pairs(np.zeros((1, 1, 2)))
+
+
+# ------------------------------------------------------------------ anytime
+
+
+def anytime(world: World, seed: int = 0, **over: object) -> tuple[SwarmOptimizer, PathObjective]:
+    """``make`` in the anytime mode (the default of IMPSOParams)."""
+    return make(world, seed, anytime=True, **over)
+
+
+@pytest.fixture
+def small_roadmaps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Anytime roadmaps of at most 2400 draws (150 at first), so that a run without a stop
+    condition (until its rounds go stale) takes a second, not a minute."""
+    monkeypatch.setattr(roadmap_module, "ROADMAP_SAMPLES", 150)
+    monkeypatch.setattr(optimizer_module, "ANYTIME_MAX_SAMPLES", 2400)
+
+
+def test_anytime_run_improves_until_stale_and_never_worsens(small_roadmaps: None) -> None:
+    world = load_world(ROOT / "worlds" / "terrain4.toml")
+    paper, _ = make(world, seed=3, iterations=20)
+    paper.run()
+    opt, obj = anytime(world, seed=3, iterations=20)
+    opt.run()  # without should_stop: until UNSTOPPED_IMPROVE rounds gained nothing
+    assert opt.improve_rounds >= optimizer_module.UNSTOPPED_IMPROVE
+    imp = opt.improvements
+    assert imp["cost"].size >= 2 and np.all(np.diff(imp["cost"]) < 0.0)
+    assert np.all(np.diff(imp["time"]) >= 0.0) and np.all(np.diff(imp["checks"]) >= 0.0)
+    assert opt.best_cost == imp["cost"][-1]
+    path = opt.best_path()
+    assert np.array_equal(path[0], obj.start) and np.array_equal(path[-1], obj.goal)
+    assert obj.path_violation(path[None])[0] == 0.0
+    assert math.isclose(path_lengths(path[None])[0], opt.best_cost, rel_tol=1e-12)
+    # the same budget of iterations, then it keeps going: never longer than the paper's
+    assert opt.best_cost <= paper.best_cost + 1e-9
+    assert opt.checks == obj.segments > 0
+
+
+def test_anytime_improvements_do_not_depend_on_where_it_stops(
+    fixed_chunks: None, small_roadmaps: None
+) -> None:
+    # The work schedule is counted, never timed: runs stopped after n units of work follow
+    # the unstopped run's trajectory, so a longer budget never ends with a longer path.
+    world = small_world()
+    full, _ = anytime(world, seed=5)
+    total = StopAfter(10**9)
+    drive(full._search(unstopped=True), total)  # run() without a stop, counting its checks
+    reference = full.improvements["cost"]
+    assert reference.size >= 3
+    finals = []
+    for calls in np.linspace(1, total.count, 7).astype(int):
+        opt, obj = anytime(world, seed=5)
+        opt.run(StopAfter(int(calls)))
+        cost = opt.improvements["cost"]
+        # every improvement but the last (which a stop may have cut short) is the full run's
+        np.testing.assert_array_equal(cost[:-1], reference[: max(cost.size - 1, 0)])
+        assert obj.path_violation(opt.best_path()[None])[0] == 0.0 or not opt.feasible
+        finals.append(opt.best_cost if opt.feasible else math.inf)  # feasibility first
+    assert all(b <= a + 1e-12 for a, b in zip(finals, finals[1:], strict=False)), finals
+    assert finals[-1] == full.best_cost
+
+
+def test_lazy_evaluation_leaves_every_personal_best_as_an_eager_one() -> None:
+    # An objective without lengths() is evaluated eagerly (every row checked); the lazy one
+    # skips rows that cannot beat their personal best, and no personal best differs.
+    world = small_world()
+
+    class Eager:
+        def __init__(self, inner: PathObjective) -> None:
+            self.inner = inner
+            self.path_violation = inner.path_violation
+
+        def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return self.inner(x)
+
+    lazy, obj = make(world, seed=7, init_roadmap=0.0)
+    eager_obj = Eager(PathObjective.from_world(world))
+    b = np.asarray(world.bounds)
+    params = lazy.params
+    eager = SwarmOptimizer(
+        eager_obj, world.start, world.goal, b[:2], b[2:], params, np.random.default_rng(7)
+    )
+    for _ in range(15):
+        lazy.step()
+        eager.step()
+    assert lazy._lazy and not eager._lazy
+    np.testing.assert_array_equal(lazy.pb_x, eager.pb_x)
+    np.testing.assert_array_equal(lazy.pb_cost, eager.pb_cost)
+    np.testing.assert_array_equal(lazy.pb_viol, eager.pb_viol)
+    assert obj.segments < eager_obj.inner.segments  # and it checked less
+
+
+def test_split_bends_cuts_a_corner_without_collision() -> None:
+    # Around the box [4, 6] x [0, 6] (radius 0.25): a path over its top-right corner.
+    world = World(
+        name="corner",
+        description="one box",
+        bounds=(0.0, 0.0, 10.0, 10.0),
+        robot_radius=0.25,
+        start=(2.0, 2.0),
+        goal=(8.0, 2.0),
+        rectangles=(Rectangle(center=(5.0, 3.0), size=(2.0, 6.0)),),
+    )
+    obj = PathObjective.from_world(world)
+    path = np.array([[2.0, 2.0], [3.5, 6.5], [6.5, 6.5], [8.0, 2.0]])
+    assert obj.path_violation(path[None])[0] == 0.0
+    check = Batch(obj.path_violation)
+    split = complete(refine_module.split_bends(path, check))
+    assert split.shape == (6, 2)  # both bends split, ends kept
+    assert np.array_equal(split[[0, -1]], path[[0, -1]])
+    assert obj.path_violation(split[None])[0] == 0.0
+    assert path_lengths(split[None])[0] < path_lengths(path[None])[0]
+    tight = complete(pull(split[None], check, 200, 1e-9))
+    # the optimum wraps the rounded corners (4, 6) and (6, 6) at radius 0.25: every vertex
+    # stays at least the radius from the box (hand geometry: distance to [4, 6] x [0, 6])
+    d = np.hypot(
+        np.maximum(np.abs(tight[0, :, 0] - 5.0) - 1.0, 0.0), np.maximum(tight[0, :, 1] - 6.0, 0.0)
+    )
+    assert np.all(d[1:-1] >= 0.25 - 1e-12)
+    lower = 2 * math.hypot(2.0 - 0.25, 4.0) + 2.0  # the path cannot beat the box's corners
+    assert lower <= path_lengths(tight)[0] < path_lengths(split[None])[0]
+
+
+def test_class_signatures_tell_the_two_sides_of_an_obstacle_apart() -> None:
+    mark = np.array([[5.0, 5.0], [20.0, 20.0]])
+    over = np.array([[[0.0, 5.0], [5.0, 8.0], [10.0, 5.0]]])
+    under = np.array([[[0.0, 5.0], [5.0, 2.0], [10.0, 5.0]]])
+    wiggle = np.array([[[0.0, 5.0], [3.0, 9.0], [6.0, 7.0], [10.0, 5.0]]])
+    angles = {k: classes_module.path_angles(p, mark)[0] for k, p in
+              {"over": over, "under": under, "wiggle": wiggle}.items()}  # fmt: skip
+    ref = angles["over"]
+    keys = {k: classes_module.class_keys(a[None], ref)[0] for k, a in angles.items()}
+    assert keys["over"].tolist() == [0, 0] and keys["wiggle"].tolist() == [0, 0]
+    assert keys["under"].tolist() == [1, 0] or keys["under"].tolist() == [-1, 0]
+    assert math.isclose(abs(angles["over"][0] - angles["under"][0]), 2 * math.pi)
+
+
+def test_tree_angles_equal_the_angles_of_the_tree_paths() -> None:
+    rng = np.random.default_rng(4)
+    nodes = rng.uniform(0.0, 10.0, (30, 2))
+    pred = np.full(30, -1)
+    for v in range(1, 25):  # a random tree on nodes 0..24, rooted at 0; 25..29 unreachable
+        pred[v] = rng.integers(0, v)
+    marks = np.array([[5.0, 5.0], [2.0, 8.0], [7.5, 1.0]])
+    got = complete(classes_module.tree_angles(nodes, pred, marks))
+    for v in range(30):
+        chain = [v]
+        while pred[chain[-1]] >= 0:
+            chain.append(int(pred[chain[-1]]))
+        want = classes_module.path_angles(nodes[chain[::-1]][None], marks)[0]
+        np.testing.assert_allclose(got[v], want, atol=1e-9)
+
+
+def test_roadmap_class_paths_are_new_classes_shortest_first() -> None:
+    world = small_world()
+    obj = PathObjective.from_world(world)
+    b = np.asarray(world.bounds)
+    rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(2))
+    complete(rm.grow(400))
+    marks = world.obstacles.centers
+    first, _ = complete(rm.paths(1))
+    ref = classes_module.path_angles(first, marks)[0]
+    polys, _, keys = complete(rm.class_paths(6, marks, ref, set()))
+    assert 2 <= polys.shape[0] <= 6  # the wall has two gaps: at least two classes
+    assert len({k.tobytes() for k in keys}) == polys.shape[0]  # all different
+    assert np.all(obj.path_violation(polys) == 0.0)
+    again = classes_module.class_keys(classes_module.path_angles(polys, marks), ref)
+    np.testing.assert_array_equal(again, keys)  # shortcutting stayed in each class
+    known = {keys[0].tobytes()}
+    _, _, rest = complete(rm.class_paths(6, marks, ref, known))
+    assert keys[0].tobytes() not in {k.tobytes() for k in rest}
+
+
+def test_prm_star_neighbour_count() -> None:
+    assert roadmap_module.prm_star_neighbours(50, 2) == 20  # never below ROADMAP_NEIGHBOURS
+    assert roadmap_module.prm_star_neighbours(600, 2) == 27  # e 1.5 ln 600 = 26.1
+    assert roadmap_module.prm_star_neighbours(38400, 2) == math.ceil(math.e * 1.5 * math.log(38400))

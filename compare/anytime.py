@@ -1,0 +1,521 @@
+"""The anytime benchmark: optimality gap against the time budget, for IMPSO and OMPL's
+optimizing planners, on the terrains and on held-out random worlds.
+
+    python -m compare.anytime --out results/anytime            # the full sweep (~1 h, 2 cores)
+    python -m compare.anytime --quick --out /tmp/anytime       # a minute: one world per kind
+
+For every world, planner, run and budget (default 0.1, 0.3, 1, 3, 10 s) one fresh
+``SimpleSetup.solve(budget)`` (the planner created anew, ``setup()`` outside the budget),
+exactly what a user who gives a planner that budget gets. Recorded per solve: the status,
+the solution's length and its gap to the world's exact optimum (``impso_ompl.optimal``,
+``100 (L - lower) / lower``; unsolved = inf), the wall time and its overshoot of the budget,
+and the collision checks (``isValid`` + ``checkMotion`` calls through the project's
+checkers, plus IMPSO's segments checked in numpy batches). IMPSO gets the same seed at every
+budget of a run (its trajectory does not depend on time, so a longer budget may only end
+shorter); OMPL's planners draw theirs from ``ompl.util.RNG``, seeded per task.
+
+Worlds: the four terrains (``worlds/terrain*.toml``) and ``--per-kind`` random worlds of each
+kind (``impso_ompl.world_gen.random_world(seed, 100, n, kind)``, n = 30 + (7 seed mod 31)
+rectangles, i.e. 30-60) from ``--seed-base`` on (9000: held out, never used for tuning;
+1000: the tuning seeds); a seed whose world cannot be generated is skipped (dense corridor
+worlds), so each kind gets its count.
+
+The sweep is a list of independent :class:`Task` s (one world x planner x run, all budgets)
+and one function, :func:`run_task`, each task in a fresh worker process (OMPL's global seed
+can only be set before anything draws from it); ``--jobs`` workers at a time. Written to
+``--out``: ``runs.csv`` (one row per solve), ``summary.md`` (median and 95th-percentile gap per
+world kind, budget and planner: the table of ``docs/results.md``), ``gap_budget.png|pdf``
+(gap against budget per world kind) and ``progress.png|pdf`` (median best cost against time
+and against collision checks, per planner, for each world kind).
+
+``--ablate`` runs IMPSO variants that switch parts of the anytime phase off (the module
+constants of :data:`ABLATIONS`), for the measurement of what each part contributes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import math
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ABLATIONS", "Task", "WorldSpec", "main", "run_sweep", "run_task", "summary", "tasks"]
+
+ROOT = Path(__file__).resolve().parents[1]
+BUDGETS = (0.1, 0.3, 1.0, 3.0, 10.0)
+PLANNERS = ("IMPSO", "BITstar", "RRTstar", "PRMstar", "InformedRRTstar")
+KINDS = ("terrain", "clutter", "corridor", "maze-like")
+#: Seeds of the held-out random worlds (never used for tuning) and of the tuning worlds.
+HELD_OUT_SEEDS = 9000
+TUNING_SEEDS = 1000
+#: IMPSO variants: name -> (module constant -> value) set in the worker before solving.
+ABLATIONS: Mapping[str, Mapping[str, Any]] = {
+    # the anytime phase without the swarm: no first-phase or per-round iterations
+    "no-swarm": {
+        "impso_ompl.swarm.optimizer.IMPROVE_ITERATIONS": 0,
+        "iterations": 0,
+    },
+    # no homotopy-class signatures: the roadmap's via paths spread at random
+    "no-classes": {"impso_ompl.swarm.classes.MAX_LANDMARKS": 0},
+    # no polishing of the incumbent (no bend splitting)
+    "no-polish": {"impso_ompl.swarm.optimizer.POLISH_MAX_VERTICES": 0},
+    # the roadmap stays at its initial size after the first phase
+    "no-growth": {"impso_ompl.swarm.optimizer.ANYTIME_MAX_SAMPLES": 0},
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldSpec:
+    """A benchmark world: a terrain file or a random world.
+
+    Attributes:
+        kind: ``"terrain"`` or a ``world_gen`` kind.
+        name: display name (the world's).
+        seed: random world's seed (-1 for a terrain); ``obstacles``: its rectangle count.
+        file: the terrain's TOML file ("" for a random world).
+    """
+
+    kind: str
+    name: str
+    seed: int = -1
+    obstacles: int = 0
+    file: str = ""
+
+    def load(self) -> Any:
+        from impso_ompl.world import load_world
+        from impso_ompl.world_gen import random_world
+
+        if self.file:
+            return load_world(self.file)
+        return random_world(self.seed, 100.0, self.obstacles, self.kind)
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """One world x planner x run, solved at every budget (a unit of the sweep).
+
+    Attributes:
+        world: the world; ``lower``: its optimum's lower bound.
+        planner: an ``ompl.geometric`` planner name or ``"IMPSO"``; ``variant``: an IMPSO
+            ablation of :data:`ABLATIONS` ("" for IMPSO as shipped).
+        run: run index (IMPSO's seed and OMPL's global seed derive from it).
+        budgets: seconds.
+    """
+
+    world: WorldSpec
+    lower: float
+    planner: str
+    run: int
+    budgets: tuple[float, ...] = BUDGETS
+    variant: str = ""
+
+    @property
+    def label(self) -> str:
+        return f"{self.planner}[{self.variant}]" if self.variant else self.planner
+
+
+def random_specs(kind: str, count: int, seed_base: int) -> list[WorldSpec]:
+    """The first ``count`` random worlds of ``kind`` from ``seed_base`` on that generate."""
+    from impso_ompl.world_gen import random_world
+
+    out: list[WorldSpec] = []
+    seed = seed_base
+    while len(out) < count:
+        n = 30 + (7 * seed) % 31
+        try:
+            world = random_world(seed, 100.0, n, kind)
+        except ValueError:  # too dense for the map (corridor worlds near 60 walls)
+            seed += 1
+            continue
+        out.append(WorldSpec(kind, world.name, seed, n))
+        seed += 1
+    return out
+
+
+def world_specs(kinds: Sequence[str], per_kind: int, seed_base: int) -> list[WorldSpec]:
+    """The terrains (kind ``terrain``) and ``per_kind`` random worlds of each other kind."""
+    specs: list[WorldSpec] = []
+    for kind in kinds:
+        if kind == "terrain":
+            for f in sorted((ROOT / "worlds").glob("terrain*.toml")):
+                specs.append(WorldSpec("terrain", f.stem, file=str(f)))
+        else:
+            specs.extend(random_specs(kind, per_kind, seed_base))
+    return specs
+
+
+def optimum_lower(spec: WorldSpec) -> float:
+    """The lower bound of the world's shortest path length (world units)."""
+    from impso_ompl.optimal import shortest_path
+
+    return float(shortest_path(spec.load()).lower)
+
+
+def tasks(
+    specs: Sequence[WorldSpec],
+    lowers: Sequence[float],
+    planners: Sequence[str],
+    runs: int,
+    budgets: Sequence[float] = BUDGETS,
+    variants: Sequence[str] = (),
+) -> list[Task]:
+    """Every world x planner (and IMPSO variant) x run, largest worlds first."""
+    labels = [(p, "") for p in planners] + [("IMPSO", v) for v in variants]
+    out = [
+        Task(spec, lower, planner, run, tuple(budgets), variant)
+        for spec, lower in zip(specs, lowers, strict=True)
+        for planner, variant in labels
+        for run in range(runs)
+    ]
+    return sorted(out, key=lambda t: -max(t.budgets) * (t.world.obstacles + 1))
+
+
+def _seed(task: Task) -> int:
+    state = np.random.SeedSequence([task.run, task.world.seed + 7, len(task.planner)])
+    return int(state.generate_state(1, dtype=np.uint32)[0] >> 1) or 1
+
+
+def _apply_variant(name: str) -> dict[str, Any]:
+    """Set the module constants of ablation ``name``; returns its IMPSO parameters."""
+    import importlib
+
+    params: dict[str, Any] = {}
+    for key, value in ABLATIONS.get(name, {}).items():
+        if "." not in key:
+            params[key] = value
+            continue
+        module, _, attr = key.rpartition(".")
+        setattr(importlib.import_module(module), attr, value)
+    return params
+
+
+def _planner(task: Task, si: Any, params: Mapping[str, Any]) -> Any:
+    from ompl import geometric as og
+
+    from impso_ompl.planner import IMPSO
+
+    if task.planner == "IMPSO":
+        return IMPSO(si, seed=_seed(task), **params)
+    return getattr(og, task.planner)(si)
+
+
+def run_task(task: Task) -> list[dict[str, Any]]:
+    """Solve ``task`` at each of its budgets; one row (a dict) per solve. Seeds OMPL's RNG
+    first, so run it in a fresh process (:func:`run_sweep` does)."""
+    from ompl import util as ou
+
+    ou.RNG.setSeed(_seed(task))
+    ou.setLogLevel(ou.LOG_ERROR)
+    from impso_ompl.optimal import gap_percent
+    from impso_ompl.problem import collision_checks, make_setup
+
+    params = _apply_variant(task.variant)
+    world = task.world.load()
+    rows = []
+    for budget in task.budgets:
+        ss = make_setup(world)
+        planner = _planner(task, ss.getSpaceInformation(), params)
+        ss.setPlanner(planner)
+        ss.setup()
+        collision_checks(ss, reset=True)
+        t0 = time.perf_counter()
+        status = ss.solve(budget)
+        wall = time.perf_counter() - t0
+        exact = bool(ss.haveExactSolutionPath())
+        length = float(ss.getSolutionPath().length()) if exact else math.inf
+        optimum = _Bound(task.lower)
+        rows.append(
+            {
+                "kind": task.world.kind,
+                "world": task.world.name,
+                "world_seed": task.world.seed,
+                "obstacles": len(world.rectangles),
+                "planner": task.label,
+                "run": task.run,
+                "budget": budget,
+                "status": str(status),
+                "solved": exact,
+                "length": length,
+                "gap": gap_percent(length, optimum) if exact else math.inf,
+                "wall": wall,
+                "overshoot": wall - budget,
+                "checks": collision_checks(ss) + int(getattr(planner, "batch_checks", 0)),
+                "iterations": int(getattr(getattr(planner, "optimizer", None), "iteration", 0)),
+            }
+        )
+        del planner, ss
+    return rows
+
+
+@dataclasses.dataclass(frozen=True)
+class _Bound:
+    """The lower and upper bound ``gap_percent`` reads."""
+
+    lower: float
+
+    @property
+    def upper(self) -> float:
+        return self.lower
+
+
+def run_sweep(todo: Sequence[Task], jobs: int, log: Any = sys.stderr) -> list[dict[str, Any]]:
+    """Every task's rows, ``jobs`` fresh worker processes at a time (0: in this process,
+    which only gives OMPL's planners reproducible seeds for the first task)."""
+    rows: list[dict[str, Any]] = []
+    start = time.monotonic()
+    if jobs == 0:
+        for k, task in enumerate(todo):
+            rows.extend(run_task(task))
+            print(f"[{k + 1}/{len(todo)}] {task.world.name} {task.label}", file=log, flush=True)
+        return rows
+    ctx = get_context("spawn")
+    with ProcessPoolExecutor(jobs, mp_context=ctx, max_tasks_per_child=1) as pool:
+        futures = {pool.submit(run_task, task): task for task in todo}
+        for k, future in enumerate(as_completed(futures)):
+            task = futures[future]
+            rows.extend(future.result())
+            elapsed = time.monotonic() - start
+            print(
+                f"[{k + 1}/{len(todo)} {elapsed:6.0f}s] {task.world.name} {task.label} "
+                f"run {task.run}",
+                file=log,
+                flush=True,
+            )
+    return rows
+
+
+def quantile(values: Sequence[float], q: float) -> float:
+    """Nearest-rank quantile (inf counts as the largest value; an unsolved run is inf)."""
+    v = np.sort(np.asarray(values, dtype=np.float64))
+    if v.size == 0:
+        return math.nan
+    return float(v[max(0, math.ceil(q * v.size) - 1)])
+
+
+def summary(rows: Sequence[Mapping[str, Any]]) -> dict[tuple[str, float, str], dict[str, float]]:
+    """(kind, budget, planner) -> median and p95 gap (%), solved share, median checks and
+    overshoot (s)."""
+    groups: dict[tuple[str, float, str], list[Mapping[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["kind"], float(r["budget"]), r["planner"]), []).append(r)
+    out = {}
+    for key, group in groups.items():
+        gaps = [float(r["gap"]) for r in group]
+        out[key] = {
+            "median": quantile(gaps, 0.5),
+            "p95": quantile(gaps, 0.95),
+            "solved": float(np.mean([bool(r["solved"]) for r in group])),
+            "checks": float(np.median([float(r["checks"]) for r in group])),
+            "overshoot": float(np.max([float(r["overshoot"]) for r in group])),
+            "runs": float(len(group)),
+        }
+    return out
+
+
+def _cell(value: float) -> str:
+    return "inf" if math.isinf(value) else f"{value:.2f}"
+
+
+def summary_markdown(table: Mapping[tuple[str, float, str], Mapping[str, float]]) -> str:
+    """Per world kind: budget x planner, ``median / p95`` gap in %."""
+    kinds = sorted({k for k, _, _ in table}, key=lambda k: (KINDS + (k,)).index(k))
+    planners = sorted({p for _, _, p in table}, key=lambda p: (not p.startswith("IMPSO"), p))
+    lines = []
+    for kind in kinds:
+        budgets = sorted({b for k, b, _ in table if k == kind})
+        runs = int(max(v["runs"] for (k, _, _), v in table.items() if k == kind))
+        lines.append(f"\n**{kind}** ({runs} runs per cell; median / p95 gap %, unsolved = inf)\n")
+        lines.append("| budget | " + " | ".join(planners) + " |")
+        lines.append("|---" * (len(planners) + 1) + "|")
+        for b in budgets:
+            cells = []
+            for p in planners:
+                v = table.get((kind, b, p))
+                cells.append("-" if v is None else f"{_cell(v['median'])} / {_cell(v['p95'])}")
+            lines.append(f"| {b:g} s | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def monotone_violations(rows: Sequence[Mapping[str, Any]], planner: str = "IMPSO") -> list[str]:
+    """World/run pairs where ``planner``'s gap grew with the budget (same seed)."""
+    runs: dict[tuple[str, int], list[tuple[float, float]]] = {}
+    for r in rows:
+        if r["planner"] == planner:
+            runs.setdefault((r["world"], int(r["run"])), []).append((r["budget"], r["gap"]))
+    bad = []
+    for (world, run), points in sorted(runs.items()):
+        gaps = [g for _, g in sorted(points)]
+        if any(b > a + 1e-9 for a, b in zip(gaps, gaps[1:], strict=False)):
+            bad.append(f"{world} run {run}: " + ", ".join(_cell(g) for g in gaps))
+    return bad
+
+
+def figures(rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
+    """``gap_budget`` (median and p95 gap against the budget, one panel per world kind) and
+    ``progress`` (median gap against time and against collision checks per planner, one row
+    of two panels per world kind), PNG and PDF."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from compare.plot import planner_colors
+    from impso_ompl.plotting import save_figure
+
+    table = summary(rows)
+    kinds = [k for k in KINDS if any(r["kind"] == k for r in rows)]
+    planners = sorted({r["planner"] for r in rows}, key=lambda p: (not p.startswith("IMPSO"), p))
+    colors = planner_colors(planners)
+    written = []
+    fig = Figure(figsize=(3.4 * len(kinds), 3.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    for k, kind in enumerate(kinds):
+        ax = fig.add_subplot(1, len(kinds), k + 1)
+        for p in planners:
+            pts = sorted((b, v) for (kk, b, pp), v in table.items() if kk == kind and pp == p)
+            if not pts:
+                continue
+            b = [x for x, _ in pts]
+            ax.plot(b, [_plot(v["median"]) for _, v in pts], "-o", color=colors[p], label=p, ms=3)
+            ax.plot(b, [_plot(v["p95"]) for _, v in pts], "--", color=colors[p], lw=0.8)
+        ax.set(xscale="log", yscale="log", title=kind, xlabel="budget (s)")
+        ax.set_ylabel("gap to the optimum (%)" if k == 0 else "")
+        ax.grid(True, which="both", lw=0.3)
+    fig.axes[0].legend(fontsize=7, title="median (solid), p95 (dashed)", title_fontsize=7)
+    for suffix in (".png", ".pdf"):
+        written.append(save_figure(fig, out / f"gap_budget{suffix}"))
+    fig = Figure(figsize=(7.0, 2.8 * len(kinds)), layout="constrained")
+    FigureCanvasAgg(fig)
+    for k, kind in enumerate(kinds):
+        for col, (x_key, x_label) in enumerate((("wall", "time (s)"), ("checks", "checks"))):
+            ax = fig.add_subplot(len(kinds), 2, 2 * k + col + 1)
+            for p in planners:
+                pts = _medians(rows, kind, p, x_key)
+                if pts:
+                    ax.plot(*zip(*pts, strict=True), "-o", color=colors[p], label=p, ms=3)
+            ax.set(xscale="log", yscale="log", xlabel=x_label, title=f"{kind}: gap vs {x_label}")
+            ax.set_ylabel("median gap (%)" if col == 0 else "")
+            ax.grid(True, which="both", lw=0.3)
+    fig.axes[0].legend(fontsize=7)
+    for suffix in (".png", ".pdf"):
+        written.append(save_figure(fig, out / f"progress{suffix}"))
+    return written
+
+
+def _plot(value: float) -> float:
+    return math.nan if not math.isfinite(value) else max(value, 1e-4)
+
+
+def _medians(
+    rows: Sequence[Mapping[str, Any]], kind: str, planner: str, x_key: str
+) -> list[tuple[float, float]]:
+    """Per budget: (median of ``x_key``, median gap) of the solved runs."""
+    by_budget: dict[float, list[Mapping[str, Any]]] = {}
+    for r in rows:
+        if r["kind"] == kind and r["planner"] == planner:
+            by_budget.setdefault(float(r["budget"]), []).append(r)
+    pts = []
+    for _, group in sorted(by_budget.items()):
+        x = float(np.median([float(r[x_key]) for r in group]))
+        g = quantile([float(r["gap"]) for r in group], 0.5)
+        if math.isfinite(g):
+            pts.append((x, max(g, 1e-4)))
+    return pts
+
+
+def write_rows(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """Rows of a ``runs.csv`` with numbers read back."""
+    out = []
+    with path.open(encoding="utf-8") as f:
+        for r in csv.DictReader(f):
+            row: dict[str, Any] = dict(r)
+            for key in ("budget", "length", "gap", "wall", "overshoot", "checks"):
+                row[key] = float(row[key])
+            row["run"] = int(row["run"])
+            row["solved"] = row["solved"] == "True"
+            out.append(row)
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m compare.anytime", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("--budgets", default=",".join(f"{b:g}" for b in BUDGETS))
+    parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--kinds", default=",".join(KINDS))
+    parser.add_argument("--per-kind", type=int, default=4, help="random worlds per kind")
+    parser.add_argument("--seed-base", type=int, default=HELD_OUT_SEEDS)
+    parser.add_argument("--runs", type=int, default=3, help="runs per world and planner")
+    parser.add_argument("--ablate", default="", help=f"IMPSO variants: {', '.join(ABLATIONS)}")
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes (0: in process)")
+    parser.add_argument("--out", type=Path, default=Path("results/anytime"))
+    parser.add_argument("--quick", action="store_true", help="one world per kind, one run")
+    parser.add_argument("--replot", action="store_true", help="only redo tables and figures")
+    return parser
+
+
+def _list(text: str, name: str, allowed: Sequence[str] | None = None) -> list[str]:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [t for t in items if allowed is not None and t not in allowed]
+    if bad or not items:
+        raise ValueError(
+            f"--{name}: unknown {bad or text!r}; choose from {', '.join(allowed or ())}"
+        )
+    return items
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    out: Path = args.out
+    if not args.replot:
+        try:
+            budgets = [float(b) for b in _list(args.budgets, "budgets")]
+            kinds = _list(args.kinds, "kinds", KINDS)
+            planners = _list(args.planners, "planners")
+            variants = _list(args.ablate, "ablate", tuple(ABLATIONS)) if args.ablate else []
+        except ValueError as exc:
+            parser.error(str(exc))
+        if any(not (math.isfinite(b) and b > 0) for b in budgets):
+            parser.error(f"--budgets: must be > 0 seconds, got {args.budgets!r}")
+        per_kind, runs = (1, 1) if args.quick else (args.per_kind, args.runs)
+        specs = world_specs(kinds, per_kind, args.seed_base)
+        lowers = [optimum_lower(s) for s in specs]
+        todo = tasks(specs, lowers, planners, runs, budgets, variants)
+        print(
+            f"{len(todo)} tasks, {sum(sum(t.budgets) for t in todo):.0f} s of budgets",
+            file=sys.stderr,
+        )
+        rows = run_sweep(todo, args.jobs)
+        write_rows(rows, out / "runs.csv")
+    rows = read_rows(out / "runs.csv")
+    text = summary_markdown(summary(rows))
+    bad = monotone_violations(rows)
+    text += f"\nIMPSO gap grew with the budget (same seed) in {len(bad)} runs" + (
+        ":\n" + "\n".join(f"- {b}" for b in bad) + "\n" if bad else ".\n"
+    )
+    (out / "summary.md").write_text(text, encoding="utf-8")
+    print(text)
+    for path in figures(rows, out):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
