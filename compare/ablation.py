@@ -52,11 +52,11 @@ from compare.benchdb import build_database
 from compare.paper import (
     DASH,
     IMPSO_CAP,
+    PROTOCOL,
     QUICK_IMPSO_CAP,
     add_impso_time,
     csv_rows,
     impso_defaults_text,
-    PROTOCOL,
     impso_name,
     load_average,
     machine_line,

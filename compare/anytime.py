@@ -37,6 +37,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import itertools
 import math
 import sys
 import time
@@ -327,7 +328,7 @@ def _cell(value: float) -> str:
 
 def summary_markdown(table: Mapping[tuple[str, float, str], Mapping[str, float]]) -> str:
     """Per world kind: budget x planner, ``median / p95`` gap in %."""
-    kinds = sorted({k for k, _, _ in table}, key=lambda k: (KINDS + (k,)).index(k))
+    kinds = sorted({k for k, _, _ in table}, key=lambda k: ((*KINDS, k)).index(k))
     planners = sorted({p for _, _, p in table}, key=lambda p: (not p.startswith("IMPSO"), p))
     lines = []
     for kind in kinds:
@@ -354,7 +355,7 @@ def monotone_violations(rows: Sequence[Mapping[str, Any]], planner: str = "IMPSO
     bad = []
     for (world, run), points in sorted(runs.items()):
         gaps = [g for _, g in sorted(points)]
-        if any(b > a + 1e-9 for a, b in zip(gaps, gaps[1:], strict=False)):
+        if any(b > a + 1e-9 for a, b in itertools.pairwise(gaps)):
             bad.append(f"{world} run {run}: " + ", ".join(_cell(g) for g in gaps))
     return bad
 

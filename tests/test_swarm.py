@@ -4,6 +4,7 @@ computation, invariants of the loop, agreement with the geometry checker, and va
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 import subprocess
 import sys
@@ -1011,7 +1012,7 @@ def test_anytime_improvements_do_not_depend_on_where_it_stops(
         np.testing.assert_array_equal(cost[:-1], reference[: max(cost.size - 1, 0)])
         assert obj.path_violation(opt.best_path()[None])[0] == 0.0 or not opt.feasible
         finals.append(opt.best_cost if opt.feasible else math.inf)  # feasibility first
-    assert all(b <= a + 1e-12 for a, b in zip(finals, finals[1:], strict=False)), finals
+    assert all(b <= a + 1e-12 for a, b in itertools.pairwise(finals)), finals
     assert finals[-1] == full.best_cost
 
 
