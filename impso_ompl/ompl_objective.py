@@ -21,7 +21,11 @@ what :class:`impso_ompl.planner.IMPSO` re-verifies before it reports an exact so
 
 The queries are OMPL calls, one state at a time, so this path is much slower than the
 vectorised one (each ``isValid`` may be a Python callback); the sample points themselves are
-computed with numpy.
+computed with numpy. The object says so (``expensive = True``), and that a path's violation
+is its first vertex's plus the sum of its segments' (``additive = True``, :meth:`segments`),
+so that the swarm checks lazily and in chunks of segments rather than of whole paths (a
+6-D path of 11 segments at 1 ms per Python ``isValid`` call is already longer than the
+10 ms the planner may overshoot its time limit).
 """
 
 from __future__ import annotations
@@ -53,6 +57,11 @@ class SpaceInformationViolation:
     state space's length unit; 0 iff every vertex is valid and inside the bounds and every
     segment passes ``si.checkMotion`` (the first vertex is checked too).
     """
+
+    #: Each check is an OMPL call (often a Python callback): the optimizer checks lazily.
+    expensive = True
+    #: violation(path) = first-vertex term + sum of :meth:`segments` over its segments.
+    additive = True
 
     def __init__(self, si: ob.SpaceInformation) -> None:
         space = si.getStateSpace()
@@ -131,6 +140,11 @@ class SpaceInformationViolation:
                 self._cache[key] = value
             values[u] = value
         return values[inverse.reshape(-1)]
+
+    def segments(self, segs: FloatArray) -> FloatArray:
+        """(S,) violation of (S, 2, D) segments (:meth:`segment_violation` of their ends)."""
+        segs = np.asarray(segs, dtype=np.float64)
+        return self.segment_violation(segs[:, 0], segs[:, 1])
 
     def _query_segment(self, a: FloatArray, b: FloatArray) -> float:
         """One segment through OMPL: 0 if accepted, else the sampled graded violation."""

@@ -1131,3 +1131,23 @@ def test_prm_star_neighbour_count() -> None:
     assert roadmap_module.prm_star_neighbours(50, 2) == 20  # never below ROADMAP_NEIGHBOURS
     assert roadmap_module.prm_star_neighbours(600, 2) == 27  # e 1.5 ln 600 = 26.1
     assert roadmap_module.prm_star_neighbours(38400, 2) == math.ceil(math.e * 1.5 * math.log(38400))
+
+
+def test_lazy_refinement_gives_the_eager_result_with_fewer_checks() -> None:
+    # For an expensive checker the refinement checks shortest candidates first and stops at
+    # the first free one; its result must be the eager one, bit for bit.
+    world = small_world()
+    obj = PathObjective.from_world(world)
+    paths = op.with_endpoints(obj.start, roadmap_waypoints(world, 9), obj.goal)
+    results = {}
+    for lazy in (False, True):
+        obj.segments = 0
+        check = Batch(obj.path_violation)
+        short, anchor = complete(shortcut(paths, check, exact=True, lazy=lazy))
+        windowed, _ = complete(shortcut(paths, check, window=3, lazy=lazy))
+        pulled = complete(pull(short, check, 10, lazy=lazy))
+        split = complete(refine_module.split_bends(pulled[0], check, lazy))
+        results[lazy] = (short, anchor, windowed, pulled, split, obj.segments)
+    for eager, lazy in zip(results[False][:5], results[True][:5], strict=True):
+        np.testing.assert_array_equal(eager, lazy)
+    assert results[True][5] < results[False][5]

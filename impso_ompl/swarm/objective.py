@@ -103,6 +103,18 @@ class PathObjective:
         self.segments += paths.shape[0] * max(paths.shape[1] - 1, 1)
         return np.asarray(self.violation_fn(paths), dtype=np.float64).reshape(paths.shape[0])
 
+    @property
+    def additive(self) -> bool:
+        """Whether a path's violation is the sum of its segments' (:meth:`segment_violation`)
+        plus its first vertex's, and the first vertex (the start) is valid: then a batch of
+        paths can be checked segment by segment (chunks of segments, each checked once)."""
+        return bool(getattr(self.violation_fn, "additive", False))
+
+    def segment_violation(self, segs: FloatArray) -> FloatArray:
+        """(S,) violation of (S, 2, D) segments (an ``additive`` violation's segments)."""
+        self.segments += segs.shape[0]
+        return np.asarray(self.violation_fn.segments(segs), dtype=np.float64).reshape(-1)
+
     def paths(self, x: FloatArray) -> FloatArray:
         """(N, K + 2, D) polylines ``start, x[i], goal`` of (N, K, D) waypoints."""
         return with_endpoints(self.start, x, self.goal)

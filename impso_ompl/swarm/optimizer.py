@@ -176,6 +176,12 @@ class SwarmOptimizer:
             None if pv is None else {site: Batch(pv) for site in ("shortcut", "pull", "split")}
         )
         self._violation_rows = None if pv is None else Batch(pv)
+        additive = bool(getattr(objective, "additive", False)) and hasattr(objective, "lengths")
+        self._segment_rows = (
+            Batch(objective.segment_violation)  # type: ignore[attr-defined]
+            if additive and getattr(objective, "expensive", False)
+            else None
+        )
         lazy = all(hasattr(objective, m) for m in ("lengths", "paths")) and pv is not None
         self._lazy = lazy  # lengths first, violations only where they can matter
         self._expensive = bool(getattr(objective, "expensive", False))
@@ -518,8 +524,9 @@ class SwarmOptimizer:
         n_pb = pick.shape[0]
         stopped = False
         try:
-            paths, _ = yield from shortcut(paths, self._check["shortcut"], exact=True)
-            paths = yield from pull(paths, self._check["pull"], SCREEN_SWEEPS)
+            lazy = self._expensive
+            paths, _ = yield from shortcut(paths, self._check["shortcut"], exact=True, lazy=lazy)
+            paths = yield from pull(paths, self._check["pull"], SCREEN_SWEEPS, lazy=lazy)
             length = path_lengths(paths)
             top = np.concatenate(
                 (
@@ -527,7 +534,7 @@ class SwarmOptimizer:
                     n_pb + np.argsort(length[n_pb:], kind="stable")[:REFINE_TOP],
                 )
             )
-            paths[top] = yield from pull(paths[top], self._check["pull"], REFINE_SWEEPS)
+            paths[top] = yield from pull(paths[top], self._check["pull"], REFINE_SWEEPS, lazy=lazy)
         except Stop:
             stopped = True  # keep what was reached
         refined = paths[:, 1:-1]
@@ -617,10 +624,11 @@ class SwarmOptimizer:
         path = path[keep]
         before = self.best_cost
         try:
-            path = yield from split_bends(path, self._check["split"])
+            path = yield from split_bends(path, self._check["split"], self._expensive)
         except Stop:
             return
-        out = (yield from pull(path[None], self._check["pull"], POLISH_SWEEPS, POLISH_TOL))[0]
+        pulled = pull(path[None], self._check["pull"], POLISH_SWEEPS, POLISH_TOL, self._expensive)
+        out = (yield from pulled)[0]
         try:
             yield  # pull keeps its progress under a stop: was it cut short?
             pulled_tight = True
@@ -777,22 +785,50 @@ class SwarmOptimizer:
             rows = np.arange(b)
             if bar is not None:
                 rows = np.flatnonzero((bar[1] > 0.0) | (cost < bar[0]))
-            assert self._violation_rows is not None
-            check = self._violation_rows
             paths = obj.paths(x[rows])
-            if partial:
-                out, m = yield from check.prefix(paths)
+            if self._segment_rows is not None:  # additive and expensive: segment chunks
+                done, values = yield from self._segment_check(paths, partial)
+                viol[rows[done]], checked[rows[done]] = values[done], True
             else:
-                out, m = (yield from check(paths)), rows.shape[0]
-            if m:
-                viol[rows[:m]] = np.asarray(out, dtype=np.float64).reshape(m)
-                checked[rows[:m]] = True
+                assert self._violation_rows is not None
+                check = self._violation_rows
+                if partial:
+                    out, m = yield from check.prefix(paths)
+                else:
+                    out, m = (yield from check(paths)), rows.shape[0]
+                if m:
+                    viol[rows[:m]] = np.asarray(out, dtype=np.float64).reshape(m)
+                    checked[rows[:m]] = True
         viol[checked & ~np.isfinite(viol)] = np.finfo(np.float64).max
         return cost, viol
+
+    def _segment_check(
+        self, paths: FloatArray, partial: bool
+    ) -> Work[tuple[BoolArray, FloatArray]]:
+        """``(done (B,), violation (B,))`` of (B, L, D) paths through an additive violation:
+        the distinct segments checked in chunks (of segments: a slow checker's stop latency
+        is a few segments, not a path), summed per path. ``partial``: a stop keeps the paths
+        whose segments were all checked."""
+        b, n_v, d = paths.shape
+        segs = np.stack((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2, d)
+        flat = segs.reshape(segs.shape[0], -1)
+        unique, inverse = np.unique(flat, axis=0, return_inverse=True)
+        assert self._segment_rows is not None
+        if partial:
+            out, m = yield from self._segment_rows.prefix(unique.reshape(-1, 2, d))
+        else:
+            out, m = (yield from self._segment_rows(unique.reshape(-1, 2, d))), unique.shape[0]
+        values = np.full(unique.shape[0], np.nan)
+        if m:
+            values[:m] = np.asarray(out, dtype=np.float64).reshape(m)
+        per_seg = values[inverse.reshape(-1)].reshape(b, n_v - 1)
+        done = ~np.isnan(per_seg).any(axis=1)
+        return done, np.where(done, np.nan_to_num(per_seg).sum(axis=1), UNKNOWN)
 
     def _new_roadmap(self) -> Roadmap:
         b = (self.start, self.goal, self.lower, self.upper)
         self.roadmap = Roadmap(*b, self._path_violation, self.rng)  # type: ignore[arg-type]
+        self.roadmap.lazy = self._expensive  # LazyPRM for a slow checker
         return self.roadmap
 
     def _adopt(self, polys: FloatArray) -> None:

@@ -45,7 +45,11 @@ PULL_TOL = 1e-5
 
 
 def shortcut(
-    paths: FloatArray, check: Batch, window: int | None = None, exact: bool = False
+    paths: FloatArray,
+    check: Batch,
+    window: int | None = None,
+    exact: bool = False,
+    lazy: bool = False,
 ) -> Work[tuple[FloatArray, NDArray[np.bool_]]]:
     """Greedy farthest-visible shortcut of feasible (B, L, D) paths (a stage).
 
@@ -58,14 +62,46 @@ def shortcut(
             rounding error away from the checked segment); a path whose check fails keeps
             its input. Then every segment of the result has been checked as it is, and the
             result is feasible without a further evaluation.
+        lazy: for an expensive check: from each vertex reached, only the jumps from the
+            farthest down to the first free one are checked (in rounds, all paths at once),
+            instead of every pair; the result is the same.
 
     Returns:
         ``(paths (B, L, D), corners (B, L))``: the shortcut paths (skipped waypoints spread
         on the new segments) and the mask of the vertices kept as corners.
     """
-    b, n_v, d = paths.shape
+    b, n_v, _ = paths.shape
     if n_v < 3:
         return paths.copy(), np.ones((b, n_v), dtype=bool)
+    if lazy:
+        anchor = yield from _lazy_anchors(paths, check, window)
+    else:
+        anchor = yield from _anchors(paths, check, window)
+    cols = np.arange(n_v)
+    rows = np.arange(b)
+    # left/right anchors of every vertex, then linear placement between them
+    left = np.maximum.accumulate(np.where(anchor, cols, 0), axis=1)
+    right = np.flip(
+        np.minimum.accumulate(np.flip(np.where(anchor, cols, n_v - 1), axis=1), axis=1), axis=1
+    )
+    pa = paths[rows[:, None], left]
+    pb = paths[rows[:, None], right]
+    span = np.maximum(right - left, 1)
+    t = ((cols[None, :] - left) / span)[:, :, None]
+    out = np.where(anchor[:, :, None], paths, pa + t * (pb - pa))
+    if exact:
+        spread = ~(anchor[:, :-1] & anchor[:, 1:])  # segments with an interpolated end
+        sb, sj = np.nonzero(spread)
+        if sb.size:
+            segs = np.stack((out[sb, sj], out[sb, sj + 1]), axis=1)
+            bad = np.unique(sb[(yield from check(segs)) > 0.0])
+            out[bad], anchor[bad] = paths[bad], True
+    return out, anchor
+
+
+def _anchors(paths: FloatArray, check: Batch, window: int | None) -> Work[NDArray[np.bool_]]:
+    """(B, L) vertices of the greedy farthest-visible walk: every pair checked at once."""
+    b, n_v, d = paths.shape
     i_idx, j_idx = np.triu_indices(n_v, k=2)
     if window is not None:
         close = j_idx - i_idx <= window
@@ -88,27 +124,42 @@ def shortcut(
         nxt = np.where(active, far[rows, np.minimum(cur, n_v - 1)], cur)
         anchor[rows, nxt] = True
         cur = nxt
-    # left/right anchors of every vertex, then linear placement between them
-    left = np.maximum.accumulate(np.where(anchor, cols, 0), axis=1)
-    right = np.flip(
-        np.minimum.accumulate(np.flip(np.where(anchor, cols, n_v - 1), axis=1), axis=1), axis=1
-    )
-    pa = paths[rows[:, None], left]
-    pb = paths[rows[:, None], right]
-    span = np.maximum(right - left, 1)
-    t = ((cols[None, :] - left) / span)[:, :, None]
-    out = np.where(anchor[:, :, None], paths, pa + t * (pb - pa))
-    if exact:
-        spread = ~(anchor[:, :-1] & anchor[:, 1:])  # segments with an interpolated end
-        sb, sj = np.nonzero(spread)
-        if sb.size:
-            segs = np.stack((out[sb, sj], out[sb, sj + 1]), axis=1)
-            bad = np.unique(sb[(yield from check(segs)) > 0.0])
-            out[bad], anchor[bad] = paths[bad], True
-    return out, anchor
+    return anchor
 
 
-def _pull_half_sweep(paths: FloatArray, parity: int, check: Batch) -> Work[FloatArray]:
+def _lazy_anchors(paths: FloatArray, check: Batch, window: int | None) -> Work[NDArray[np.bool_]]:
+    """The same walk as :func:`_anchors`, checking from each vertex reached the jumps from
+    the farthest down to the first free one (one batch per round, every path at once)."""
+    b, n_v, _ = paths.shape
+    reach = n_v if window is None else window
+    anchor = np.zeros((b, n_v), dtype=bool)
+    anchor[:, 0] = True
+    cur = np.zeros(b, dtype=np.int64)
+    far = np.minimum(cur + reach, n_v - 1)
+    rows = np.arange(b)
+    while True:
+        active = cur < n_v - 1
+        adjacent = active & (far <= cur + 1)  # no jump left: the path's own segment
+        cur[adjacent] += 1
+        anchor[rows[adjacent], cur[adjacent]] = True
+        far[adjacent] = np.minimum(cur[adjacent] + reach, n_v - 1)
+        ask = np.flatnonzero((cur < n_v - 1) & (far > cur + 1))
+        if ask.size == 0:
+            if not np.any(cur < n_v - 1):
+                return anchor
+            continue
+        segs = np.stack((paths[ask, cur[ask]], paths[ask, far[ask]]), axis=1)
+        free = (yield from check(segs)) <= 0.0
+        jump = ask[free]
+        cur[jump] = far[jump]
+        anchor[jump, cur[jump]] = True
+        far[jump] = np.minimum(cur[jump] + reach, n_v - 1)
+        far[ask[~free]] -= 1
+
+
+def _pull_half_sweep(
+    paths: FloatArray, parity: int, check: Batch, lazy: bool = False
+) -> Work[FloatArray]:
     n_v, d = paths.shape[1:]
     m = np.arange(1 + parity, n_v - 1, 2)
     if m.size == 0:
@@ -130,9 +181,12 @@ def _pull_half_sweep(paths: FloatArray, parity: int, check: Batch) -> Work[Float
     cand = cand.reshape(pb.size, -1, d)  # (P, C, D)
     p3 = np.broadcast_to(prev[:, None, :], cand.shape)
     n3 = np.broadcast_to(nxt[:, None, :], cand.shape)
-    sub = np.stack((p3, cand, n3), axis=2).reshape(-1, 3, d)
-    free = (yield from check(sub)).reshape(pb.size, -1) <= 0.0
+    sub = np.stack((p3, cand, n3), axis=2)  # (P, C, 3, D)
     local = norms(cand - p3) + norms(n3 - cand)
+    if lazy:
+        free = yield from _first_free(sub, local, now - 1e-12 * np.maximum(now, 1.0), check)
+    else:
+        free = (yield from check(sub.reshape(-1, 3, d))).reshape(pb.size, -1) <= 0.0
     local = np.where(free, local, np.inf)
     best = np.argmin(local, axis=1)
     best_len = local[np.arange(pb.size), best]
@@ -142,13 +196,43 @@ def _pull_half_sweep(paths: FloatArray, parity: int, check: Batch) -> Work[Float
     return out
 
 
-def pull(paths: FloatArray, check: Batch, sweeps: int, tol: float = PULL_TOL) -> Work[FloatArray]:
+def _first_free(
+    sub: FloatArray, local: FloatArray, below: FloatArray, check: Batch
+) -> Work[NDArray[np.bool_]]:
+    """For an expensive check: (P, C) True at each row's shortest free candidate sub-path
+    among those with ``local < below`` (False elsewhere), checked shortest first, one batch
+    per round: the candidate :func:`_pull_half_sweep` takes is the same as when all are
+    checked (ties go to the lower index, as ``argmin``)."""
+    p, c = local.shape
+    order = np.argsort(local, axis=1, kind="stable")
+    free = np.zeros((p, c), dtype=bool)
+    open_rows = np.arange(p)
+    for r in range(c):
+        col = order[open_rows, r]
+        useful = local[open_rows, col] < below[open_rows]
+        open_rows, col = open_rows[useful], col[useful]
+        if open_rows.size == 0:
+            break
+        ok = (yield from check(sub[open_rows, col])) <= 0.0
+        free[open_rows[ok], col[ok]] = True
+        open_rows = open_rows[~ok]
+    return free
+
+
+def pull(
+    paths: FloatArray,
+    check: Batch,
+    sweeps: int,
+    tol: float = PULL_TOL,
+    lazy: bool = False,
+) -> Work[FloatArray]:
     """Chord-pull sweeps over feasible (B, L, D) paths (see the module docstring), a stage.
 
     A path leaves the batch once a sweep shortens it by less than ``tol`` (relative).
     Anytime: when :class:`~impso_ompl.swarm.work.Stop` comes, the paths are returned as they
     were after the last complete half sweep (each half sweep keeps them feasible and never
-    makes them longer).
+    makes them longer). ``lazy`` (an expensive check): each waypoint's candidates are
+    checked shortest first until one is free; the result is the same.
     """
     out = paths.copy()
     active = np.arange(out.shape[0])
@@ -157,9 +241,9 @@ def pull(paths: FloatArray, check: Batch, sweeps: int, tol: float = PULL_TOL) ->
         for _ in range(sweeps):
             if active.size == 0:
                 break
-            work = yield from _pull_half_sweep(out[active], 0, check)
+            work = yield from _pull_half_sweep(out[active], 0, check, lazy)
             out[active] = work
-            work = yield from _pull_half_sweep(work, 1, check)
+            work = yield from _pull_half_sweep(work, 1, check, lazy)
             out[active] = work
             after = path_lengths(work)
             going = before - after > tol * np.maximum(before, 1e-300)
@@ -175,7 +259,7 @@ def pull(paths: FloatArray, check: Batch, sweeps: int, tol: float = PULL_TOL) ->
 SPLIT_FRACTIONS = tuple(2.0**-k for k in range(2, 13))
 
 
-def split_bends(path: FloatArray, check: Batch) -> Work[FloatArray]:
+def split_bends(path: FloatArray, check: Batch, lazy: bool = False) -> Work[FloatArray]:
     """Each bend of a feasible (L, D) polyline replaced by two vertices, one on each of its
     segments (a stage); :func:`pull` then wraps the obstacle corner more tightly.
 
@@ -184,8 +268,9 @@ def split_bends(path: FloatArray, check: Batch) -> Work[FloatArray]:
     the shorter of the two segments for which the sub-path ``a, q1, q2, b`` is free; a
     bend with none stays. Every other bend goes in a first pass, the rest in a second, so
     each checked sub-path is final (its ends do not move in that pass): the result is
-    feasible as it is, and never longer (the chord cuts the corner). Returns (L', D),
-    L <= L' <= 2 L - 2.
+    feasible as it is, and never longer (the chord cuts the corner). ``lazy`` (an expensive
+    check): the splits are checked largest first until one is free; the same result.
+    Returns (L', D), L <= L' <= 2 L - 2.
     """
     done = np.zeros(path.shape[0], dtype=bool)  # split, made by a split, or tried
     for parity in (0, 1):
@@ -203,8 +288,12 @@ def split_bends(path: FloatArray, check: Batch) -> Work[FloatArray]:
         q2 = v[:, None] + (step / lb)[..., None] * (b - v)[:, None]
         n_f = step.shape[1]
         ends = (np.repeat(a[:, None], n_f, axis=1), np.repeat(b[:, None], n_f, axis=1))
-        sub = np.stack((ends[0], q1, q2, ends[1]), axis=2).reshape(-1, 4, path.shape[1])
-        free = (yield from check(sub)).reshape(-1, n_f) <= 0.0
+        sub = np.stack((ends[0], q1, q2, ends[1]), axis=2)  # (P, F, 4, D)
+        if lazy:  # largest first: the "length" is the fraction's rank
+            rank = np.broadcast_to(np.arange(n_f, dtype=np.float64), step.shape)
+            free = yield from _first_free(sub, rank, np.full(idx.size, np.inf), check)
+        else:
+            free = (yield from check(sub.reshape(-1, 4, path.shape[1]))).reshape(-1, n_f) <= 0.0
         first = np.argmax(free, axis=1)  # the largest free split of each bend
         ok = free[np.arange(idx.size), first]
         count = np.ones(path.shape[0], dtype=np.int64)

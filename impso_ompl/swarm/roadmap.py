@@ -79,6 +79,10 @@ GRID_BLOCK_PAIRS = 1 << 15
 #: Most (start component x goal component) distances :meth:`Roadmap.gap_paths` computes;
 #: larger components are subsampled (uniformly, from the roadmap's generator).
 GAP_MAX_ENTRIES = 1 << 23
+#: Lazy roadmap (an expensive checker): most shortest-path searches per connectivity query,
+#: each checking the unchecked edges of the current shortest path (Bohlin & Kavraki 2000);
+#: the next query goes on where this one stopped.
+LAZY_ROUNDS = 64
 #: Via nodes of :meth:`Roadmap.class_paths` have a roadmap detour of at most this factor
 #: times the shortest roadmap path: a class whose roadmap path is 50 % longer rarely
 #: refines below the incumbent (refinement shortens roadmap paths by 3-15 % on the terrains).
@@ -345,6 +349,10 @@ class Roadmap:
         self.rng = rng
         self.max_samples = max_samples
         self.rebuilds = 0
+        #: Lazy (an expensive checker, e.g. a Python isValid through OMPL): new edges are
+        #: candidates until a path uses them, then checked (LazyPRM); else all are checked.
+        self.lazy = False
+        self._pending = np.zeros(0, dtype=np.int64)  # sorted codes of unchecked candidates
         # one chunked checker per kind of row, each learning its own chunk size
         self._check = {site: Batch(violation) for site in ("samples", "edges", "simplify")}
         d = start.shape[0]
@@ -372,6 +380,10 @@ class Roadmap:
         codes = yield from nearest_pairs(nodes, neighbours)
         yield
         new = codes[~np.isin(codes, self._checked, assume_unique=True)]
+        pending = self._pending
+        if self.lazy:  # candidates until a path uses them
+            pending = sorted_unique(np.concatenate((pending, new)))
+            new = new[:0]
         eu, ev = new // CODE_BASE, new % CODE_BASE
         free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
         eu, ev = eu[free], ev[free]
@@ -380,12 +392,12 @@ class Roadmap:
         w = np.concatenate((self.w, norms(nodes[eu] - nodes[ev])))
         eu = np.concatenate((self.eu, eu))
         ev = np.concatenate((self.ev, ev))
-        graph = Graph.from_edges(nodes.shape[0], eu, ev, w)
+        graph = _graph(nodes, eu, ev, w, pending)
         yield
         # commit (nothing above changed the roadmap)
         self.nodes = nodes
         self.drawn += draws
-        self._checked = checked
+        self._checked, self._pending = checked, pending
         self.eu, self.ev, self.w = eu, ev, w
         self._graph = graph
         self._trees = {}
@@ -403,6 +415,7 @@ class Roadmap:
                 self.max_samples,
             )  # fmt: skip
             fresh._check = self._check  # keeps the chunk sizes learned
+            fresh.lazy = self.lazy
             yield from fresh.grow(self.max_samples, self._neighbours(self.max_samples, prm_star))
             fresh.rebuilds = self.rebuilds + 1
             self.__dict__.update(fresh.__dict__)
@@ -423,9 +436,43 @@ class Roadmap:
         return self._trees[root]
 
     def connected(self) -> Work[bool]:
-        """Whether the goal is reachable from the start on the roadmap."""
-        dist, _ = yield from self.tree(0)
-        return bool(np.isfinite(dist[1]))
+        """Whether the goal is reachable from the start on the roadmap. Lazy: through
+        checked edges; the shortest path's unchecked edges are checked, the blocked ones
+        dropped and the search repeated (up to :data:`LAZY_ROUNDS` times per call)."""
+        for _ in range(LAZY_ROUNDS if self.lazy else 1):
+            dist, pred = yield from self.tree(0)
+            if not np.isfinite(dist[1]):
+                return False
+            if not self.lazy:
+                return True
+            seq = tree_paths(pred, np.array([1]), self.nodes.shape[0])[:, ::-1]
+            if (yield from self.settle(seq))[0]:
+                return True
+        return False
+
+    def settle(self, seq: IntArray) -> Work[BoolArray]:
+        """Lazy roadmap: check the unchecked edges of (B, W) node sequences (consecutive
+        repeated nodes are no edge), keep the free ones, drop the blocked ones; (B,) True
+        where every edge of a sequence is free. A stop changes nothing."""
+        a, b = seq[:, :-1], seq[:, 1:]
+        step = a != b
+        codes = np.where(step, np.minimum(a, b) * CODE_BASE + np.maximum(a, b), -1)
+        todo = np.intersect1d(codes[step], self._pending, assume_unique=False)
+        if todo.size == 0:
+            return np.ones(seq.shape[0], dtype=bool)
+        eu, ev = todo // CODE_BASE, todo % CODE_BASE
+        nodes = self.nodes
+        free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
+        blocked = todo[~free]
+        self._pending = np.setdiff1d(self._pending, todo, assume_unique=True)
+        self._checked = sorted_unique(np.concatenate((self._checked, todo)))
+        self.eu = np.concatenate((self.eu, eu[free]))
+        self.ev = np.concatenate((self.ev, ev[free]))
+        self.w = np.concatenate((self.w, norms(nodes[eu[free]] - nodes[ev[free]])))
+        if blocked.size:  # the candidate graph lost edges: its trees are stale
+            self._graph = _graph(nodes, self.eu, self.ev, self.w, self._pending)
+            self._trees, self._angles = {}, {}
+        return ~np.any(np.isin(codes, blocked), axis=1)
 
     def paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """``n`` feasible ``start -> via -> goal`` paths, shortcut; the roadmap must connect.
@@ -463,6 +510,10 @@ class Roadmap:
         to_start = tree_paths(ps, vias, v_n)[:, ::-1]  # start ... via (start-padded front)
         to_goal = tree_paths(pg, vias, v_n)  # via ... goal (goal-padded end)
         seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        if self.lazy:  # the first (shortest) is checked; the others only now
+            ok = yield from self.settle(seq)
+            ok[0] = True
+            seq = np.resize(seq[ok], (n, seq.shape[1]))
         return (yield from self._simplified(self._polylines(seq)))
 
     def class_paths(
@@ -501,8 +552,14 @@ class Roadmap:
         to_start = tree_paths(ps, vias, v_n)[:, ::-1]
         to_goal = tree_paths(pg, vias, v_n)
         seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        keys = keys[np.asarray(new)]
+        if self.lazy:
+            ok = yield from self.settle(seq)
+            seq, keys = seq[ok], keys[ok]
+            if seq.shape[0] == 0:
+                return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys
         polys, corners = yield from self._simplified(self._polylines(seq))
-        return polys, corners, keys[np.asarray(new)][: polys.shape[0]]
+        return polys, corners, keys[: polys.shape[0]]
 
     def _tree_angles(self, root: int, pred: IntArray, marks: FloatArray) -> Work[FloatArray]:
         if root not in self._angles or self._angles[root].shape[1] != marks.shape[0]:
@@ -567,14 +624,28 @@ class Roadmap:
     def _simplified(self, polys: FloatArray) -> Work[tuple[FloatArray, BoolArray]]:
         """:func:`simplify`; under a stop, the first polyline simplified alone (done first)."""
         yield
-        first = complete(simplify(polys[:1], self._check["simplify"]))
+        check, lazy = self._check["simplify"], self.lazy
+        first = complete(simplify(polys[:1], check, lazy))
         try:
-            return (yield from simplify(polys, self._check["simplify"]))
+            return (yield from simplify(polys, check, lazy))
         except Stop:
             return first
 
 
-def simplify(polys: FloatArray, check: Batch) -> Work[tuple[FloatArray, BoolArray]]:
+def _graph(
+    nodes: FloatArray, eu: IntArray, ev: IntArray, w: FloatArray, pending: IntArray
+) -> Graph:
+    """The search graph: the free edges and (lazy) the unchecked candidates."""
+    if pending.size:
+        pu, pv = pending // CODE_BASE, pending % CODE_BASE
+        eu, ev = np.concatenate((eu, pu)), np.concatenate((ev, pv))
+        w = np.concatenate((w, norms(nodes[pu] - nodes[pv])))
+    return Graph.from_edges(nodes.shape[0], eu, ev, w)
+
+
+def simplify(
+    polys: FloatArray, check: Batch, lazy: bool = False
+) -> Work[tuple[FloatArray, BoolArray]]:
     """Shortcut long polylines cheaply; returns (paths, corner mask) for
     ``init.fit_waypoints``. Windowed shortcuts (``SHORTCUT_WINDOW`` vertices ahead) with
     compaction repeat while they remove vertices; a final all-pairs shortcut follows once
@@ -583,13 +654,13 @@ def simplify(polys: FloatArray, check: Batch) -> Work[tuple[FloatArray, BoolArra
     for _ in range(polys.shape[1]):
         if polys.shape[1] <= SHORTCUT_FULL:
             break
-        short, anchor = yield from shortcut(polys, check, SHORTCUT_WINDOW)
+        short, anchor = yield from shortcut(polys, check, SHORTCUT_WINDOW, lazy=lazy)
         anchor[:, 1:-1] &= bends(short)
         reduced = kept_first(short, anchor)[:, : int(anchor.sum(axis=1).max())]
         if reduced.shape[1] >= polys.shape[1]:
             break
         polys = reduced
-    short, anchor = yield from shortcut(polys, check)
+    short, anchor = yield from shortcut(polys, check, lazy=lazy)
     anchor[:, 1:-1] &= bends(short)
     return short, anchor
 
