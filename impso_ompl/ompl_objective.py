@@ -186,3 +186,69 @@ class SpaceInformationViolation:
             paths[:, :-1].reshape(-1, dim), paths[:, 1:].reshape(-1, dim)
         ).reshape(n, length - 1)
         return seg.sum(axis=1) + first_bad
+
+
+# ---------------------------------------------------------------------------------------------
+# Goal regions: where a path may end.
+
+#: A goal whose threshold is at most this (relative to the space's extent) is a point: the
+#: path ends at its sample (``GoalState``'s default threshold is the machine epsilon).
+POINT_GOAL = 1e-9
+
+
+class BallGoal:
+    """``GoalState`` / ``GoalStates`` with a threshold, vectorised: the distance of (P, D)
+    points to the nearest of the (S, D) goal states (a ``RealVectorStateSpace``'s L2)."""
+
+    def __init__(self, states: FloatArray, threshold: float) -> None:
+        self.states = np.asarray(states, dtype=np.float64).reshape(-1, states.shape[-1])
+        self.threshold = float(threshold)
+
+    def distance(self, points: FloatArray) -> FloatArray:
+        diff = np.asarray(points, dtype=np.float64)[:, None, :] - self.states[None, :, :]
+        return np.sqrt(np.einsum("psd,psd->ps", diff, diff)).min(axis=1)
+
+
+class RegionGoal:
+    """Any ``ob.GoalRegion`` (a Python subclass with ``distanceGoal`` only, too): one
+    ``distanceGoal`` call per point, through a scratch state."""
+
+    def __init__(self, si: ob.SpaceInformation, goal: ob.Goal) -> None:
+        self._goal = goal
+        self._dim = int(si.getStateSpace().getDimension())
+        self._state = si.allocState()
+        self.threshold = float(goal.getThreshold())
+
+    def distance(self, points: FloatArray) -> FloatArray:
+        out = np.empty(points.shape[0])
+        s = self._state
+        for k, row in enumerate(np.asarray(points, dtype=np.float64).tolist()):
+            for i, v in enumerate(row):
+                s[i] = v
+            out[k] = self._goal.distanceGoal(s)
+        return out
+
+    def satisfied(self, point: FloatArray) -> bool:
+        """``distanceGoal <= threshold`` (OMPL's ``isSatisfied`` from Python; from C++ the
+        bindings do not reach a Python ``distanceGoal`` override)."""
+        return bool(self.distance(np.asarray(point, dtype=np.float64)[None])[0] <= self.threshold)
+
+
+def goal_region(si: ob.SpaceInformation, goal: ob.Goal) -> BallGoal | RegionGoal | None:
+    """The region a path may end in, for :class:`~impso_ompl.swarm.objective.PathObjective`:
+    None for a point goal (a sampleable goal whose threshold is at most :data:`POINT_GOAL`
+    times the space's extent), a :class:`BallGoal` for ``GoalState``/``GoalStates``, else a
+    :class:`RegionGoal`."""
+    threshold = float(goal.getThreshold())
+    extent = float(si.getStateSpace().getMaximumExtent())
+    sampleable = goal.hasType(ob.GOAL_SAMPLEABLE_REGION)
+    if sampleable and threshold <= POINT_GOAL * max(extent, 1.0):
+        return None
+    dim = int(si.getStateSpace().getDimension())
+    if goal.hasType(ob.GOAL_STATES):
+        states = [goal.getState(i) for i in range(goal.getStateCount())]
+        return BallGoal(np.array([[s[i] for i in range(dim)] for s in states]), threshold)
+    if goal.hasType(ob.GOAL_STATE):
+        s = goal.getState()
+        return BallGoal(np.array([[s[i] for i in range(dim)]]), threshold)
+    return RegionGoal(si, goal)

@@ -58,6 +58,7 @@ reproducible too; :meth:`IMPSO.getSeed` then tells the seed of the current swarm
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, ClassVar
 
@@ -68,7 +69,12 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from impso_ompl.collision import CapsuleMotionValidator
-from impso_ompl.ompl_objective import SpaceInformationViolation
+from impso_ompl.ompl_objective import (
+    BallGoal,
+    RegionGoal,
+    SpaceInformationViolation,
+    goal_region,
+)
 from impso_ompl.swarm.objective import PathObjective
 from impso_ompl.swarm.optimizer import SwarmOptimizer
 from impso_ompl.swarm.params import PARAMS, IMPSOParams, Param
@@ -87,6 +93,11 @@ MAX_DRAWN_SEED = 2**31 - 1
 #: of a solve's time; the best path is always reported when ``solve`` ends. The core's
 #: trajectory does not depend on it (reports only read the core's best path).
 PUBLISH_SHARE = 0.05
+#: A goal without samples (only ``distanceGoal``): uniform states drawn to find one inside,
+#: in chunks between ptc checks; their random stream is the swarm seed's second one.
+AIM_DRAWS = 8192
+AIM_CHUNK = 256
+AIM_STREAM = 1
 
 
 def accessor_names(name: str) -> tuple[str, str]:
@@ -268,6 +279,8 @@ class IMPSO(ob.Planner):
         self._start: FloatArray | None = None
         self._goal: FloatArray | None = None
         self._swarm_seed: int | None = None
+        self._seed_fresh = False  # drawn for a goal search, for the swarm made next
+        self._region: BallGoal | RegionGoal | None = None
         self._last_iterations = 0
         self._last_profile: dict[str, float] = {}
         self._published_cost = float("inf")  # best cost added to the problem definition
@@ -323,21 +336,83 @@ class IMPSO(ob.Planner):
             st = pis.nextGoal(ptc)
         return None if st is None else self._read(st)
 
+    def _find_goal_state(
+        self, goal: ob.Goal, ptc: ob.PlannerTerminationCondition
+    ) -> FloatArray | None:
+        """A goal without samples (only ``distanceGoal``): of up to :data:`AIM_DRAWS`
+        uniform states (drawn from the swarm's seed, in chunks between ``ptc`` checks), the
+        valid one in the region nearest to the start; if none is in it, the valid one
+        nearest to the region (the swarm then aims there and the answer is approximate)."""
+        si = self.getSpaceInformation()
+        lower, upper = self._bounds()
+        self._swarm_seed = None
+        rng = np.random.default_rng([self._draw_seed(), AIM_STREAM])
+        self._seed_fresh = True  # the swarm about to be made uses this seed too
+        region = self._region
+        assert region is not None and self._start is not None
+        best, best_key = None, (True, math.inf)
+        scratch = si.allocState()
+        for _ in range(0, AIM_DRAWS, AIM_CHUNK):
+            if ptc():
+                break
+            pts = rng.uniform(lower, upper, size=(AIM_CHUNK, lower.shape[0]))
+            dist = region.distance(pts)
+            for k in np.argsort(dist, kind="stable"):
+                key = (
+                    bool(dist[k] > region.threshold),
+                    float(np.linalg.norm(pts[k] - self._start)),
+                )
+                if key[0] and not best_key[0]:
+                    break  # outside, and an inside state is known
+                if not key < best_key:
+                    continue
+                for i, v in enumerate(pts[k].tolist()):
+                    scratch[i] = v
+                if si.satisfiesBounds(scratch) and si.isValid(scratch):
+                    if key[0]:  # outside: only the nearest to the region matters
+                        key = (True, float(dist[k]))
+                        if key < best_key:
+                            best, best_key = pts[k].copy(), key
+                        break
+                    best, best_key = pts[k].copy(), key
+        return best
+
+    def _satisfies(self, goal: ob.Goal, state: ob.State) -> bool:
+        """Whether ``state`` is in the goal (through the Python ``distanceGoal`` of a
+        ``GoalRegion`` subclass, which OMPL's C++ ``isSatisfied`` does not reach)."""
+        if isinstance(self._region, RegionGoal):
+            d = self._dimension()
+            return self._region.satisfied(np.array([state[i] for i in range(d)]))
+        return bool(goal.isSatisfied(state))
+
     def _make_objective(self, start: FloatArray, goal: FloatArray) -> PathObjective:
         si = self.getSpaceInformation()
         mv = si.getMotionValidator()
+        region = self._region
         if isinstance(mv, CapsuleMotionValidator) and start.shape == (2,):
             self._objective_kind = "batch"
-            return PathObjective.from_checker(mv.batch, start, goal)
+            objective = PathObjective.from_checker(mv.batch, start, goal)
+            objective.goal_region = region
+            return objective
         self._objective_kind = "ompl"
-        return PathObjective(start, goal, SpaceInformationViolation(si))
+        return PathObjective(start, goal, SpaceInformationViolation(si), goal_region=region)
+
+    def _draw_seed(self) -> int:
+        """The seed of the current swarm: the one set, or one drawn from ``ompl.util.RNG``
+        (once per swarm)."""
+        if self._swarm_seed is None:
+            seed = self._params.seed
+            if seed is None:
+                seed = int(self._ompl_rng.uniformInt(0, MAX_DRAWN_SEED))
+            self._swarm_seed = seed
+        return self._swarm_seed
 
     def _new_optimizer(self) -> SwarmOptimizer:
         assert self._start is not None and self._goal is not None
-        seed = self._params.seed
-        if seed is None:
-            seed = int(self._ompl_rng.uniformInt(0, MAX_DRAWN_SEED))
-        self._swarm_seed = seed
+        if not self._seed_fresh:  # a new swarm draws a new seed (unless one is set)
+            self._swarm_seed = None
+        seed = self._draw_seed()
+        self._seed_fresh = False
         lower, upper = self._bounds()
         objective = self._make_objective(self._start, self._goal)
         rng = np.random.default_rng(seed)
@@ -358,11 +433,15 @@ class IMPSO(ob.Planner):
             return _status(ob.PlannerStatus.INVALID_START)
 
         goal = pdef.getGoal()
-        if not goal.hasType(ob.GOAL_SAMPLEABLE_REGION):
-            ou.OMPL_ERROR(f"{name}: Unknown type of goal (needs a GoalSampleableRegion)")
+        if not goal.hasType(ob.GOAL_REGION):
+            ou.OMPL_ERROR(f"{name}: Unknown type of goal (needs a GoalRegion)")
             return _status(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
         if self._goal is None:
-            self._goal = self._take_goal(pis, goal, ptc)
+            self._region = goal_region(self.getSpaceInformation(), goal)
+            if goal.hasType(ob.GOAL_SAMPLEABLE_REGION):
+                self._goal = self._take_goal(pis, goal, ptc)
+            else:
+                self._goal = self._find_goal_state(goal, ptc)
             self._optimizer = None
             if self._goal is None:
                 ou.OMPL_ERROR(f"{name}: There are no valid goal states!")
@@ -414,9 +493,9 @@ class IMPSO(ob.Planner):
         checks the objective's ``isSatisfied`` on its cost."""
         t = time.perf_counter()
         cost = opt.best_cost
-        path = opt.best_path()
+        path = _without_trailing_copies(opt.best_path())
         solution, valid = self._verified(path)
-        if valid == path.shape[0] and goal.isSatisfied(solution.getState(valid - 1)):
+        if valid == path.shape[0] and self._satisfies(goal, solution.getState(valid - 1)):
             self.getProblemDefinition().addSolutionPath(solution, False, 0.0, self.getName())
             self._published_cost = cost
             if objective is not None:
@@ -472,7 +551,7 @@ class IMPSO(ob.Planner):
         """No exact solution: add the valid prefix of ``path`` (L, D), cut at its vertex
         closest to the goal, as an approximate solution (``TIMEOUT`` when no vertex beyond
         the start gets closer)."""
-        solution, valid = self._verified(path)
+        solution, valid = self._verified(_without_trailing_copies(path))
         distances = [goal.distanceGoal(solution.getState(k)) for k in range(valid)]
         best = int(np.argmin(distances)) if distances else 0
         if best == 0:  # no vertex beyond the start gets closer to the goal
@@ -484,6 +563,15 @@ class IMPSO(ob.Planner):
             prefix, True, float(distances[best]), self.getName()
         )
         return _status(ob.PlannerStatus.APPROXIMATE_SOLUTION)
+
+
+def _without_trailing_copies(path: FloatArray) -> FloatArray:
+    """(L', D) ``path`` without the copies of its last vertex at its end (a path that ends
+    in a goal region has its tail collapsed onto the entry vertex)."""
+    last = path.shape[0] - 1
+    while last > 0 and np.array_equal(path[last - 1], path[-1]):
+        last -= 1
+    return path[: last + 1]
 
 
 def _install_accessors(cls: type[IMPSO]) -> None:

@@ -102,11 +102,27 @@ class NorthEdge(ob.GoalRegion):
         return max(95.0 - state[1], 0.0)
 
 
-@pytest.mark.parametrize("factory", [impso, og.RRTConnect], ids=["IMPSO", "RRTConnect"])
-def test_goal_region_without_sampling_is_unrecognized(factory: Callable) -> None:
+class NorthOnly(ob.Goal):
+    """A goal with ``isSatisfied`` only (no distance to grade a path by)."""
+
+    def __init__(self, si: ob.SpaceInformation) -> None:
+        super().__init__(si)
+
+    def isSatisfied(self, state: ob.State) -> bool:
+        return bool(state[1] >= 95.0)
+
+
+@pytest.mark.parametrize(
+    ("factory", "goal_type"),
+    [(impso, NorthOnly), (og.RRTConnect, NorthEdge)],
+    ids=["IMPSO-Goal", "RRTConnect-GoalRegion"],
+)
+def test_a_goal_it_cannot_use_is_unrecognized(factory: Callable, goal_type: type) -> None:
+    # IMPSO needs a GoalRegion (a distance; tests/test_planner_goals.py solves NorthEdge);
+    # RRTConnect needs a sampleable one.
     ss = make_setup(load_world(TERRAIN1))
     si = ss.getSpaceInformation()
-    goal = NorthEdge(si)
+    goal = goal_type(si)
     ss.setGoal(goal)
     status, _ = solve_timed(ss, factory(si), 0.1)
     assert status == S.UNRECOGNIZED_GOAL_TYPE

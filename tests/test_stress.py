@@ -292,7 +292,7 @@ SMALL_SPECS = (
     ("corridor", 100.0, 6),
 )
 #: A small swarm keeps the run near 20 s; everything else is IMPSO's default.
-SMALL_PARAMS = {"swarm_size": 10, "iterations": 30}
+SMALL_PARAMS = {"swarm_size": 10, "iterations": 30, "anytime": False}  # a fixed budget
 #: Exact solutions / solves must reach this. Measured with this configuration: 1000 of 1000
 #: solves exact (seeds 0-4 of make_tasks, 200 solves each, 0 colliding, worst gap 3.0 %),
 #: and 64 of 64 with default parameters on every kind and the four terrains. With no failure

@@ -21,6 +21,18 @@ FloatArray = NDArray[np.float64]
 
 #: ``violation_fn(paths (N, L, D)) -> (N,)``, >= 0, 0 iff the path is valid.
 ViolationFn = Callable[[FloatArray], FloatArray]
+#: Bisection steps locating where a path enters a goal region (2^-20 of the segment).
+ENTRY_STEPS = 20
+
+
+class GoalRegion(Protocol):
+    """A goal region for :class:`PathObjective`: ``distance(points (P, D)) -> (P,)`` and a
+    ``threshold``; a point is in the region when its distance is at most the threshold (as
+    OMPL's ``GoalRegion.isSatisfied``)."""
+
+    threshold: float
+
+    def distance(self, points: FloatArray) -> FloatArray: ...
 
 
 class Objective(Protocol):
@@ -46,6 +58,9 @@ class PathObjective:
             to check lazily where laziness changes no result.
         landmarks: (M, D) points inside the obstacles (2-D: the class signatures of
             :mod:`~impso_ompl.swarm.classes`), or None.
+        goal_region: a :class:`GoalRegion` around ``goal`` (which should lie in it): a path
+            then ends where it first enters the region (its later vertices collapse onto
+            that one, so they cost nothing and are not checked); None: it ends at ``goal``.
 
     Attributes:
         evaluations: number of paths evaluated so far (whole paths and sub-paths alike).
@@ -60,6 +75,7 @@ class PathObjective:
         goal: ArrayLike,
         violation_fn: ViolationFn,
         landmarks: ArrayLike | None = None,
+        goal_region: GoalRegion | None = None,
     ) -> None:
         self.start = np.array(start, dtype=np.float64).reshape(-1)
         self.goal = np.array(goal, dtype=np.float64).reshape(-1)
@@ -77,6 +93,7 @@ class PathObjective:
         self.evaluations = 0
         self.segments = 0
         self.expensive = bool(getattr(violation_fn, "expensive", False))
+        self.goal_region = goal_region
         self.landmarks = None
         if landmarks is not None:
             marks = np.array(landmarks, dtype=np.float64).reshape(-1, self.start.shape[0])
@@ -116,8 +133,40 @@ class PathObjective:
         return np.asarray(self.violation_fn.segments(segs), dtype=np.float64).reshape(-1)
 
     def paths(self, x: FloatArray) -> FloatArray:
-        """(N, K + 2, D) polylines ``start, x[i], goal`` of (N, K, D) waypoints."""
-        return with_endpoints(self.start, x, self.goal)
+        """(N, K + 2, D) polylines ``start, x[i], goal`` of (N, K, D) waypoints (collapsed
+        at their entry into the goal region, if there is one)."""
+        return self.collapse(with_endpoints(self.start, x, self.goal))
+
+    def collapse(self, paths: FloatArray) -> FloatArray:
+        """(N, L, D) polylines cut where they enter the goal region: the first vertex inside
+        is moved back along its segment to the region's boundary (bisection,
+        :data:`ENTRY_STEPS` steps; the point kept is inside) and every later vertex onto it,
+        so the polyline ends there. Unchanged without a goal region or when no vertex is
+        inside (the start inside: the path is the start alone)."""
+        region = self.goal_region
+        if region is None or paths.shape[0] == 0:
+            return paths
+        n, n_v, d = paths.shape
+        inside = self._inside(paths.reshape(-1, d)).reshape(n, n_v)
+        first = np.where(inside.any(axis=1), np.argmax(inside, axis=1), n_v - 1)
+        out = paths.copy()
+        rows = np.flatnonzero(inside.any(axis=1) & (first > 0))
+        if rows.size:  # the entry point on the segment into the region
+            a, b = paths[rows, first[rows] - 1], paths[rows, first[rows]]
+            lo, hi = np.zeros(rows.size), np.ones(rows.size)
+            for _ in range(ENTRY_STEPS):
+                mid = 0.5 * (lo + hi)
+                ok = self._inside(a + mid[:, None] * (b - a))
+                hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
+            out[rows, first[rows]] = np.where((hi < 1.0)[:, None], a + hi[:, None] * (b - a), b)
+        after = np.arange(n_v)[None, :] > first[:, None]
+        end = out[np.arange(n), first]
+        return np.where(after[:, :, None], end[:, None, :], out)
+
+    def _inside(self, points: FloatArray) -> NDArray[np.bool_]:
+        region = self.goal_region
+        assert region is not None
+        return np.asarray(region.distance(points), dtype=np.float64) <= region.threshold
 
     def lengths(self, x: FloatArray) -> FloatArray:
         """(N,) costs of (N, K, D) waypoints without checking them (the lazy evaluation)."""

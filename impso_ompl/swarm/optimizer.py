@@ -293,7 +293,7 @@ class SwarmOptimizer:
             raise RuntimeError("SwarmOptimizer.best_path: call run() or step() first")
         if self._best_is_line and self._line is not None:
             return self._line.copy()
-        return np.concatenate((self.start[None], self.best_x, self.goal[None]), axis=0)
+        return self._paths(self.best_x[None])[0]
 
     @property
     def checks(self) -> int:
@@ -520,7 +520,7 @@ class SwarmOptimizer:
         cand = np.concatenate((pb_x, self._archive[0][a_ok]), axis=0)
         if cand.shape[0] == 0:
             return
-        paths = op.with_endpoints(self.start, cand, self.goal)
+        paths = self._paths(cand)
         n_pb = pick.shape[0]
         stopped = False
         try:
@@ -620,10 +620,10 @@ class SwarmOptimizer:
             return
         keep = np.ones(path.shape[0], dtype=bool)  # repeated vertices dropped (exact)
         keep[1:] = np.any(path[1:] != path[:-1], axis=1)
-        keep[-1] = True
         path = path[keep]
         before = self.best_cost
         try:
+            path = yield from self._reenter(path)
             path = yield from split_bends(path, self._check["split"], self._expensive)
         except Stop:
             return
@@ -723,8 +723,35 @@ class SwarmOptimizer:
             log["checks"].append(self.checks)
             log["cost"].append(self.best_cost)
 
+    def _reenter(self, path: FloatArray) -> Work[FloatArray]:
+        """With a goal region: the (L, D) path's last segment aimed at ``goal`` again and cut
+        where it enters the region (where that is shorter and free), so that the end slides
+        along the region's boundary as the path tightens; unchanged without a region."""
+        collapse = getattr(self.objective, "collapse", None)
+        if getattr(self.objective, "goal_region", None) is None or path.shape[0] < 2:
+            return path
+        aimed = collapse(np.concatenate((path[:-1], self.goal[None]))[None])[0]
+        keep = np.ones(aimed.shape[0], dtype=bool)
+        keep[1:] = np.any(aimed[1:] != aimed[:-1], axis=1)
+        aimed = aimed[keep]
+        if path_lengths(aimed[None])[0] >= path_lengths(path[None])[0]:
+            return path
+        k = path.shape[0] - 2  # the new segments start at the old last vertex but one
+        assert self._check is not None
+        tail = aimed[k:]
+        free = (yield from self._check["split"](tail[None])) <= 0.0
+        return aimed if bool(free[0]) else path
+
+    def _paths(self, x: FloatArray) -> FloatArray:
+        """(B, K + 2, D) paths of (B, K, D) waypoints, as the objective evaluates them."""
+        obj: Any = self.objective
+        return obj.paths(x) if self._lazy else op.with_endpoints(self.start, x, self.goal)
+
     def _set_line(self, poly: FloatArray) -> None:
-        """A verified feasible (L, D) start-to-goal polyline as a candidate incumbent."""
+        """A verified feasible (L, D) start-to-goal polyline as a candidate incumbent (cut at
+        its entry into the goal region, if the objective has one)."""
+        collapse = getattr(self.objective, "collapse", None)
+        poly = poly if collapse is None else collapse(poly[None])[0]
         length = float(path_lengths(poly[None])[0])
         if length < self._line_cost:
             self._line, self._line_cost = poly.copy(), length
