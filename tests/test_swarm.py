@@ -1151,3 +1151,36 @@ def test_lazy_refinement_gives_the_eager_result_with_fewer_checks() -> None:
     for eager, lazy in zip(results[False][:5], results[True][:5], strict=True):
         np.testing.assert_array_equal(eager, lazy)
     assert results[True][5] < results[False][5]
+
+
+def test_warm_start_carries_the_paths_and_the_roadmap_to_a_new_start(
+    small_roadmaps: None,
+) -> None:
+    # The navigation loop: the robot moved along the plan and sensed a new box; a new
+    # optimizer for the new start and the changed world starts from the old plan's rest.
+    world = small_world()
+    old, _ = anytime(world, seed=8)
+    old.run(StopAfter(400))
+    assert old.feasible
+    plan = old.best_path()
+    moved = plan[1] + 0.5 * (plan[2] - plan[1])  # half way along the plan's second segment
+    sensed = World(
+        name="sensed",
+        description="small_world and one more box, far from the plan",
+        bounds=world.bounds,
+        robot_radius=world.robot_radius,
+        start=tuple(moved),
+        goal=world.goal,
+        rectangles=(*world.rectangles, Rectangle(center=(3.0, 18.0), size=(1.0, 1.0))),
+    )
+    objective = PathObjective.from_world(sensed)
+    new = old.warm_start(objective, moved)
+    assert np.array_equal(new.start, moved) and np.array_equal(new.goal, old.goal)
+    carried = old.roadmap.nodes.shape[0] - 2
+    new.run(StopAfter(200))
+    assert new.feasible and new.roadmap is not None
+    assert new.roadmap.nodes.shape[0] > 0.5 * carried  # the old nodes (valid ones) are in it
+    rest = path_lengths(plan[None])[0] - math.dist(plan[0], plan[1]) - math.dist(plan[1], moved)
+    assert new.best_cost <= rest + 1e-9  # never worse than the rest of the old plan
+    path = new.best_path()
+    assert np.array_equal(path[0], moved) and objective.path_violation(path[None])[0] == 0.0

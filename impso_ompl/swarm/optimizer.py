@@ -155,6 +155,7 @@ class SwarmOptimizer:
         self.refine_time = 0.0
         self.best_cost = self.best_violation = float("inf")
         self.roadmap: Roadmap | None = None
+        self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
         self._t0: float | None = None
         self._ready = False  # the swarm exists
         self._first_done = False  # anytime: the first phase (iterations, refinement) is over
@@ -243,6 +244,41 @@ class SwarmOptimizer:
             self._adopt(polys)
         else:
             self._pending.append(polys)
+
+    def warm_start(
+        self,
+        objective: Objective,
+        start: ArrayLike,
+        goal: ArrayLike | None = None,
+        params: IMPSOParams | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> SwarmOptimizer:
+        """A new optimizer for a new ``start`` (and ``goal``, default this one's) under a
+        possibly changed ``objective`` (e.g. a robot that moved and sensed new obstacles),
+        carrying over what this one found: its best path and its feasible archive paths,
+        each re-rooted at the point nearest to the new start (:meth:`add_paths`; they are
+        evaluated under the new objective), and its roadmap's nodes (re-checked,
+        :meth:`Roadmap.rebased`). Same bounds and parameters unless ``params`` is given; the
+        random stream continues this one's (``rng`` None: spawned from it). Nothing is done
+        until the new optimizer runs."""
+        goal_v = self.goal if goal is None else _vector("goal", goal)
+        rng = self.rng.spawn(1)[0] if rng is None else rng
+        new = SwarmOptimizer(
+            objective, start, goal_v, self.lower, self.upper, params or self.params, rng
+        )
+        if self.roadmap is not None and new._path_violation is not None:
+            new._carried_roadmap = self.roadmap.rebased(
+                new.start, new.goal, new._path_violation, new.rng
+            )
+        if self._t0 is not None and np.array_equal(goal_v, self.goal):
+            a_x, _, a_viol = self._archive
+            old = [self.best_path()] if self.feasible else []
+            old += list(self._paths(a_x[a_viol <= 0.0])) if a_x.shape[0] else []
+            rerooted = [_rerooted(p, new.start) for p in old]
+            if rerooted:
+                width = max(p.shape[0] for p in rerooted)
+                new.add_paths(np.stack([_padded(p, width) for p in rerooted]))
+        return new
 
     def _search(self, unstopped: bool) -> Work[None]:
         """Algorithm 1 with this project's additions, stage by stage."""
@@ -853,10 +889,14 @@ class SwarmOptimizer:
         return done, np.where(done, np.nan_to_num(per_seg).sum(axis=1), UNKNOWN)
 
     def _new_roadmap(self) -> Roadmap:
-        b = (self.start, self.goal, self.lower, self.upper)
-        self.roadmap = Roadmap(*b, self._path_violation, self.rng)  # type: ignore[arg-type]
-        self.roadmap.lazy = self._expensive  # LazyPRM for a slow checker
-        return self.roadmap
+        rm = self._carried_roadmap  # warm start: the previous roadmap's nodes
+        if rm is None:
+            b = (self.start, self.goal, self.lower, self.upper)
+            rm = Roadmap(*b, self._path_violation, self.rng)  # type: ignore[arg-type]
+        self._carried_roadmap = None
+        rm.lazy = self._expensive  # LazyPRM for a slow checker
+        self.roadmap = rm
+        return rm
 
     def _adopt(self, polys: FloatArray) -> None:
         """(B, L, D) start-to-goal polylines into the archive (K raised to their corners)."""
@@ -922,6 +962,25 @@ def _stacked(
 
     (a, ac), (b, bc) = pad(polys, corners), pad(more, more_c)
     return np.concatenate((a, b)), np.concatenate((ac, bc))
+
+
+def _rerooted(path: FloatArray, start: FloatArray) -> FloatArray:
+    """(L', D) ``path`` from its point nearest to ``start`` on, with ``start`` put first."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    t = np.clip(
+        np.einsum("sd,sd->s", start - a, ab) / np.maximum(np.einsum("sd,sd->s", ab, ab), 1e-300),
+        0,
+        1,
+    )
+    foot = a + t[:, None] * ab
+    k = int(np.argmin(np.linalg.norm(foot - start, axis=1)))
+    return np.concatenate((start[None], foot[k][None], path[k + 1 :]), axis=0)
+
+
+def _padded(path: FloatArray, width: int) -> FloatArray:
+    """(width, D) ``path`` with its last vertex repeated."""
+    return np.concatenate((path, np.repeat(path[-1:], width - path.shape[0], axis=0)))
 
 
 def _pair(opt: SwarmOptimizer) -> tuple[FloatArray, FloatArray]:

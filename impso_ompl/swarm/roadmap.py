@@ -353,6 +353,7 @@ class Roadmap:
         #: candidates until a path uses them, then checked (LazyPRM); else all are checked.
         self.lazy = False
         self._pending = np.zeros(0, dtype=np.int64)  # sorted codes of unchecked candidates
+        self._carried = np.zeros((0, start.shape[0]))  # nodes of a previous roadmap
         # one chunked checker per kind of row, each learning its own chunk size
         self._check = {site: Batch(violation) for site in ("samples", "edges", "simplify")}
         d = start.shape[0]
@@ -376,6 +377,10 @@ class Roadmap:
         pts = yield from roadmap_samples(
             draws, self.lower, self.upper, self._check["samples"], self.rng
         )
+        carried = self._carried
+        if carried.shape[0]:  # a rebased roadmap's old nodes, valid under this checker
+            ok = (yield from self._check["samples"](np.stack((carried, carried), axis=1))) <= 0
+            pts = unique_rows(np.concatenate((carried[ok], pts), axis=0))
         nodes = np.concatenate((self.nodes, pts), axis=0)  # earlier samples are kept
         codes = yield from nearest_pairs(nodes, neighbours)
         yield
@@ -397,6 +402,7 @@ class Roadmap:
         # commit (nothing above changed the roadmap)
         self.nodes = nodes
         self.drawn += draws
+        self._carried = self._carried[:0]
         self._checked, self._pending = checked, pending
         self.eu, self.ev, self.w = eu, ev, w
         self._graph = graph
@@ -426,6 +432,22 @@ class Roadmap:
 
     def _neighbours(self, draws: int, prm_star: bool) -> int:
         return prm_star_neighbours(draws, self.start.shape[0]) if prm_star else ROADMAP_NEIGHBOURS
+
+    def rebased(
+        self,
+        start: FloatArray,
+        goal: FloatArray,
+        violation: ViolationFn,
+        rng: np.random.Generator,
+    ) -> Roadmap:
+        """A new roadmap for a new start (and goal) under a possibly changed ``violation``
+        (a robot that moved and sensed more obstacles): this one's sample nodes are re-checked
+        with it and joined to the new roadmap's first samples at its first growth (edges are
+        checked anew: a changed world changes their verdicts)."""
+        out = Roadmap(start, goal, self.lower, self.upper, violation, rng, self.max_samples)
+        out.lazy = self.lazy
+        out._carried = self.nodes[2:].copy()
+        return out
 
     # ------------------------------------------------------------------ queries
 
