@@ -64,6 +64,10 @@ EXTRA_RUN_COLUMNS: Mapping[str, str] = {
     "smoothed collision free BOOLEAN": "exact check of the smoothed path",
     "convergence iteration INTEGER": "IMPSO: iteration after which the best stays within 0.1 %",
     "planner seed INTEGER": "IMPSO: seed of this run (derived from --seed and the run index)",
+    # the fair clock (issue 10): checks of every planner, the same unit for all
+    "collision checks INTEGER": "isValid + checkMotion calls through the project's checkers "
+    "during the run (one state or one motion each), plus IMPSO's segments checked in numpy "
+    "batches (IMPSO.batch_checks); the smoother's checks not included",
 }
 
 #: Progress properties of IMPSO runs: log name -> key of ``IMPSO.history``. The names follow
@@ -76,6 +80,7 @@ IMPSO_PROGRESS_COLUMNS: Mapping[str, str] = {
     "best violation REAL": "best_violation",
     "feasible particles INTEGER": "feasible",
     "mean cost REAL": "mean_cost",
+    "collision checks INTEGER": "checks",  # the swarm's batched segments so far (fair clock)
 }
 
 #: Experiment parameters (``addExperimentParameter``): name -> (SQL type, meaning).

@@ -244,6 +244,9 @@ class _Recorder:
             run = len(self.columns[i])
             if self.specs[i].is_impso:
                 self.planners[i].setSeed(impso_seed(self.settings.seed, run))
+            from impso_ompl.problem import collision_checks  # the fair clock: count afresh
+
+            collision_checks(self.ss, reset=True)
         except Exception as exc:
             self._say(f"{self.info.name}: pre-run event failed: {type(exc).__name__}: {exc}")
 
@@ -290,12 +293,14 @@ class _Recorder:
 
         from impso_ompl.metrics import path_metrics
         from impso_ompl.optimal import gap_percent
-        from impso_ompl.problem import path_to_array
+        from impso_ompl.problem import collision_checks, path_to_array
         from impso_ompl.smoothing import smooth
 
         columns: dict[str, str] = {}
         series: list[dict[str, str]] = []
         planner = self.planners[i]
+        checks = collision_checks(self.ss) + int(getattr(planner, "batch_checks", 0))
+        columns["collision checks INTEGER"] = str(checks)  # before the smoother checks
         if self.specs[i].is_impso:
             columns["planner seed INTEGER"] = str(impso_seed(self.settings.seed, run))
             history = getattr(planner, "history", None)

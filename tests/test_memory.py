@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: figure, yet fails if each solve kept a planner, its swarm history or its roadmap.
 MAX_GROWTH_MB = 5.0
 
-SMALL = ["--param", "swarm_size=5", "--param", "iterations=5"]
+# the paper protocol (anytime off): every solve ends after its iterations, not at its limit
+SMALL = ["--param", "swarm_size=5", "--param", "iterations=5", "--param", "anytime=off"]
 
 
 def run(args: list[str], timeout: float = 180.0) -> subprocess.CompletedProcess[str]:

@@ -91,7 +91,9 @@ POLISH_MAX_VERTICES = 4096
 #: checked candidate is worse, so it can never win a comparison.
 UNKNOWN = np.inf
 
-_HISTORY_KEYS = ("iteration", "time", "best_cost", "best_violation", "feasible", "mean_cost")
+_HISTORY_KEYS = (
+    "iteration", "time", "best_cost", "best_violation", "feasible", "mean_cost", "checks"
+)  # fmt: skip
 _IMPROVEMENT_KEYS = ("time", "iteration", "checks", "cost")
 
 
@@ -349,8 +351,10 @@ class SwarmOptimizer:
     def history(self) -> dict[str, FloatArray]:
         """Per iteration: ``iteration`` (1-based), ``time`` (s since the initialisation
         began), ``best_cost`` and ``best_violation`` (reported best after that iteration,
-        before the final refinement), ``feasible`` (feasible current positions),
-        ``mean_cost`` (mean path length of the current positions)."""
+        before the final refinement; anytime, every improvement made since the iteration
+        before), ``feasible`` (current positions known to be feasible: the lazy evaluation
+        checks only those that could improve a personal best), ``mean_cost`` (mean path
+        length of the current positions), ``checks`` (:attr:`checks` then)."""
         return {k: np.asarray(v, dtype=np.float64) for k, v in self._hist.items()}
 
     def convergence_iteration(self, rel_tol: float = 1e-3) -> int:
@@ -942,6 +946,7 @@ class SwarmOptimizer:
         h["best_violation"].append(self.best_violation)
         h["feasible"].append(int(np.count_nonzero(self.viol <= 0.0)))  # known to be
         h["mean_cost"].append(float(np.mean(self.cost)))
+        h["checks"].append(self.checks)
 
 
 def _stacked(
