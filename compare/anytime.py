@@ -41,6 +41,7 @@ import itertools
 import math
 import sys
 import time
+import zlib
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
@@ -181,7 +182,9 @@ def tasks(
 
 
 def _seed(task: Task) -> int:
-    state = np.random.SeedSequence([task.run, task.world.seed + 7, len(task.planner)])
+    """The task's seed: IMPSO's, and OMPL's global seed in the worker (>= 1)."""
+    name = zlib.crc32(f"{task.world.name}|{task.planner}".encode())
+    state = np.random.SeedSequence([task.run, name])
     return int(state.generate_state(1, dtype=np.uint32)[0] >> 1) or 1
 
 

@@ -160,7 +160,6 @@ class SwarmOptimizer:
         self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
         self._t0: float | None = None
         self._ready = False  # the swarm exists
-        self._first_done = False  # anytime: the first phase (iterations, refinement) is over
         self._hist: dict[str, list[float]] = {key: [] for key in _HISTORY_KEYS}
         self._improved: dict[str, list[float]] = {key: [] for key in _IMPROVEMENT_KEYS}
         self._ring_scale = 1.0
@@ -196,12 +195,14 @@ class SwarmOptimizer:
     # ------------------------------------------------------------------ the driver
 
     def run(self, should_stop: StopFn | None = None) -> FloatArray:
-        """Search: initialise (first call only), ``params.iterations`` iterations,
-        persistence rounds while no path is feasible, the refinement; then, with
-        ``params.anytime``, improvement rounds until ``should_stop`` fires (without it,
-        until :data:`UNSTOPPED_IMPROVE` rounds in a row gained nothing). Without
-        ``anytime`` (the paper's protocol) every call runs ``params.iterations`` more
-        iterations (0: until ``should_stop``), persistence, the refinement, and returns.
+        """Search: initialise (first call only), then with ``params.anytime`` rounds until
+        ``should_stop`` fires: a persistence round while no path is feasible, the
+        improvement (polish, roadmap growth, new classes) once ``params.iterations``
+        iterations are done, :data:`IMPROVE_ITERATIONS` iterations, the refinement of the
+        new candidates (without ``should_stop``: until :data:`UNSTOPPED_IMPROVE` rounds in a
+        row gained nothing, or :data:`UNSTOPPED_ROUNDS` persistence rounds found nothing).
+        Without ``anytime`` (the paper's protocol) every call runs ``params.iterations``
+        more iterations (0: until ``should_stop``), persistence, the refinement, and returns.
 
         A second call continues the search (as OMPL's second ``solve``): anytime, with more
         improvement rounds. ``should_stop`` is asked between units of work (every few
@@ -288,28 +289,41 @@ class SwarmOptimizer:
         if not self.initialised:
             yield from self._initialise()  # line 1: the archive and the particles
         yield from self._settle()  # personal bests a stopped initialisation left unchecked
-        if not p.anytime and p.iterations == 0:  # the paper's loop without limit: until stopped
+        if not p.anytime:  # the paper's protocol
+            yield from self._paper_protocol(unstopped)
+            return
+        stale = rounds = 0  # anytime: rounds until the stop condition
+        while not (unstopped and (stale >= UNSTOPPED_IMPROVE or rounds >= UNSTOPPED_ROUNDS)):
+            before = (self.best_violation, self.best_cost)
+            if not self.feasible:
+                yield from self._persist_round()  # no path yet: more roadmap, new seeds
+                rounds += 1
+            elif self.iteration >= p.iterations:
+                yield from self._improve()  # polish, grow the roadmap, new classes
+            for _ in range(IMPROVE_ITERATIONS):
+                yield from self._iteration()  # lines 2-17: the paper's loop, in blocks
+            yield from self._refine(fresh_only=True)  # the new candidates shortened
+            stale = 0 if (self.best_violation, self.best_cost) < before else stale + 1
+
+    def _paper_protocol(self, unstopped: bool) -> Work[None]:
+        """``params.iterations`` iterations (0: until stopped, persisting), persistence
+        while nothing is feasible, the refinement."""
+        p = self.params
+        if p.iterations == 0:  # no limit: iterate, persisting, until stopped
             while True:
                 for _ in range(PERSIST_ITERATIONS):
                     yield from self._iteration()
                 if not self.feasible:
                     yield from self._persist_round()
-        if not self._first_done:  # the paper's protocol: every run; anytime: the first
-            for _ in range(p.iterations - (self.iteration if p.anytime else 0)):
-                yield from self._iteration()  # lines 2-17: the paper's loop
-            rounds = 0
-            while not self.feasible and not (unstopped and rounds >= UNSTOPPED_ROUNDS):
-                yield from self._persist_round()  # no path yet: more roadmap, new seeds
-                for _ in range(PERSIST_ITERATIONS):
-                    yield from self._iteration()
-                rounds += 1
-            yield from self._refine(fresh_only=p.anytime)  # the best paths shortened
-            self._first_done = p.anytime
-        stale = 0
-        while p.anytime and not (unstopped and stale >= UNSTOPPED_IMPROVE):
-            before = self.best_cost
-            yield from self._improve()  # polish, roadmap, new classes, swarm, refine
-            stale = 0 if self.best_cost < before else stale + 1
+        for _ in range(p.iterations):  # lines 2-17: the paper's loop
+            yield from self._iteration()
+        rounds = 0
+        while not self.feasible and not (unstopped and rounds >= UNSTOPPED_ROUNDS):
+            yield from self._persist_round()  # no path yet: more roadmap, new seeds
+            for _ in range(PERSIST_ITERATIONS):
+                yield from self._iteration()
+            rounds += 1
+        yield from self._refine()  # the best paths shortened
 
     # ------------------------------------------------------------------ results
 
@@ -556,7 +570,7 @@ class SwarmOptimizer:
             _, first = np.unique(np.round(self.pb_cost[order], 9), return_index=True)
             pick = order[np.sort(first)][:REFINE_SCREEN]  # distinct costs, best first
         a_ok = np.nonzero((self._archive[2] <= 0.0) & (self._a_fresh | (not fresh_only)))[0]
-        pb_x = self.pb_x[pick] if self._ready else self._archive[0][:0]
+        pb_x = self.pb_x[pick] if pick.size else self._archive[0][:0]
         cand = np.concatenate((pb_x, self._archive[0][a_ok]), axis=0)
         if cand.shape[0] == 0:
             return
@@ -579,7 +593,7 @@ class SwarmOptimizer:
             stopped = True  # keep what was reached
         refined = paths[:, 1:-1]
         cost, viol = path_lengths(paths), np.zeros(paths.shape[0])  # feasible as checked
-        if self._ready:
+        if pick.size:
             win = op.better(cost[:n_pb], viol[:n_pb], self.pb_cost[pick], self.pb_viol[pick])
             self.pb_x[pick[win]] = refined[:n_pb][win]
             self.pb_cost[pick[win]] = cost[:n_pb][win]
@@ -589,7 +603,7 @@ class SwarmOptimizer:
         a_x[a_ok[a_win]] = refined[n_pb:][a_win]
         a_cost[a_ok[a_win]], a_viol[a_ok[a_win]] = cost[n_pb:][a_win], viol[n_pb:][a_win]
         if not stopped:
-            if self._ready:
+            if pick.size:
                 self._pb_fresh[pick] = False
             self._a_fresh[a_ok] = False
             self._know(paths)
@@ -599,17 +613,14 @@ class SwarmOptimizer:
     # ------------------------------------------------------------------ anytime stages
 
     def _improve(self) -> Work[None]:
-        """One round of the anytime phase: polish the incumbent (:meth:`_polish`), grow the
-        roadmap and seed the swarm from classes not seen yet (:meth:`_new_classes`),
-        :data:`IMPROVE_ITERATIONS` iterations, refine the new candidates (the personal bests
-        that moved, the new archive paths); the reported best keeps the shortest."""
+        """The improvement of an anytime round (after ``params.iterations`` iterations):
+        polish the incumbent (:meth:`_polish`), grow the roadmap and seed the swarm from
+        classes not seen yet (:meth:`_new_classes`); the round's iterations and refinement
+        follow in :meth:`_search`."""
         self.improve_rounds += 1
         yield from self._polish()
         if self._path_violation is not None:
             yield from self._new_classes()
-        for _ in range(IMPROVE_ITERATIONS):
-            yield from self._iteration()
-        yield from self._refine(fresh_only=True)
 
     def _new_classes(self) -> Work[None]:
         """The roadmap grows (PRM*'s neighbour count, up to :data:`ANYTIME_MAX_SAMPLES`
@@ -903,13 +914,20 @@ class SwarmOptimizer:
         return rm
 
     def _adopt(self, polys: FloatArray) -> None:
-        """(B, L, D) start-to-goal polylines into the archive (K raised to their corners)."""
+        """(B, L, D) start-to-goal polylines into the archive (K raised to their corners);
+        the feasible ones also count as they are (a candidate incumbent of any vertex count:
+        tracing with K waypoints may round a nearly straight stretch)."""
         corners = np.ones(polys.shape[:2], dtype=bool)
         corners[:, 1:-1] = bends(polys)
         if int(corners.sum(axis=1).max()) - 2 > self.k:
             self._raise_k(int(corners.sum(axis=1).max()) - 2)
         x = fit_waypoints(polys, corners, self.k)
         self._archive_add(x, *complete(self._evaluate(x)))
+        if self._path_violation is not None:
+            whole = getattr(self.objective, "collapse", lambda p: p)(polys)
+            viol = complete(Batch(self._path_violation)(whole))
+            for poly in whole[viol <= 0.0]:
+                self._set_line(poly)
         self._update_gbest()
 
     def _archive_add(self, x: FloatArray, cost: FloatArray, viol: FloatArray) -> None:
