@@ -196,13 +196,14 @@ class SwarmOptimizer:
 
     def run(self, should_stop: StopFn | None = None) -> FloatArray:
         """Search: initialise (first call only), then with ``params.anytime`` rounds until
-        ``should_stop`` fires: a persistence round while no path is feasible, the
-        improvement (polish, roadmap growth, new classes) once ``params.iterations``
-        iterations are done, :data:`IMPROVE_ITERATIONS` iterations, the refinement of the
-        new candidates (without ``should_stop``: until :data:`UNSTOPPED_IMPROVE` rounds in a
-        row gained nothing, or :data:`UNSTOPPED_ROUNDS` persistence rounds found nothing).
-        Without ``anytime`` (the paper's protocol) every call runs ``params.iterations``
-        more iterations (0: until ``should_stop``), persistence, the refinement, and returns.
+        ``should_stop`` fires: a persistence round while no path is feasible, else the
+        improvement (polish, roadmap growth, new classes; from the second round on),
+        :data:`IMPROVE_ITERATIONS` iterations, the refinement of the new candidates (without
+        ``should_stop``: until :data:`UNSTOPPED_IMPROVE` rounds in a row gained nothing, or
+        :data:`UNSTOPPED_ROUNDS` persistence rounds found nothing); ``params.iterations`` is
+        not used. Without ``anytime`` (the paper's protocol) every call runs
+        ``params.iterations`` more iterations (0: until ``should_stop``), persistence, the
+        refinement, and returns.
 
         A second call continues the search (as OMPL's second ``solve``): anytime, with more
         improvement rounds. ``should_stop`` is asked between units of work (every few
@@ -298,7 +299,7 @@ class SwarmOptimizer:
             if not self.feasible:
                 yield from self._persist_round()  # no path yet: more roadmap, new seeds
                 rounds += 1
-            elif self.iteration >= p.iterations:
+            elif self.iteration > 0:  # (the initialisation has just polished and refined)
                 yield from self._improve()  # polish, grow the roadmap, new classes
             for _ in range(IMPROVE_ITERATIONS):
                 yield from self._iteration()  # lines 2-17: the paper's loop, in blocks

@@ -133,9 +133,9 @@ class IMPSOParams:
     )  # fmt: skip
     iterations: int = param(
         100, "0:1:1000000", "Algorithm 1, itr_max", "paper section 4 (100)",
-        "swarm iterations before the improvement rounds begin (anytime: in blocks of 20, "
-        "each followed by a refinement); anytime off: per run (SwarmOptimizer.run) or solve "
-        "(IMPSO.solve), 0 = no limit (until the stop condition)",
+        "the paper protocol's iterations (anytime off) per run (SwarmOptimizer.run) or solve "
+        "(IMPSO.solve), 0 = no limit (until the stop condition); anytime: not used (rounds "
+        "of 20 iterations between improvements until the stop condition)",
     )  # fmt: skip
     waypoints: int = param(
         10, "1:1:1000", "particle encoding (not in the paper)",
