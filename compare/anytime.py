@@ -434,6 +434,106 @@ def _medians(
     return pts
 
 
+# ---------------------------------------------------------------------------------------------
+# A setup the project did not build: 6-D, a plain Python validity function.
+
+#: The generic setup: obstacles (balls) in the unit 6-cube, one on the start-goal diagonal.
+GENERIC_DIM = 6
+GENERIC_BALLS = 12
+GENERIC_RADIUS = 0.22
+GENERIC_BUDGETS = (0.2, 0.5, 1.0)
+
+
+def generic_setup(seed: int) -> tuple[Any, list[int]]:
+    """A 6-D ``SimpleSetup`` with a plain Python ``isValid`` (balls of radius
+    :data:`GENERIC_RADIUS`: one at the cube's centre on the diagonal from 0.05 to 0.95, and
+    :data:`GENERIC_BALLS` drawn from ``seed``); returns the setup and its call counter."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    rng = np.random.default_rng(seed)
+    d = GENERIC_DIM
+    centres = [[0.5] * d, *rng.uniform(0.2, 0.8, (GENERIC_BALLS, d)).tolist()]
+    r2 = GENERIC_RADIUS**2
+    space = ob.RealVectorStateSpace(d)
+    space.setBounds(0.0, 1.0)
+    ss = og.SimpleSetup(space)
+    calls = [0]
+
+    def valid(state: Any) -> bool:
+        calls[0] += 1
+        x = [state[i] for i in range(d)]
+        return all(sum((x[i] - c[i]) ** 2 for i in range(d)) >= r2 for c in centres)
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    start, goal = si.allocState(), si.allocState()
+    for i in range(d):
+        start[i], goal[i] = 0.05, 0.95
+    ss.setStartAndGoalStates(start, goal)
+    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    ss.generic_refs = (space, valid)
+    return ss, calls
+
+
+def run_generic(
+    seed: int, planner: str, budgets: Sequence[float] = GENERIC_BUDGETS
+) -> list[dict[str, Any]]:
+    """Solve the generic 6-D setup of ``seed`` with ``planner`` at each budget."""
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    from impso_ompl.planner import IMPSO
+
+    ou.setLogLevel(ou.LOG_ERROR)
+    rows = []
+    for budget in budgets:
+        ss, calls = generic_setup(seed)
+        si = ss.getSpaceInformation()
+        p = IMPSO(si, seed=seed + 1) if planner == "IMPSO" else getattr(og, planner)(si)
+        ss.setPlanner(p)
+        ss.setup()
+        calls[0] = 0
+        t0 = time.perf_counter()
+        status = ss.solve(budget)
+        wall = time.perf_counter() - t0
+        exact = bool(ss.haveExactSolutionPath())
+        opt = getattr(p, "optimizer", None)
+        rows.append(
+            {
+                "seed": seed,
+                "planner": planner,
+                "budget": budget,
+                "status": str(status),
+                "length": float(ss.getSolutionPath().length()) if exact else math.inf,
+                "overshoot_ms": 1000.0 * (wall - budget),
+                "isValid_calls": calls[0],
+                "iterations": int(opt.iteration) if opt is not None else 0,
+            }
+        )
+        del p, ss
+    return rows
+
+
+def generic_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Per budget and planner: median length, worst overshoot, median iterations, calls."""
+    lines = [
+        "| budget | planner | median length | worst overshoot (ms) | median iterations "
+        "| median isValid calls |",
+        "|---|---|---|---|---|---|",
+    ]
+    keys = sorted({(float(r["budget"]), r["planner"]) for r in rows})
+    for budget, planner in keys:
+        g = [r for r in rows if float(r["budget"]) == budget and r["planner"] == planner]
+        lines.append(
+            f"| {budget:g} s | {planner} | {quantile([r['length'] for r in g], 0.5):.4f} | "
+            f"{max(r['overshoot_ms'] for r in g):.1f} | "
+            f"{int(np.median([r['iterations'] for r in g]))} | "
+            f"{int(np.median([r['isValid_calls'] for r in g]))} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def write_rows(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="", encoding="utf-8") as f:
@@ -471,6 +571,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=Path("results/anytime"))
     parser.add_argument("--quick", action="store_true", help="one world per kind, one run")
     parser.add_argument("--replot", action="store_true", help="only redo tables and figures")
+    parser.add_argument(
+        "--generic",
+        type=int,
+        default=0,
+        metavar="SEEDS",
+        help="instead: the generic 6-D setup with a Python isValid, IMPSO and RRTstar at "
+        "0.2, 0.5, 1 s, on SEEDS seeds (from --seed-base)",
+    )
     return parser
 
 
@@ -488,6 +596,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     out: Path = args.out
+    if args.generic:
+        rows = [
+            row
+            for seed in range(args.seed_base, args.seed_base + args.generic)
+            for planner in ("IMPSO", "RRTstar")
+            for row in run_generic(seed, planner)
+        ]
+        write_rows(rows, out / "generic.csv")
+        text = generic_markdown(rows)
+        (out / "generic.md").write_text(text, encoding="utf-8")
+        print(text)
+        return 0
     if not args.replot:
         try:
             budgets = [float(b) for b in _list(args.budgets, "budgets")]

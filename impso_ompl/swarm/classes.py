@@ -30,6 +30,8 @@ IntArray = NDArray[np.int64]
 #: nodes x landmarks x 8 bytes (20,000 nodes: 41 MB at 256); a map with thousands of
 #: rectangles loses only distinctions around the obstacles left out.
 MAX_LANDMARKS = 256
+#: Angles computed per unit of work of :func:`tree_angles` (~1-2 ms each).
+ANGLE_BLOCK = 1 << 18
 
 
 def landmarks(points: FloatArray | None, dim: int) -> FloatArray | None:
@@ -63,21 +65,30 @@ def path_angles(paths: FloatArray, marks: FloatArray) -> FloatArray:
 
 def tree_angles(nodes: FloatArray, pred: IntArray, marks: FloatArray) -> Work[FloatArray]:
     """(V, M) angle swept around each landmark by the tree path root -> v, for every node
-    (0 for the root and for unreachable nodes); a stage, one unit per doubling step.
+    (0 for the root and for unreachable nodes); a stage, one unit per block of
+    :data:`ANGLE_BLOCK` angles of each doubling step.
 
     Args:
         nodes: (V, 2); pred: (V,) parent of each node in the tree, -1 at the root and at
             unreachable nodes.
     """
-    has = pred >= 0
-    acc = np.zeros((nodes.shape[0], marks.shape[0]))
-    acc[has] = swept_angles(nodes[pred[has]], nodes[has], marks)
+    v_n, m = nodes.shape[0], marks.shape[0]
+    rows = max(1, ANGLE_BLOCK // max(m, 1))
+    acc = np.zeros((v_n, m))
+    for r0 in range(0, v_n, rows):
+        yield
+        blk = np.arange(r0, min(v_n, r0 + rows))
+        has = blk[pred[blk] >= 0]
+        acc[has] = swept_angles(nodes[pred[has]], nodes[has], marks)
     jump = pred.copy()
     while np.any(jump >= 0):
-        yield
-        up = jump >= 0
-        acc[up] += acc[jump[up]]
-        jump = np.where(up, jump[np.maximum(jump, 0)], -1)
+        old = acc.copy()  # each doubling step reads the previous step's sums
+        for r0 in range(0, v_n, rows):
+            yield
+            blk = np.arange(r0, min(v_n, r0 + rows))
+            up = blk[jump[blk] >= 0]
+            acc[up] += old[jump[up]]
+        jump = np.where(jump >= 0, jump[np.maximum(jump, 0)], -1)
     return acc
 
 

@@ -76,9 +76,10 @@ IMPROVE_ITERATIONS = 20
 #: worst personal bests, as persistence's seeds do).
 IMPROVE_SEEDS = 0.25
 #: Anytime: most sample draws of the roadmap (about as many nodes, PRM*'s ~40 edges each:
-#: ~80 MB with the edge index); beyond, fresh roadmaps of this size (bounded memory, new
-#: independent chances for a better class).
-ANYTIME_MAX_SAMPLES = 4 * ROADMAP_MAX_SAMPLES
+#: ~40 MB with the edge index); beyond, fresh roadmaps of this size (bounded memory, new
+#: independent chances for a better class). Twice persistence's bound: a growth to 38,400
+#: draws took over a second and rarely changed the best class on the tuning worlds.
+ANYTIME_MAX_SAMPLES = 2 * ROADMAP_MAX_SAMPLES
 #: Polish: pull sweeps after each split, and the relative gain of a sweep below which a path
 #: counts as pulled tight (as ``refine.PULL_TOL``, finer: the splits make small steps).
 POLISH_SWEEPS = 200

@@ -79,6 +79,9 @@ GRID_BLOCK_PAIRS = 1 << 15
 #: Most (start component x goal component) distances :meth:`Roadmap.gap_paths` computes;
 #: larger components are subsampled (uniformly, from the roadmap's generator).
 GAP_MAX_ENTRIES = 1 << 23
+#: Arcs per unit of work of the graph build and of a shortest-path tree's predecessors
+#: (~1-4 ms each).
+ARC_BLOCK = 1 << 15
 #: Lazy roadmap (an expensive checker): most shortest-path searches per connectivity query,
 #: each checking the unchecked edges of the current shortest path (Bohlin & Kavraki 2000);
 #: the next query goes on where this one stopped.
@@ -119,14 +122,31 @@ class Graph:
     @classmethod
     def from_edges(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Graph:
         """From (E,) undirected edges ``eu[e] - ev[e]`` of length ``w[e] >= 0``."""
+        return complete(cls.build(n_nodes, eu, ev, w))
+
+    @classmethod
+    def build(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Work[Graph]:
+        """:meth:`from_edges` as a stage: the arcs grouped by source (a stable counting
+        sort) in blocks of :data:`ARC_BLOCK` arcs, one unit of work each (a 20,000-node
+        PRM* roadmap has ~1.5 million arcs: one sort of them all took 0.1-0.2 s)."""
         u = np.concatenate((eu, ev))
         v = np.concatenate((ev, eu))
+        yield
         ww = np.concatenate((w, w))
-        # grouped by source (stable radix sort on 16-bit node numbers when they fit)
-        key = u.astype(np.uint16) if n_nodes <= np.iinfo(np.uint16).max else u
-        order = np.argsort(key, kind="stable")
         indptr = np.concatenate(([0], np.cumsum(np.bincount(u, minlength=n_nodes))))
-        return cls(n_nodes, u, v, ww, indptr, v[order], ww[order])
+        fill = indptr[:-1].copy()  # next free slot of each source
+        nbr, wt = np.empty_like(v), np.empty_like(ww)
+        for b0 in range(0, u.shape[0], ARC_BLOCK):
+            yield
+            ub = u[b0 : b0 + ARC_BLOCK]
+            order = np.argsort(ub, kind="stable")
+            us = ub[order]
+            run = np.concatenate(([True], us[1:] != us[:-1]))
+            first = np.maximum.accumulate(np.where(run, np.arange(us.size), 0))
+            pos = fill[us] + np.arange(us.size) - first  # equal sources keep their order
+            nbr[pos], wt[pos] = v[b0 : b0 + ARC_BLOCK][order], ww[b0 : b0 + ARC_BLOCK][order]
+            fill += np.bincount(ub, minlength=n_nodes)
+        return cls(n_nodes, u, v, ww, indptr, nbr, wt)
 
 
 def shortest_tree(graph: Graph, source: int) -> Work[tuple[FloatArray, IntArray]]:
@@ -162,12 +182,14 @@ def shortest_tree(graph: Graph, source: int) -> Work[tuple[FloatArray, IntArray]
         mark = np.zeros(n_nodes, dtype=bool)
         mark[tgt] = True
         active = np.flatnonzero(mark)
-    yield
-    cand = dist[u] + ww
     pred = np.full(n_nodes, -1, dtype=np.int64)
-    # dist[u] < dist[v] keeps the tree acyclic even with zero-length edges
-    tight = np.isfinite(cand) & (cand == dist[v]) & (dist[u] < dist[v])
-    pred[v[tight]] = u[tight]
+    for b0 in range(0, u.shape[0], ARC_BLOCK):  # in order: the last tight arc wins
+        yield
+        ub, vb = u[b0 : b0 + ARC_BLOCK], v[b0 : b0 + ARC_BLOCK]
+        cand = dist[ub] + ww[b0 : b0 + ARC_BLOCK]
+        # dist[u] < dist[v] keeps the tree acyclic even with zero-length edges
+        tight = np.isfinite(cand) & (cand == dist[vb]) & (dist[ub] < dist[vb])
+        pred[vb[tight]] = ub[tight]
     return dist, pred
 
 
@@ -384,20 +406,23 @@ class Roadmap:
         nodes = np.concatenate((self.nodes, pts), axis=0)  # earlier samples are kept
         codes = yield from nearest_pairs(nodes, neighbours)
         yield
-        new = codes[~np.isin(codes, self._checked, assume_unique=True)]
+        new = codes[~_members(codes, self._checked)]  # both sorted: no sort needed
         pending = self._pending
         if self.lazy:  # candidates until a path uses them
-            pending = sorted_unique(np.concatenate((pending, new)))
+            yield
+            pending = _merged(pending, new[~_members(new, pending)])
             new = new[:0]
         eu, ev = new // CODE_BASE, new % CODE_BASE
-        free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
+        segment = lambda e: np.stack((nodes[eu[e]], nodes[ev[e]]), axis=1)  # noqa: E731
+        free = (yield from self._check["edges"](np.arange(eu.size), segment)) <= 0
         eu, ev = eu[free], ev[free]
-        checked = sorted_unique(np.concatenate((self._checked, new)))
+        yield
+        checked = _merged(self._checked, new)
         yield
         w = np.concatenate((self.w, norms(nodes[eu] - nodes[ev])))
         eu = np.concatenate((self.eu, eu))
         ev = np.concatenate((self.ev, ev))
-        graph = _graph(nodes, eu, ev, w, pending)
+        graph = yield from _graph(nodes, eu, ev, w, pending)
         yield
         # commit (nothing above changed the roadmap)
         self.nodes = nodes
@@ -492,7 +517,7 @@ class Roadmap:
         self.ev = np.concatenate((self.ev, ev[free]))
         self.w = np.concatenate((self.w, norms(nodes[eu[free]] - nodes[ev[free]])))
         if blocked.size:  # the candidate graph lost edges: its trees are stale
-            self._graph = _graph(nodes, self.eu, self.ev, self.w, self._pending)
+            self._graph = complete(_graph(nodes, self.eu, self.ev, self.w, self._pending))
             self._trees, self._angles = {}, {}
         return ~np.any(np.isin(codes, blocked), axis=1)
 
@@ -562,8 +587,9 @@ class Roadmap:
         detour = ds + dg
         eligible = np.flatnonzero(detour <= CLASS_DETOUR * ds[1])
         keys = class_keys(th_s[eligible] - th_g[eligible], reference)
+        yield
         order = np.argsort(detour[eligible], kind="stable")
-        _, first = np.unique(keys[order], axis=0, return_index=True)
+        _, first = np.unique(_row_hash(keys[order]), return_index=True)
         best = order[np.sort(first)]  # one via per class, shortest detour first
         new = [i for i in best if keys[i].tobytes() not in known][:n]
         d = self.nodes.shape[1]
@@ -656,13 +682,36 @@ class Roadmap:
 
 def _graph(
     nodes: FloatArray, eu: IntArray, ev: IntArray, w: FloatArray, pending: IntArray
-) -> Graph:
-    """The search graph: the free edges and (lazy) the unchecked candidates."""
+) -> Work[Graph]:
+    """The search graph (a stage): the free edges and (lazy) the unchecked candidates."""
     if pending.size:
         pu, pv = pending // CODE_BASE, pending % CODE_BASE
         eu, ev = np.concatenate((eu, pu)), np.concatenate((ev, pv))
         w = np.concatenate((w, norms(nodes[pu] - nodes[pv])))
-    return Graph.from_edges(nodes.shape[0], eu, ev, w)
+    return (yield from Graph.build(nodes.shape[0], eu, ev, w))
+
+
+def _members(a: IntArray, b: IntArray) -> BoolArray:
+    """(len(a),) whether each element of sorted ``a`` is in sorted ``b`` (no sort)."""
+    if b.size == 0:
+        return np.zeros(a.shape[0], dtype=bool)
+    idx = np.minimum(np.searchsorted(b, a), b.size - 1)
+    return b[idx] == a
+
+
+def _merged(a: IntArray, b: IntArray) -> IntArray:
+    """Sorted union of sorted, disjoint ``a`` and ``b`` (no sort)."""
+    return np.insert(a, np.searchsorted(a, b), b) if b.size else a
+
+
+def _row_hash(keys: IntArray) -> NDArray[np.uint64]:
+    """(B,) a 64-bit hash of each row of (B, M) integer class keys (a wrapping dot product
+    with fixed odd multipliers): rows grouped by it without sorting rows (``np.unique`` with
+    ``axis=0`` took 0.1 s on 30,000 x 60 keys); two classes sharing a hash (chance ~2^-64 per
+    pair) would only merge, costing one refinement."""
+    mult = np.random.default_rng(0x5EED).integers(1, 2**63, size=keys.shape[1], dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        return (keys.astype(np.uint64) * (mult | np.uint64(1))).sum(axis=1, dtype=np.uint64)
 
 
 def simplify(

@@ -95,8 +95,11 @@ class Batch:
         self.fn = fn
         self.rows = 1
 
-    def __call__(self, x: Any) -> Work[Any]:
-        out, _ = yield from self._chunks(x, keep=False)
+    def __call__(self, x: Any, prepare: Callable[[Any], Any] | None = None) -> Work[Any]:
+        """``fn`` of ``x`` in chunks; ``prepare`` (optional) maps each chunk of ``x`` to
+        ``fn``'s input first (e.g. edge indices to segments, so that a large batch's input is
+        built a chunk at a time)."""
+        out, _ = yield from self._chunks(x, keep=False, prepare=prepare)
         return out
 
     def prefix(self, x: Any) -> Work[tuple[Any, int]]:
@@ -105,7 +108,9 @@ class Batch:
         catches the stop must then finish without yielding (see the module docstring)."""
         return (yield from self._chunks(x, keep=True))
 
-    def _chunks(self, x: Any, keep: bool) -> Work[tuple[Any, int]]:
+    def _chunks(
+        self, x: Any, keep: bool, prepare: Callable[[Any], Any] | None = None
+    ) -> Work[tuple[Any, int]]:
         x = np.asarray(x)
         parts: list[Any] = []
         i = 0
@@ -118,7 +123,7 @@ class Batch:
                 return (_joined(parts) if parts else None), i
             j = min(x.shape[0], i + self.rows)
             t = time.perf_counter()
-            parts.append(self.fn(x[i:j]))
+            parts.append(self.fn(x[i:j] if prepare is None else prepare(x[i:j])))
             if j > i:  # at the measured rate, at most CHUNK_GROWTH times the last request
                 rate = (j - i) / max(time.perf_counter() - t, 1e-6)
                 self.rows = int(
