@@ -243,7 +243,9 @@ def test_reversal_and_rigid_motion_invariance(scene, turn, tx, ty) -> None:
 
 
 def _fcl_capsule_box_distance(a, b, radius, center, size, rot_deg) -> float:
-    """Distance between a capsule (segment ab, radius) and a tall box, by python-fcl."""
+    """Distance between a capsule (segment ab, radius) and a box of height 4 radius (as in
+    ``collision.FCLWorld``), by python-fcl. A very tall box (it was 100) makes FCL's GJK
+    distance inexact by up to 8e-4 (1.2508 for an exact 1.25, found by hypothesis)."""
     d = np.append(b - a, 0.0)
     length = float(np.linalg.norm(d))
     axis = np.cross([0.0, 0.0, 1.0], d / length)  # rotate z onto the segment (90 degrees)
@@ -255,7 +257,7 @@ def _fcl_capsule_box_distance(a, b, radius, center, size, rot_deg) -> float:
     h = math.radians(rot_deg) / 2
     qb = np.array([math.cos(h), 0.0, 0.0, math.sin(h)])
     box = fcl.CollisionObject(
-        fcl.Box(size[0], size[1], 100.0), fcl.Transform(qb, np.append(center, 0.0))
+        fcl.Box(size[0], size[1], 4.0 * radius), fcl.Transform(qb, np.append(center, 0.0))
     )
     return fcl.distance(cap, box, fcl.DistanceRequest(), fcl.DistanceResult())
 
@@ -274,11 +276,14 @@ def test_clearance_agrees_with_fcl(scene) -> None:
             for c, s, t in zip(centers, sizes, rots, strict=True)
         ]
     )
-    # FCL's GJK distance is accurate to ~1.5e-5 here (0.2500148 for an exact 0.25).
+    # FCL's GJK distance is only accurate to about 1e-3 relative away from contact (found by
+    # hypothesis in 3000 examples: 0.2501712 for an exact 0.25, 10.3696 for 10.3566, both
+    # with a segment ending level with a box corner); near contact, where the project relies
+    # on FCL's sign, it is ~1e-9 (see test_collision.py).
     if v.min_clearance > 1e-3:
-        assert fd.min() == pytest.approx(v.min_clearance, abs=1e-4)
+        assert fd.min() == pytest.approx(v.min_clearance, rel=2e-3, abs=1e-3)
     else:
-        assert fd.min() <= 1e-3 + 1e-4  # both say: touching, overlapping or nearly so
+        assert fd.min() <= 1e-3 + 1e-3  # both say: touching, overlapping or nearly so
 
 
 # --- a small stress run ----------------------------------------------------------------------
