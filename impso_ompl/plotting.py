@@ -12,9 +12,9 @@ labelled path, start and goal markers and the robot disc at start and goal.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -216,3 +216,307 @@ def plot_world_paths(
     """
     fig = world_figure(world, paths, title, inflation=inflation)
     return save_figure(fig, out_path, dpi=dpi)
+
+
+# --------------------------------------------------------------------------- navigation
+#
+# Pictures of a navigation in partially known terrain (``impso_ompl.navigation``), drawn
+# from its data only: the true world, the (T, 2) executed positions, the (M,) trajectory
+# index at which each rectangle was discovered (-1: never), the plans followed and the
+# trajectory index at which each was adopted, the sensor range and the radii of its rings.
+
+#: File extensions understood by :func:`animate_navigation`.
+ANIMATION_FORMATS = (".gif", ".mp4")
+
+_KNOWN_COLOR = "#555555"
+_UNKNOWN_EDGE = "#9a9a9a"
+_SENSOR_COLOR = "#2ca02c"
+_TRAJECTORY_STYLE = {"color": "#1f77b4", "lw": 1.6}
+_PLAN_STYLE = {"color": "#d62728", "lw": 1.0, "ls": "--"}
+
+
+def navigation_frame(
+    trajectory: ArrayLike,
+    discovered_at: ArrayLike,
+    plan_started: ArrayLike,
+    index: int,
+) -> tuple[FloatArray, NDArray[np.bool_], int]:
+    """The state after ``index`` steps: (position (2,), known (M,) bool, plan number or -1).
+
+    Args:
+        trajectory: (T, 2) executed positions.
+        discovered_at: (M,) trajectory index of each rectangle's discovery, -1 for never.
+        plan_started: (P,) trajectory index at which each plan was adopted (non-decreasing).
+        index: trajectory index, 0 <= index < T.
+    """
+    traj = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
+    if not 0 <= index < traj.shape[0]:
+        raise ValueError(f"index: must be in [0, {traj.shape[0]}), got {index!r}")
+    found = np.asarray(discovered_at, dtype=np.int64).reshape(-1)
+    known = (found >= 0) & (found <= index)
+    started = np.asarray(plan_started, dtype=np.int64).reshape(-1)
+    plan = int(np.searchsorted(started, index, side="right")) - 1
+    return traj[index], known, plan
+
+
+def remaining_plan(plan: ArrayLike, position: ArrayLike) -> FloatArray:
+    """The part of an (L, 2) plan still ahead of a robot at ``position`` (2,) on it: the
+    position followed by the vertices after the plan segment nearest to it."""
+    xy = np.asarray(plan, dtype=np.float64).reshape(-1, 2)
+    p = np.asarray(position, dtype=np.float64).reshape(2)
+    if xy.shape[0] < 2:
+        return np.vstack([p[None], xy])
+    a, d = xy[:-1], np.diff(xy, axis=0)
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+    gap = np.hypot(*(a + t[:, None] * d - p).T)
+    k = int(np.flatnonzero(gap <= gap.min() + 1e-12 * (1.0 + np.abs(p).max()))[-1])
+    return np.vstack([p[None], xy[k + 1 :]])
+
+
+class _NavigationArtists:
+    """The artists of one navigation picture, updated in place frame by frame."""
+
+    def __init__(
+        self, ax: Axes, world: World, sensor_range: float, rings: ArrayLike | None
+    ) -> None:
+        self.world = world
+        radius = float(world.robot_radius)
+        self.corners = world.obstacles.corners()
+        self.grown = inflated_outlines(self.corners, radius) if len(self.corners) else None
+        draw_world(ax, world, inflation=False)
+        for coll in list(ax.collections):  # draw_world's filled obstacles: redrawn below
+            coll.remove()
+        if len(self.corners):
+            ax.add_collection(
+                PolyCollection(
+                    list(self.corners),
+                    facecolors="none",
+                    edgecolors=_UNKNOWN_EDGE,
+                    linestyles="--",
+                    linewidths=0.7,
+                    zorder=2,
+                    label="unknown obstacle",
+                )
+            )
+        self.grown_known = PolyCollection(
+            [], facecolors="#bbbbbb", edgecolors="none", alpha=0.35, zorder=1
+        )
+        self.known = PolyCollection(
+            [],
+            facecolors=_KNOWN_COLOR,
+            edgecolors="#222222",
+            linewidths=0.6,
+            zorder=2,
+            label="known obstacle",
+        )
+        ax.add_collection(self.grown_known)
+        ax.add_collection(self.known)
+        (self.trajectory,) = ax.plot([], [], zorder=5, label="trajectory", **_TRAJECTORY_STYLE)
+        (self.plan,) = ax.plot([], [], zorder=4, label="current plan", **_PLAN_STYLE)
+        radii = [float(sensor_range)] if rings is None else sorted(float(r) for r in rings)
+        self.rings = [
+            Circle(
+                (0.0, 0.0),
+                r,
+                fill=False,
+                edgecolor=_SENSOR_COLOR,
+                lw=1.0 if k == len(radii) - 1 else 0.5,
+                ls="-" if k == len(radii) - 1 else ":",
+                zorder=6,
+                label="sensor range" if k == len(radii) - 1 else None,
+            )
+            for k, r in enumerate(radii)
+        ]
+        for ring in self.rings:
+            ax.add_patch(ring)
+        self.robot = Circle((0.0, 0.0), radius, color=_TRAJECTORY_STYLE["color"], zorder=7)
+        ax.add_patch(self.robot)
+
+    def update(
+        self,
+        trajectory: FloatArray,
+        known: NDArray[np.bool_],
+        plan: FloatArray | None,
+        index: int,
+    ) -> None:
+        pos = trajectory[index]
+        if len(self.corners):
+            self.known.set_verts(list(self.corners[known]))
+            self.grown_known.set_verts(list(self.grown[known]))
+        self.trajectory.set_data(trajectory[: index + 1, 0], trajectory[: index + 1, 1])
+        rest = np.zeros((0, 2)) if plan is None else remaining_plan(plan, pos)
+        self.plan.set_data(rest[:, 0], rest[:, 1])
+        for ring in self.rings:
+            ring.set_center((float(pos[0]), float(pos[1])))
+        self.robot.set_center((float(pos[0]), float(pos[1])))
+
+
+def _navigation_axes(world: World, width_in: float) -> tuple[Figure, Axes]:
+    xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)
+    aspect = float(np.clip((ymax - ymin) / (xmax - xmin), 0.3, 3.0))
+    fig = Figure(figsize=(width_in, width_in * aspect), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot()
+
+
+def _frame_title(title: str, index: int, steps: int, known: NDArray[np.bool_]) -> str:
+    return f"{title}: step {index}/{steps}, {int(known.sum())}/{known.size} obstacles known"
+
+
+def _plans(plans: Sequence[ArrayLike]) -> list[FloatArray]:
+    out = []
+    for i, plan in enumerate(plans):
+        xy = np.asarray(plan, dtype=np.float64)
+        if xy.ndim != 2 or xy.shape[1] != 2:
+            raise ValueError(f"plans[{i}]: expected an (L, 2) array, got shape {xy.shape}")
+        out.append(xy)
+    return out
+
+
+def navigation_figure(
+    world: World,
+    trajectory: ArrayLike,
+    discovered_at: ArrayLike,
+    plans: Sequence[ArrayLike],
+    plan_started: ArrayLike,
+    sensor_range: float,
+    *,
+    rings: ArrayLike | None = None,
+    index: int | None = None,
+    title: str | None = None,
+    width_in: float = 6.0,
+) -> Figure:
+    """A still of a navigation after ``index`` steps (default: the final state).
+
+    Drawn: unknown obstacles as dashed outlines, known ones filled (with their growth by the
+    robot radius, faintly), the trajectory so far, the current plan (dashed), the robot and
+    the sensor disc with its rings (``rings``: radii, e.g. mu_1..mu_4; None: the range only).
+    """
+    traj = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
+    i = traj.shape[0] - 1 if index is None else int(index)
+    pos, known, j = navigation_frame(traj, discovered_at, plan_started, i)
+    del pos
+    all_plans = _plans(plans)
+    fig, ax = _navigation_axes(world, width_in)
+    artists = _NavigationArtists(ax, world, sensor_range, rings)
+    artists.update(traj, known, all_plans[j] if j >= 0 else None, i)
+    ax.set_title(_frame_title(title or world.name, i, traj.shape[0] - 1, known), fontsize="small")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
+    return fig
+
+
+def plot_navigation(
+    world: World,
+    trajectory: ArrayLike,
+    discovered_at: ArrayLike,
+    plans: Sequence[ArrayLike],
+    plan_started: ArrayLike,
+    sensor_range: float,
+    out_path: str | os.PathLike[str],
+    *,
+    rings: ArrayLike | None = None,
+    title: str | None = None,
+    dpi: int = 200,
+) -> Path:
+    """Write the final state of a navigation (:func:`navigation_figure`) to .png/.svg/.pdf."""
+    fig = navigation_figure(
+        world,
+        trajectory,
+        discovered_at,
+        plans,
+        plan_started,
+        sensor_range,
+        rings=rings,
+        title=title,
+    )
+    return save_figure(fig, out_path, dpi=dpi)
+
+
+def animation_writer(out_path: str | os.PathLike[str], fps: int) -> Any:
+    """The matplotlib writer for ``out_path``: Pillow for .gif, FFmpeg for .mp4.
+
+    Raises:
+        ValueError: another extension, or .mp4 without an ``ffmpeg`` executable.
+    """
+    from matplotlib import animation
+
+    suffix = Path(out_path).suffix.lower()
+    if suffix == ".gif":
+        return animation.PillowWriter(fps=fps)
+    if suffix == ".mp4":
+        if not animation.writers.is_available("ffmpeg"):
+            raise ValueError(
+                f"out_path: writing {str(out_path)!r} (.mp4) needs ffmpeg on the PATH and "
+                "none was found; write a .gif instead"
+            )
+        return animation.FFMpegWriter(fps=fps)
+    raise ValueError(
+        f"out_path: extension must be one of {ANIMATION_FORMATS}, got {str(out_path)!r}"
+    )
+
+
+def animation_frames(steps: int, max_frames: int) -> NDArray[np.int64]:
+    """Trajectory indices shown: all of 0..steps if they fit in ``max_frames``, else evenly
+    spread ones with the first and the last."""
+    if max_frames < 2:
+        raise ValueError(f"max_frames: must be >= 2, got {max_frames!r}")
+    if steps + 1 <= max_frames:
+        return np.arange(steps + 1)
+    return np.unique(np.round(np.linspace(0, steps, max_frames)).astype(np.int64))
+
+
+def animate_navigation(
+    world: World,
+    trajectory: ArrayLike,
+    discovered_at: ArrayLike,
+    plans: Sequence[ArrayLike],
+    plan_started: ArrayLike,
+    sensor_range: float,
+    out_path: str | os.PathLike[str],
+    *,
+    rings: ArrayLike | None = None,
+    title: str | None = None,
+    fps: int = 10,
+    max_frames: int = 200,
+    hold_s: float = 1.5,
+    dpi: int = 100,
+    width_in: float = 6.0,
+) -> Path:
+    """Write an animation of a navigation (.gif with Pillow, .mp4 with ffmpeg).
+
+    One frame per step (at most ``max_frames``, evenly spread, first and last kept), each
+    drawn as :func:`navigation_figure`; the last frame is held ``hold_s`` seconds.
+
+    Returns:
+        The path written (parent directories are created).
+
+    Raises:
+        ValueError: bad extension, .mp4 without ffmpeg, ``fps`` < 1, ``max_frames`` < 2.
+    """
+    from matplotlib.animation import FuncAnimation
+
+    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or fps < 1:
+        raise ValueError(f"fps: must be an integer >= 1, got {fps!r}")
+    writer = animation_writer(out_path, int(fps))
+    traj = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
+    steps = traj.shape[0] - 1
+    frames = animation_frames(steps, max_frames).tolist()
+    frames += [steps] * max(0, round(hold_s * fps))
+    all_plans = _plans(plans)
+    fig, ax = _navigation_axes(world, width_in)
+    artists = _NavigationArtists(ax, world, sensor_range, rings)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
+    name = title or world.name
+
+    def draw(i: int) -> list[Any]:
+        _, known, j = navigation_frame(traj, discovered_at, plan_started, i)
+        artists.update(traj, known, all_plans[j] if j >= 0 else None, i)
+        ax.set_title(_frame_title(name, i, steps, known), fontsize="small")
+        return []
+
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False, repeat=False)
+    anim.save(str(out), writer=writer, dpi=dpi)
+    return out
