@@ -6,6 +6,11 @@
     times; ``--json`` prints one JSON object instead.
 ``impso-ompl check WORLD``
     Validates a world file and prints its summary and exact optimum (lower and upper bound).
+``impso-ompl navigate WORLD --sensor-range R``
+    Drives the robot through the world discovering the obstacles with its sensor (plan on
+    what is known, move, sense, replan; ``impso_ompl.navigation``) and prints the metrics;
+    ``--plot`` draws the final state, ``--animate`` writes a .gif (or .mp4 with ffmpeg).
+    Exit code 0 when the goal is reached, 1 when not.
 
 Exit codes: 0 solved (``check``: valid and solvable), 1 no exact solution (``check``: valid
 but unsolvable), 2 bad input (a missing or malformed world file, a bad option or parameter),
@@ -152,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="impso-ompl",
         description="IMPSO path planning for a disc robot among rectangles, on OMPL.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,check}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{plan,check,navigate}")
     plan = sub.add_parser("plan", help="plan a path on a world file with IMPSO")
     plan.add_argument("world", help="world file (TOML, schema in worlds/README.md)")
     plan.add_argument(
@@ -190,6 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="validate a world file and compute its exact optimum")
     check.add_argument("world", help="world file (TOML)")
     check.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_navigate_parser(sub)
     return parser
 
 
@@ -451,6 +457,212 @@ def print_check(report: dict[str, Any]) -> None:
     print("\n".join(lines))
 
 
+# --- navigate -----------------------------------------------------------------------------------
+
+
+def _sensor_range(text: str) -> tuple[float, bool]:
+    """``"12.5"`` -> (12.5, False) world units; ``"10%"`` -> (10.0, True) percent of the map."""
+    body = text.strip()
+    percent = body.endswith("%")
+    try:
+        value = float(body[:-1] if percent else body)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a length or a percentage of the map (e.g. 10%), got {text!r}"
+        ) from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a finite value > 0, got {text!r}")
+    return value, percent
+
+
+def _positive_length(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a length, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a finite length > 0, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def _add_navigate_parser(sub: Any) -> None:
+    """Register ``impso-ompl navigate``."""
+    from impso_ompl.navigation import DEFAULT_MAX_STEPS, DEFAULT_TIME_PER_PLAN
+
+    nav = sub.add_parser(
+        "navigate",
+        help="drive the robot through partially known terrain: sense, plan, move, replan",
+    )
+    nav.add_argument("world", help="world file (TOML); its obstacles are discovered on the way")
+    nav.add_argument(
+        "--sensor-range",
+        type=_sensor_range,
+        required=True,
+        metavar="R",
+        help="sensor range: a length in world units, or a percentage of the map's larger side "
+        "(e.g. 10%%)",
+    )
+    nav.add_argument(
+        "--planner",
+        default="IMPSO",
+        help="IMPSO (warm start: phase 2, today cold), IMPSO-cold, optimal (exact shortest path "
+        "on the known map), or an OMPL planner (RRTstar, BITstar, ...); default IMPSO",
+    )
+    nav.add_argument(
+        "--step",
+        type=_positive_length,
+        default=None,
+        help="largest move between two sensings, <= R - robot radius (default: a quarter of it)",
+    )
+    nav.add_argument(
+        "--time-per-plan",
+        type=_positive_seconds,
+        default=DEFAULT_TIME_PER_PLAN,
+        help=f"time limit of each plan, seconds (default: {DEFAULT_TIME_PER_PLAN:g})",
+    )
+    nav.add_argument(
+        "--occlusion", action="store_true", help="the sensor needs a line of sight to see"
+    )
+    nav.add_argument("--seed", type=_seed, default=None, help="seed of every plan")
+    nav.add_argument(
+        "--max-steps",
+        type=_positive_int,
+        default=DEFAULT_MAX_STEPS,
+        help=f"steps before giving up (default: {DEFAULT_MAX_STEPS})",
+    )
+    nav.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="IMPSO parameter, repeatable (IMPSO planners only)",
+    )
+    nav.add_argument("--plot", metavar="OUT", help="picture of the final state (.png/.svg/.pdf)")
+    nav.add_argument("--animate", metavar="OUT", help="animation of the run (.gif, or .mp4)")
+    nav.add_argument("--fps", type=_positive_int, default=10, help="animation frame rate")
+    nav.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _check_animation_target(out: str | None) -> None:
+    if out is None:
+        return
+    from impso_ompl.plotting import animation_writer
+
+    try:
+        animation_writer(out, 10)
+    except ValueError as exc:
+        raise UsageError(f"--animate: {exc}") from None
+    if not Path(out).parent.resolve().is_dir():
+        raise UsageError(f"--animate: directory {str(Path(out).parent)!r} does not exist")
+
+
+def _navigation_pictures(args: argparse.Namespace, world: Any, nav: Any) -> dict[str, Any]:
+    from impso_ompl.navigation import sensor_rings
+    from impso_ompl.plotting import animate_navigation, plot_navigation
+
+    data = (world, nav.trajectory, nav.discovered_at, nav.plans, nav.plan_started)
+    rings = sensor_rings(nav.sensor_range)
+    title = f"{world.name}, {nav.planner}"
+    out: dict[str, Any] = {"plot": None, "animation": None}
+    if args.plot is not None:
+        out["plot"] = str(
+            plot_navigation(*data, nav.sensor_range, args.plot, rings=rings, title=title)
+        )
+    if args.animate is not None:
+        out["animation"] = str(
+            animate_navigation(
+                *data, nav.sensor_range, args.animate, rings=rings, title=title, fps=args.fps
+            )
+        )
+    return out
+
+
+def run_navigate(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
+    """Navigate ``args.world`` with the sensor; returns (exit code, report)."""
+    params = parse_params(args.param) if args.param else None
+    _check_plot_target(args.plot)
+    _check_animation_target(args.animate)
+    world = _load(args.world)
+    value, percent = args.sensor_range
+    xmin, ymin, xmax, ymax = world.bounds
+    sensor_range = value / 100.0 * max(xmax - xmin, ymax - ymin) if percent else value
+
+    from ompl import util as ou
+
+    from impso_ompl.navigation import navigate
+    from impso_ompl.verify import verify_path
+
+    ou.setLogLevel(ou.LOG_WARN)
+    try:
+        nav = navigate(
+            world,
+            sensor_range=sensor_range,
+            planner=args.planner,
+            step=args.step,
+            time_per_plan=args.time_per_plan,
+            occlusion=args.occlusion,
+            seed=args.seed,
+            max_steps=args.max_steps,
+            params=params,
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    verdict = verify_path(nav.trajectory, world)
+    optimum, why = _optimum(world)
+    report: dict[str, Any] = {"command": "navigate", "file": str(args.world), **nav.summary()}
+    report.update(
+        verified=verdict.valid,
+        colliding_steps=int(verdict.colliding_segments.size),
+        optimum=_optimum_report(optimum, why),
+        travelled_over_optimum=None if optimum is None else nav.travelled / optimum.lower,
+        plan_times=nav.plan_times,
+        trajectory=nav.trajectory,
+    )
+    report.update(_navigation_pictures(args, world, nav))
+    return (EXIT_SOLVED if nav.reached else EXIT_UNSOLVED), report
+
+
+def print_navigate(report: dict[str, Any]) -> None:
+    """Human-readable form of a ``navigate`` report."""
+    opt = report["optimum"]
+    ratio = report["travelled_over_optimum"]
+    lines = [
+        f"world      {report['world']} ({report['file']})",
+        f"planner    {report['planner']}, sensor range {report['sensor_range']:.6g}"
+        + (" (line of sight)" if report["occlusion"] else "")
+        + f", step {report['step']:.4g}",
+        f"status     {report['status']}: {report['detail']}",
+        f"travelled  {_fmt(report['travelled'])} in {report['steps']} steps"
+        + (
+            f"; {ratio:.4f} x the full-knowledge optimum {_fmt(opt['lower'])}"
+            if ratio is not None
+            else f"; optimum n/a: {opt.get('reason')}"
+        ),
+        f"replans    {report['replans']}; plan time median "
+        f"{_fmt(report['plan_time_median'], '.3f')} s, "
+        f"max {_fmt(report['plan_time_max'], '.3f')} s, "
+        f"total {_fmt(report['plan_time_total'], '.3f')} s",
+        f"known      {report['known']} of {report['rectangles']} obstacles discovered",
+        f"turn max   {_fmt(report['max_turn_deg'], '.1f')} deg",
+        f"verified   {'collision-free' if report['verified'] else 'COLLIDING'} "
+        f"({report['colliding_steps']} colliding steps, independent exact check)",
+    ]
+    for key in ("plot", "animation"):
+        if report[key]:
+            lines.append(f"{key:<10} {report[key]}")
+    print("\n".join(lines))
+
+
 # --- entry point --------------------------------------------------------------------------------
 
 
@@ -464,6 +676,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "plan":
             code, report = run_plan(args)
+        elif args.command == "navigate":
+            code, report = run_navigate(args)
         else:
             code, report = run_check(args)
     except UsageError as exc:
@@ -474,6 +688,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps(_finite_or_none(report), allow_nan=False))
     elif args.command == "plan":
         print_plan(report)
+    elif args.command == "navigate":
+        print_navigate(report)
     else:
         print_check(report)
     return code

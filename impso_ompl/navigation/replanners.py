@@ -152,7 +152,8 @@ def _ompl_log(at_least: Any) -> Iterator[None]:
     from ompl import util as ou
 
     level = ou.getLogLevel()
-    ou.setLogLevel(max(level, at_least))
+    if level.value < at_least.value:
+        ou.setLogLevel(at_least)
     try:
         yield
     finally:
