@@ -550,6 +550,12 @@ def _add_navigate_parser(sub: Any) -> None:
     nav.add_argument("--plot", metavar="OUT", help="picture of the final state (.png/.svg/.pdf)")
     nav.add_argument("--animate", metavar="OUT", help="animation of the run (.gif, or .mp4)")
     nav.add_argument("--fps", type=_positive_int, default=10, help="animation frame rate")
+    nav.add_argument(
+        "--frames",
+        type=_positive_int,
+        default=200,
+        help="most animation frames (steps beyond are skipped evenly; default 200)",
+    )
     nav.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -581,7 +587,13 @@ def _navigation_pictures(args: argparse.Namespace, world: Any, nav: Any) -> dict
     if args.animate is not None:
         out["animation"] = str(
             animate_navigation(
-                *data, nav.sensor_range, args.animate, rings=rings, title=title, fps=args.fps
+                *data,
+                nav.sensor_range,
+                args.animate,
+                rings=rings,
+                title=title,
+                fps=args.fps,
+                max_frames=max(2, args.frames),
             )
         )
     return out

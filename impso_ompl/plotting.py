@@ -355,7 +355,8 @@ class _NavigationArtists:
 def _navigation_axes(world: World, width_in: float) -> tuple[Figure, Axes]:
     xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)
     aspect = float(np.clip((ymax - ymin) / (xmax - xmin), 0.3, 3.0))
-    fig = Figure(figsize=(width_in, width_in * aspect), layout="constrained")
+    # 40 % wider than the map for the legend on the right (animations are not cropped)
+    fig = Figure(figsize=(1.4 * width_in, width_in * aspect), layout="constrained")
     FigureCanvasAgg(fig)
     return fig, fig.add_subplot()
 
@@ -508,6 +509,9 @@ def animate_navigation(
     artists = _NavigationArtists(ax, world, sensor_range, rings)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
     name = title or world.name
+    ax.set_title(_frame_title(name, steps, steps, np.ones(len(world.rectangles), bool)))
+    fig.canvas.draw()  # lay the figure out once, with the widest title ...
+    fig.set_layout_engine("none")  # ... and keep it: constrained layout per frame is costly
 
     def draw(i: int) -> list[Any]:
         _, known, j = navigation_frame(traj, discovered_at, plan_started, i)
