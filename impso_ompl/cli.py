@@ -660,7 +660,7 @@ def print_navigate(report: dict[str, Any]) -> None:
             if ratio is not None
             else f"; optimum n/a: {opt.get('reason')}"
         ),
-        f"replans    {report['replans']}; plan time median "
+        f"replans    {report['replans']} ({report['retries']} retried calls); plan time median "
         f"{_fmt(report['plan_time_median'], '.3f')} s, "
         f"max {_fmt(report['plan_time_max'], '.3f')} s, "
         f"total {_fmt(report['plan_time_total'], '.3f')} s",

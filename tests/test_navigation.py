@@ -355,7 +355,7 @@ class _Scripted:
         (_Scripted([[2.5, 5.0], [28.0, 5.0]]), "from the robot"),
         (_Scripted([[2.0, 5.0], [27.0, 5.0]]), "from the goal"),
         (_Scripted(np.zeros((3, 3))), "shape"),
-        (_Scripted(None, "Timeout"), "one exists"),
+        (_Scripted(None, "Timeout"), "in 3 calls (last: Timeout); one exists"),
         (_Scripted(raises=True), "RuntimeError: boom"),
     ],
 )
@@ -371,6 +371,27 @@ def test_every_plan_is_verified_and_failures_stop_cleanly(
     else:
         assert nav.status == PLANNER_FAILED and words in nav.detail
         assert nav.steps == 0
+
+
+def test_a_failed_plan_is_retried_with_doubled_time() -> None:
+    class FailsTwice(_Scripted):
+        def __init__(self) -> None:
+            super().__init__()
+            self.limits: list[float] = []
+
+        def plan(self, known: World, time_limit: float) -> PlanResult:
+            self.limits.append(time_limit)
+            if len(self.limits) < 3:
+                return PlanResult(None, "Timeout", time_limit)
+            return make_replanner("optimal").plan(known, time_limit)
+
+    flaky = FailsTwice()
+    nav = navigate(ROOM, sensor_range=ROOM_RANGE, planner=flaky, time_per_plan=0.25)
+    assert nav.reached and nav.retries == 2 and nav.replans == 1
+    assert flaky.limits[:3] == [0.25, 0.5, 1.0] and flaky.limits[3] == 0.25
+    assert nav.plan_times.tolist()[:2] == [0.25, 0.5] and nav.plan_times.size == 4
+    none = navigate(ROOM, sensor_range=ROOM_RANGE, planner=FailsTwice(), retries=0)
+    assert none.status == PLANNER_FAILED and "in 1 call (last: Timeout)" in none.detail
 
 
 def test_a_colliding_plan_is_never_followed() -> None:
@@ -398,6 +419,7 @@ def test_a_colliding_plan_is_never_followed() -> None:
         ({"sensor_range": 4.0, "max_steps": 0}, "max_steps"),
         ({"sensor_range": 4.0, "max_steps": 2.5}, "max_steps"),
         ({"sensor_range": 4.0, "seed": -1}, "seed"),
+        ({"sensor_range": 4.0, "retries": -1}, "retries"),
         ({"sensor_range": 4.0, "planner": "AStar"}, "planner: unknown planner 'AStar'"),
         ({"sensor_range": 4.0, "planner": 3}, "planner"),
         ({"sensor_range": 4.0, "planner": "optimal", "params": {"a": 1}}, "params"),
@@ -409,7 +431,7 @@ def test_bad_input_names_the_argument_and_value(kwargs: dict, words: str) -> Non
         navigate(ROOM, **kwargs)
     assert words in str(info.value)
     key = next(k for k in kwargs if k != "sensor_range" or len(kwargs) == 1)
-    if key in ("sensor_range", "step", "time_per_plan", "max_steps", "seed"):
+    if key in ("sensor_range", "step", "time_per_plan", "max_steps", "seed", "retries"):
         assert repr(kwargs[key]) in str(info.value)
 
 
@@ -522,3 +544,41 @@ def test_cli_navigate_unreachable_exits_1(tmp_path: Path) -> None:
     path = walled_goal_world().save(tmp_path / "walled.toml")
     proc = _cli(str(path), "--sensor-range", "10", "--planner", "optimal")
     assert proc.returncode == 1 and "no path on the known map" in proc.stdout
+
+
+# --------------------------------------------------------------------------- benchmark script
+
+
+def test_compare_navigate_small_sweep(tmp_path: Path) -> None:
+    from compare import navigate as bench
+
+    tasks = bench.make_tasks(["random:clutter:4"], ["optimal", "RRTConnect"], [8.0], 2, 0.3)
+    assert [(t.planner, t.seed) for t in tasks] == [("optimal", 0), ("RRTConnect", 0),
+                                                   ("RRTConnect", 1)]  # fmt: skip
+    code = bench.main(
+        ["--no-terrains", "--random-kinds", "clutter", "--world-seed", "4", "--ranges", "8",
+         "--planners", "optimal,rrtconnect", "--seeds", "2", "--time-per-plan", "0.3",
+         "--out", str(tmp_path), "--no-progress"]
+    )  # fmt: skip
+    assert code == 0
+    doc = json.loads((tmp_path / "navigate.json").read_text())
+    records = doc["records"]
+    assert [r["planner"] for r in records] == ["optimal", "RRTConnect", "RRTConnect"]
+    best = records[0]
+    assert best["ratio_navigator"] == 1.0 and best["ratio_optimum"] >= 1.0 - 1e-9
+    for r in records:
+        assert r["reached"] and r["colliding_steps"] == 0
+        assert r["ratio_navigator"] == pytest.approx(r["travelled"] / best["travelled"])
+    text = (tmp_path / "navigate.md").read_text()
+    assert "| 8 % | RRTConnect | 2/2 |" in text and "colliding steps 0" in text
+    figures = sorted(p.name for p in (tmp_path / "plots").iterdir())
+    assert figures == ["navigate_random_clutter_4.png", "navigate_ratio.png",
+                       "navigate_replan_ms.png"]  # fmt: skip
+    assert bench.main(["--planners", "nope", "--out", str(tmp_path)]) == 2
+
+
+def test_turning_points_keep_only_where_the_robot_turns() -> None:
+    from compare.navigate import turning_points
+
+    xy = [[0, 0], [1, 0], [2, 0], [2, 1], [2, 3], [1, 3]]
+    assert turning_points(xy).tolist() == [[0, 0], [2, 0], [2, 3], [1, 3]]

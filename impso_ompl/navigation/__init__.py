@@ -13,6 +13,7 @@ planners; nothing here draws (pictures: :mod:`impso_ompl.plotting`).
 
 from impso_ompl.navigation.execution import (
     DEFAULT_MAX_STEPS,
+    DEFAULT_RETRIES,
     DEFAULT_STEP_FRACTION,
     DEFAULT_TIME_PER_PLAN,
     NO_PATH,
@@ -42,6 +43,7 @@ from impso_ompl.navigation.sensing import RING_FRACTIONS, Sensor, sensor_rings
 
 __all__ = [
     "DEFAULT_MAX_STEPS",
+    "DEFAULT_RETRIES",
     "DEFAULT_STEP_FRACTION",
     "DEFAULT_TIME_PER_PLAN",
     "NO_PATH",

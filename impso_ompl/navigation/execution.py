@@ -29,8 +29,9 @@ Stopping (:attr:`Navigation.status`): ``"reached"`` (the robot's centre is exact
 goal); ``"no path on the known map"`` (the known world has no path, proved by the exact
 shortest path: either the ``"optimal"`` replanner's or, after another planner found nothing,
 a check with :func:`impso_ompl.optimal.shortest_path`; the true world, which has more
-obstacles, has none either); ``"planner failed"`` (no exact path within the time per plan
-although the known world has one, an invalid path, or an exception); ``"step limit"``;
+obstacles, has none either); ``"planner failed"`` (no exact path although the known world
+has one, after ``retries`` more calls with the time limit doubled each time; an invalid
+path; an exception); ``"step limit"``;
 ``"unsafe step refused"`` (never expected). The loop ends: every replan follows a newly
 discovered rectangle, so there are at most M + 1 plans, each followed for finitely many
 steps (and ``max_steps`` bounds the total anyway).
@@ -67,6 +68,7 @@ from impso_ompl.world import World, WorldError
 
 __all__ = [
     "DEFAULT_MAX_STEPS",
+    "DEFAULT_RETRIES",
     "DEFAULT_STEP_FRACTION",
     "DEFAULT_TIME_PER_PLAN",
     "NO_PATH",
@@ -89,6 +91,8 @@ DEFAULT_STEP_FRACTION = 0.25
 DEFAULT_TIME_PER_PLAN = 1.0
 #: Executed steps before a navigation gives up.
 DEFAULT_MAX_STEPS = 10_000
+#: Repeated calls (time limit doubled each) when a plan fails although a path exists.
+DEFAULT_RETRIES = 2
 
 REACHED = "reached"
 NO_PATH = "no path on the known map"
@@ -156,8 +160,10 @@ class Navigation:
         trajectory: (T, 2) executed positions, start first (T - 1 steps).
         reached: whether the robot's centre is at the goal.
         travelled: length of the trajectory, world units.
-        replans: plans after the first (calls of the replanner minus one; 0 if none).
-        plan_times: (P,) seconds of each call of the replanner, in order.
+        replans: plans asked for after the first (each after a newly seen rectangle blocked
+            the plan); 0 if none.
+        retries: calls of the replanner that repeated a call which found no path.
+        plan_times: (P,) seconds of each call of the replanner, in order (retries included).
         known: (k,) sorted indices into ``world.rectangles`` of the discovered rectangles.
         status: why it stopped, one of :data:`STATUSES`; detail: the same in a sentence.
         discovered_at: (M,) trajectory index at which each rectangle was discovered (-1:
@@ -175,6 +181,7 @@ class Navigation:
     reached: bool
     travelled: float
     replans: int
+    retries: int
     plan_times: FloatArray
     known: IntArray
     status: str
@@ -209,6 +216,7 @@ class Navigation:
             "travelled": self.travelled,
             "steps": self.steps,
             "replans": self.replans,
+            "retries": self.retries,
             "plans": len(self.plan_times),
             "plan_time_median": float(np.median(times)) if times.size else None,
             "plan_time_max": float(times.max()) if times.size else None,
@@ -230,6 +238,7 @@ def navigate(
     seed: int | None = None,
     max_steps: int = DEFAULT_MAX_STEPS,
     params: dict[str, Any] | None = None,
+    retries: int = DEFAULT_RETRIES,
 ) -> Navigation:
     """Drive the robot of ``world`` from its start to its goal, discovering the rectangles.
 
@@ -247,6 +256,8 @@ def navigate(
         seed: base seed of every plan (None: unseeded).
         max_steps: executed steps before giving up (status ``"step limit"``).
         params: IMPSO parameters for the IMPSO planners.
+        retries: calls repeated when a plan finds no path although the known world has one
+            (decided by the exact optimum), each with twice the previous time limit.
 
     Returns:
         A :class:`Navigation`. An unreachable goal gives ``reached = False`` and the status
@@ -256,7 +267,8 @@ def navigate(
         ValueError: a bad argument (the message names it and its value): ``sensor_range``
             not a finite number above the radius, ``step`` not in ``(0, sensor_range -
             robot_radius]``, ``time_per_plan`` not > 0, ``max_steps`` not an integer >= 1,
-            ``seed`` not None or an integer >= 0, an unknown planner name.
+            ``seed`` not None or an integer >= 0, ``retries`` not an integer >= 0, an
+            unknown planner name.
         TypeError: ``world`` is not a ``World``.
     """
     if not isinstance(world, World):
@@ -264,11 +276,12 @@ def navigate(
     step_len = _check_step(world, sensor_range, step)
     time_limit = _positive("time_per_plan", time_per_plan)
     steps = _integer("max_steps", max_steps, lowest=1)
+    retries = _integer("retries", retries, lowest=0)
     if seed is not None:
         seed = _integer("seed", seed, lowest=0)
     replanner = make_replanner(planner, seed=seed, params=params)
     sensor = Sensor(world.obstacles, float(sensor_range), occlusion=bool(occlusion))
-    run = _Run(world, sensor, replanner, step_len, time_limit, steps)
+    run = _Run(world, sensor, replanner, step_len, time_limit, steps, retries)
     status = run.execute()
     return Navigation(
         world_name=world.name,
@@ -279,7 +292,8 @@ def navigate(
         trajectory=np.array(run.trajectory, dtype=np.float64).reshape(-1, 2),
         reached=status == REACHED,
         travelled=run.travelled,
-        replans=max(0, len(run.plan_times) - 1),
+        replans=max(0, run.plan_requests - 1),
+        retries=run.retried,
         plan_times=np.array(run.plan_times, dtype=np.float64),
         known=np.flatnonzero(run.known),
         status=status,
@@ -304,8 +318,12 @@ class _Run:
         step: float,
         time_per_plan: float,
         max_steps: int,
+        retries: int,
     ) -> None:
         self.world = world
+        self.retries = retries
+        self.plan_requests = 0  # plans asked for (the first and every replan)
+        self.retried = 0  # calls that repeated a failed one
         self.sensor = sensor
         self.replanner = replanner
         self.step = step
@@ -398,18 +416,26 @@ class _Run:
         return None
 
     def replan(self) -> str | None:
-        """Plan from here on the known world; None when a verified path is adopted."""
+        """Plan from here on the known world; None when a verified path is adopted.
+
+        A call that finds no path is retried (up to ``retries`` times, the time limit
+        doubled each time) unless the known world provably has no path."""
+        self.plan_requests += 1
+        self._existence: tuple[bool | None, str] | None = None
         try:
             known = known_world(self.world, self.known, self.pos)
         except WorldError as exc:  # ruled out by the exact step check (module docstring)
             return self._stop(PLANNER_FAILED, f"the known world is invalid: {exc}")
-        try:
-            result = self.replanner.plan(known, self.time_per_plan)
-        except Exception as exc:  # a custom replanner raised: stop, never crash
-            result = PlanResult(None, PLAN_CRASH, 0.0, f"{type(exc).__name__}: {exc}")
-        self.plan_times.append(float(result.seconds))
-        if result.path is None:
-            return self._no_plan(known, result)
+        limit = self.time_per_plan
+        for attempt in range(self.retries + 1):
+            result = self._call(known, limit)
+            if result.path is not None:
+                break
+            status = self._no_plan(known, result, last=attempt == self.retries)
+            if status is not None:
+                return status
+            self.retried += 1
+            limit *= 2.0
         path, problem = self._accept(result.path, known)
         if path is None:
             return self._stop(PLANNER_FAILED, f"{self.replanner.name} {problem}")
@@ -418,19 +444,36 @@ class _Run:
         self.plan_started.append(len(self.trajectory) - 1)
         return None
 
-    def _no_plan(self, known: World, result: PlanResult) -> str:
+    def _call(self, known: World, time_limit: float) -> PlanResult:
+        try:
+            result = self.replanner.plan(known, time_limit)
+        except Exception as exc:  # a custom replanner raised: stop, never crash
+            result = PlanResult(None, PLAN_CRASH, 0.0, f"{type(exc).__name__}: {exc}")
+        self.plan_times.append(float(result.seconds))
+        return result
+
+    def _no_plan(self, known: World, result: PlanResult, *, last: bool) -> str | None:
+        """The status after a call without a path: NO_PATH when the known world has none
+        (proved by the exact optimum), PLANNER_FAILED on the ``last`` attempt, else None
+        (retry)."""
         where = f"from {self.pos.tolist()} with {int(self.known.sum())} rectangles known"
         if result.status == PLAN_NO_PATH:
             return self._stop(NO_PATH, f"{where}: {result.message}")
-        from impso_ompl.optimal import NoPathError, shortest_path
-
         why = f"{result.status}" + (f": {result.message}" if result.message else "")
-        try:
-            shortest_path(known)
-        except NoPathError as exc:
-            return self._stop(NO_PATH, f"{where}: {self.replanner.name} ({why}); proved: {exc}")
+        if self._existence is None:  # decided once per replan
+            self._existence = _path_exists(known)
+        exists, reason = self._existence
+        if exists is False:
+            return self._stop(NO_PATH, f"{where}: {self.replanner.name} ({why}); proved: {reason}")
+        if not last:
+            return None
+        calls = self.retries + 1
         return self._stop(
-            PLANNER_FAILED, f"{self.replanner.name} found no path {where} ({why}); one exists"
+            PLANNER_FAILED,
+            f"{self.replanner.name} found no path {where} in {calls} call"
+            + ("s" if calls > 1 else "")
+            + f" (last: {why}); "
+            + ("one exists" if exists else f"whether one exists is undecided ({reason})"),
         )
 
     def _accept(self, raw: Any, known: World) -> tuple[FloatArray | None, str]:
@@ -449,6 +492,19 @@ class _Run:
         if not BatchChecker.from_world(known).paths_valid(path[None])[0]:
             return None, "returned a path that collides with the known map"
         return path, ""
+
+
+def _path_exists(known: World) -> tuple[bool | None, str]:
+    """(whether the known world has a path, None if undecided; the reason when not)."""
+    from impso_ompl.optimal import NoPathError, shortest_path
+
+    try:
+        shortest_path(known)
+    except NoPathError as exc:
+        return False, str(exc)
+    except Exception as exc:  # cannot decide
+        return None, f"{type(exc).__name__}: {exc}"
+    return True, ""
 
 
 # --------------------------------------------------------------------------- arguments
