@@ -576,26 +576,16 @@ def _navigation_pictures(args: argparse.Namespace, world: Any, nav: Any) -> dict
     from impso_ompl.navigation import sensor_rings
     from impso_ompl.plotting import animate_navigation, plot_navigation
 
-    data = (world, nav.trajectory, nav.discovered_at, nav.plans, nav.plan_started)
-    rings = sensor_rings(nav.sensor_range)
-    title = f"{world.name}, {nav.planner}"
+    style = {"rings": sensor_rings(nav.sensor_range), "title": f"{world.name}, {nav.planner}"}
     out: dict[str, Any] = {"plot": None, "animation": None}
     if args.plot is not None:
-        out["plot"] = str(
-            plot_navigation(*data, nav.sensor_range, args.plot, rings=rings, title=title)
-        )
+        out["plot"] = str(plot_navigation(world, nav, args.plot, **style))
     if args.animate is not None:
-        out["animation"] = str(
-            animate_navigation(
-                *data,
-                nav.sensor_range,
-                args.animate,
-                rings=rings,
-                title=title,
-                fps=args.fps,
-                max_frames=max(2, args.frames),
-            )
+        frames = max(2, args.frames)
+        path = animate_navigation(
+            world, nav, args.animate, fps=args.fps, max_frames=frames, **style
         )
+        out["animation"] = str(path)
     return out
 
 

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+from matplotlib.animation import PillowWriter
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PolyCollection
@@ -221,9 +223,9 @@ def plot_world_paths(
 # --------------------------------------------------------------------------- navigation
 #
 # Pictures of a navigation in partially known terrain (``impso_ompl.navigation``), drawn
-# from its data only: the true world, the (T, 2) executed positions, the (M,) trajectory
-# index at which each rectangle was discovered (-1: never), the plans followed and the
-# trajectory index at which each was adopted, the sensor range and the radii of its rings.
+# from its data only (:class:`NavigationRun`): the true world, the executed positions, when
+# each rectangle was discovered, the plans followed and when each was adopted, the sensor
+# range and the radii of its rings.
 
 #: File extensions understood by :func:`animate_navigation`.
 ANIMATION_FORMATS = (".gif", ".mp4")
@@ -235,28 +237,69 @@ _TRAJECTORY_STYLE = {"color": "#1f77b4", "lw": 1.6}
 _PLAN_STYLE = {"color": "#d62728", "lw": 1.0, "ls": "--"}
 
 
-def navigation_frame(
-    trajectory: ArrayLike,
-    discovered_at: ArrayLike,
-    plan_started: ArrayLike,
-    index: int,
-) -> tuple[FloatArray, NDArray[np.bool_], int]:
-    """The state after ``index`` steps: (position (2,), known (M,) bool, plan number or -1).
+class NavigationRun(Protocol):
+    """The data a navigation picture needs (``impso_ompl.navigation.Navigation`` has it).
 
-    Args:
-        trajectory: (T, 2) executed positions.
-        discovered_at: (M,) trajectory index of each rectangle's discovery, -1 for never.
+    Attributes:
+        trajectory: (T, 2) executed positions, start first.
+        discovered_at: (M,) trajectory index at which each rectangle was discovered, -1 never.
+        plans: the (L_i, 2) plans followed, in order.
         plan_started: (P,) trajectory index at which each plan was adopted (non-decreasing).
-        index: trajectory index, 0 <= index < T.
+        sensor_range: R, world units.
     """
-    traj = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
-    if not 0 <= index < traj.shape[0]:
-        raise ValueError(f"index: must be in [0, {traj.shape[0]}), got {index!r}")
-    found = np.asarray(discovered_at, dtype=np.int64).reshape(-1)
-    known = (found >= 0) & (found <= index)
-    started = np.asarray(plan_started, dtype=np.int64).reshape(-1)
-    plan = int(np.searchsorted(started, index, side="right")) - 1
-    return traj[index], known, plan
+
+    trajectory: ArrayLike
+    discovered_at: ArrayLike
+    plans: Sequence[ArrayLike]
+    plan_started: ArrayLike
+    sensor_range: float
+
+
+@dataclass(frozen=True, eq=False)
+class _RunArrays:
+    """A :class:`NavigationRun` as checked float/int arrays."""
+
+    trajectory: FloatArray
+    discovered_at: NDArray[np.int64]
+    plans: tuple[FloatArray, ...]
+    plan_started: NDArray[np.int64]
+    sensor_range: float
+
+    @classmethod
+    def of(cls, run: NavigationRun) -> _RunArrays:
+        traj = np.asarray(run.trajectory, dtype=np.float64)
+        if traj.ndim != 2 or traj.shape[1] != 2 or traj.shape[0] < 1:
+            raise ValueError(f"run.trajectory: expected a (T >= 1, 2) array, got {traj.shape}")
+        plans = []
+        for i, plan in enumerate(run.plans):
+            xy = np.asarray(plan, dtype=np.float64)
+            if xy.ndim != 2 or xy.shape[1] != 2:
+                raise ValueError(f"run.plans[{i}]: expected an (L, 2) array, got {xy.shape}")
+            plans.append(xy)
+        return cls(
+            traj,
+            np.asarray(run.discovered_at, dtype=np.int64).reshape(-1),
+            tuple(plans),
+            np.asarray(run.plan_started, dtype=np.int64).reshape(-1),
+            float(run.sensor_range),
+        )
+
+    @property
+    def steps(self) -> int:
+        return int(self.trajectory.shape[0] - 1)
+
+
+def navigation_frame(
+    run: NavigationRun, index: int
+) -> tuple[FloatArray, NDArray[np.bool_], FloatArray | None]:
+    """The state after ``index`` steps (0 <= index < T): the robot's position (2,), the
+    known rectangles (M,) bool, and the plan it follows ((L, 2), None before the first)."""
+    r = run if isinstance(run, _RunArrays) else _RunArrays.of(run)
+    if not 0 <= index <= r.steps:
+        raise ValueError(f"index: must be in [0, {r.steps}], got {index!r}")
+    known = (r.discovered_at >= 0) & (r.discovered_at <= index)
+    j = int(np.searchsorted(r.plan_started, index, side="right")) - 1
+    return r.trajectory[index], known, (r.plans[j] if j >= 0 else None)
 
 
 def remaining_plan(plan: ArrayLike, position: ArrayLike) -> FloatArray:
@@ -333,14 +376,10 @@ class _NavigationArtists:
         self.robot = Circle((0.0, 0.0), radius, color=_TRAJECTORY_STYLE["color"], zorder=7)
         ax.add_patch(self.robot)
 
-    def update(
-        self,
-        trajectory: FloatArray,
-        known: NDArray[np.bool_],
-        plan: FloatArray | None,
-        index: int,
-    ) -> None:
-        pos = trajectory[index]
+    def update(self, run: _RunArrays, index: int) -> NDArray[np.bool_]:
+        """Show the state after ``index`` steps; returns the known mask."""
+        pos, known, plan = navigation_frame(run, index)
+        trajectory = run.trajectory
         if len(self.corners):
             self.known.set_verts(list(self.corners[known]))
             self.grown_known.set_verts(list(self.grown[known]))
@@ -350,6 +389,7 @@ class _NavigationArtists:
         for ring in self.rings:
             ring.set_center((float(pos[0]), float(pos[1])))
         self.robot.set_center((float(pos[0]), float(pos[1])))
+        return known
 
 
 def _navigation_axes(world: World, width_in: float) -> tuple[Figure, Axes]:
@@ -365,23 +405,9 @@ def _frame_title(title: str, index: int, steps: int, known: NDArray[np.bool_]) -
     return f"{title}: step {index}/{steps}, {int(known.sum())}/{known.size} obstacles known"
 
 
-def _plans(plans: Sequence[ArrayLike]) -> list[FloatArray]:
-    out = []
-    for i, plan in enumerate(plans):
-        xy = np.asarray(plan, dtype=np.float64)
-        if xy.ndim != 2 or xy.shape[1] != 2:
-            raise ValueError(f"plans[{i}]: expected an (L, 2) array, got shape {xy.shape}")
-        out.append(xy)
-    return out
-
-
 def navigation_figure(
     world: World,
-    trajectory: ArrayLike,
-    discovered_at: ArrayLike,
-    plans: Sequence[ArrayLike],
-    plan_started: ArrayLike,
-    sensor_range: float,
+    run: NavigationRun,
     *,
     rings: ArrayLike | None = None,
     index: int | None = None,
@@ -391,29 +417,23 @@ def navigation_figure(
     """A still of a navigation after ``index`` steps (default: the final state).
 
     Drawn: unknown obstacles as dashed outlines, known ones filled (with their growth by the
-    robot radius, faintly), the trajectory so far, the current plan (dashed), the robot and
-    the sensor disc with its rings (``rings``: radii, e.g. mu_1..mu_4; None: the range only).
+    robot radius, faintly), the trajectory so far, the rest of the current plan (dashed), the
+    robot and the sensor disc with its rings (``rings``: radii, e.g. mu_1..mu_4; None: the
+    range only).
     """
-    traj = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
-    i = traj.shape[0] - 1 if index is None else int(index)
-    pos, known, j = navigation_frame(traj, discovered_at, plan_started, i)
-    del pos
-    all_plans = _plans(plans)
+    r = _RunArrays.of(run)
+    i = r.steps if index is None else int(index)
     fig, ax = _navigation_axes(world, width_in)
-    artists = _NavigationArtists(ax, world, sensor_range, rings)
-    artists.update(traj, known, all_plans[j] if j >= 0 else None, i)
-    ax.set_title(_frame_title(title or world.name, i, traj.shape[0] - 1, known), fontsize="small")
+    artists = _NavigationArtists(ax, world, r.sensor_range, rings)
+    known = artists.update(r, i)
+    ax.set_title(_frame_title(title or world.name, i, r.steps, known), fontsize="small")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
     return fig
 
 
 def plot_navigation(
     world: World,
-    trajectory: ArrayLike,
-    discovered_at: ArrayLike,
-    plans: Sequence[ArrayLike],
-    plan_started: ArrayLike,
-    sensor_range: float,
+    run: NavigationRun,
     out_path: str | os.PathLike[str],
     *,
     rings: ArrayLike | None = None,
@@ -421,21 +441,14 @@ def plot_navigation(
     dpi: int = 200,
 ) -> Path:
     """Write the final state of a navigation (:func:`navigation_figure`) to .png/.svg/.pdf."""
-    fig = navigation_figure(
-        world,
-        trajectory,
-        discovered_at,
-        plans,
-        plan_started,
-        sensor_range,
-        rings=rings,
-        title=title,
-    )
-    return save_figure(fig, out_path, dpi=dpi)
+    return save_figure(navigation_figure(world, run, rings=rings, title=title), out_path, dpi=dpi)
 
 
-def animation_writer(out_path: str | os.PathLike[str], fps: int) -> Any:
+def animation_writer(out_path: str | os.PathLike[str], fps: int, hold_s: float = 0.0) -> Any:
     """The matplotlib writer for ``out_path``: Pillow for .gif, FFmpeg for .mp4.
+
+    A .gif shows its last frame ``hold_s`` seconds longer (one frame with a longer duration);
+    an .mp4 repeats it (:func:`animate_navigation` adds the frames).
 
     Raises:
         ValueError: another extension, or .mp4 without an ``ffmpeg`` executable.
@@ -444,7 +457,7 @@ def animation_writer(out_path: str | os.PathLike[str], fps: int) -> Any:
 
     suffix = Path(out_path).suffix.lower()
     if suffix == ".gif":
-        return animation.PillowWriter(fps=fps)
+        return _HoldingPillowWriter(fps=fps, hold_ms=round(1000.0 * hold_s))
     if suffix == ".mp4":
         if not animation.writers.is_available("ffmpeg"):
             raise ValueError(
@@ -455,6 +468,21 @@ def animation_writer(out_path: str | os.PathLike[str], fps: int) -> Any:
     raise ValueError(
         f"out_path: extension must be one of {ANIMATION_FORMATS}, got {str(out_path)!r}"
     )
+
+
+class _HoldingPillowWriter(PillowWriter):
+    """``PillowWriter`` whose last frame lasts ``hold_ms`` longer (GIF frame durations)."""
+
+    def __init__(self, *, fps: int, hold_ms: int) -> None:
+        super().__init__(fps=fps)
+        self.hold_ms = int(hold_ms)
+
+    def finish(self) -> None:
+        durations = [int(1000 / self.fps)] * len(self._frames)
+        durations[-1] += self.hold_ms
+        self._frames[0].save(
+            self.outfile, save_all=True, append_images=self._frames[1:], duration=durations, loop=0
+        )
 
 
 def animation_frames(steps: int, max_frames: int) -> NDArray[np.int64]:
@@ -469,11 +497,7 @@ def animation_frames(steps: int, max_frames: int) -> NDArray[np.int64]:
 
 def animate_navigation(
     world: World,
-    trajectory: ArrayLike,
-    discovered_at: ArrayLike,
-    plans: Sequence[ArrayLike],
-    plan_started: ArrayLike,
-    sensor_range: float,
+    run: NavigationRun,
     out_path: str | os.PathLike[str],
     *,
     rings: ArrayLike | None = None,
@@ -487,7 +511,8 @@ def animate_navigation(
     """Write an animation of a navigation (.gif with Pillow, .mp4 with ffmpeg).
 
     One frame per step (at most ``max_frames``, evenly spread, first and last kept), each
-    drawn as :func:`navigation_figure`; the last frame is held ``hold_s`` seconds.
+    drawn as :func:`navigation_figure`; the last frame is held ``hold_s`` seconds. Uses
+    matplotlib's ``FuncAnimation``; the figure is laid out once.
 
     Returns:
         The path written (parent directories are created).
@@ -499,24 +524,22 @@ def animate_navigation(
 
     if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or fps < 1:
         raise ValueError(f"fps: must be an integer >= 1, got {fps!r}")
-    writer = animation_writer(out_path, int(fps))
-    traj = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
-    steps = traj.shape[0] - 1
-    frames = animation_frames(steps, max_frames).tolist()
-    frames += [steps] * max(0, round(hold_s * fps))
-    all_plans = _plans(plans)
+    writer = animation_writer(out_path, int(fps), hold_s)
+    r = _RunArrays.of(run)
+    frames = animation_frames(r.steps, max_frames).tolist()
+    if Path(out_path).suffix.lower() != ".gif":  # a .gif holds its last frame itself
+        frames += [r.steps] * max(0, round(hold_s * fps))
     fig, ax = _navigation_axes(world, width_in)
-    artists = _NavigationArtists(ax, world, sensor_range, rings)
+    artists = _NavigationArtists(ax, world, r.sensor_range, rings)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
     name = title or world.name
-    ax.set_title(_frame_title(name, steps, steps, np.ones(len(world.rectangles), bool)))
+    ax.set_title(_frame_title(name, r.steps, r.steps, np.ones(len(world.rectangles), bool)))
     fig.canvas.draw()  # lay the figure out once, with the widest title ...
     fig.set_layout_engine("none")  # ... and keep it: constrained layout per frame is costly
 
     def draw(i: int) -> list[Any]:
-        _, known, j = navigation_frame(traj, discovered_at, plan_started, i)
-        artists.update(traj, known, all_plans[j] if j >= 0 else None, i)
-        ax.set_title(_frame_title(name, i, steps, known), fontsize="small")
+        known = artists.update(r, i)
+        ax.set_title(_frame_title(name, i, r.steps, known), fontsize="small")
         return []
 
     out = Path(out_path)

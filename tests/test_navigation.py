@@ -444,6 +444,8 @@ def test_world_must_be_a_world() -> None:
 
 
 def test_navigation_frames_and_pictures(tmp_path: Path) -> None:
+    from types import SimpleNamespace
+
     from PIL import Image
 
     from impso_ompl.plotting import (
@@ -455,20 +457,33 @@ def test_navigation_frames_and_pictures(tmp_path: Path) -> None:
     )
 
     nav = navigate(ROOM, sensor_range=ROOM_RANGE, planner="optimal")
-    data = (ROOM, nav.trajectory, nav.discovered_at, nav.plans, nav.plan_started, 4.0)
-    pos, known, plan = navigation_frame(*data[1:3], nav.plan_started, 10)
-    assert pos.tolist() == [10.75, 5.0] and known.tolist() == [True, True, False] and plan == 1
-    _, known, plan = navigation_frame(*data[1:3], nav.plan_started, 9)
-    assert known.tolist() == [False, True, False] and plan == 0
+    pos, known, plan = navigation_frame(nav, 10)
+    assert pos.tolist() == [10.75, 5.0] and known.tolist() == [True, True, False]
+    assert plan is nav.plans[1]
+    _, known, plan = navigation_frame(nav, 9)
+    assert known.tolist() == [False, True, False] and plan is nav.plans[0]
+    with pytest.raises(ValueError, match="index"):
+        navigation_frame(nav, nav.steps + 1)
     assert remaining_plan([[0, 0], [10, 0], [10, 10]], [10, 4]).tolist() == [[10, 4], [10, 10]]
     assert animation_frames(5, 10).tolist() == list(range(6))
     frames = animation_frames(500, 50)
     assert frames[0] == 0 and frames[-1] == 500 and frames.size == 50
-    still = plot_navigation(*data, tmp_path / "room.png", rings=sensor_rings(4.0))
+    still = plot_navigation(ROOM, nav, tmp_path / "room.png", rings=sensor_rings(4.0), dpi=150)
     assert still.stat().st_size > 10_000
-    gif = animate_navigation(*data, tmp_path / "room.gif", max_frames=6, hold_s=0.0, dpi=40)
+    gif = animate_navigation(ROOM, nav, tmp_path / "room.gif", max_frames=6, hold_s=0.5, dpi=40)
     with Image.open(gif) as image:
         assert image.n_frames == 6
+        image.seek(5)
+        assert image.info["duration"] == 100 + 500  # 10 fps, the last frame held 0.5 s
+    # Plain data works too (the pictures read attributes only).
+    data = SimpleNamespace(
+        trajectory=[[2, 5], [3, 5]], discovered_at=[-1, 1, -1], plans=[[[2, 5], [28, 5]]],
+        plan_started=[0], sensor_range=4.0,
+    )  # fmt: skip
+    assert plot_navigation(ROOM, data, tmp_path / "data.svg").stat().st_size > 1000
+    bad = SimpleNamespace(**{**vars(data), "trajectory": [1, 2, 3]})
+    with pytest.raises(ValueError, match="trajectory"):
+        plot_navigation(ROOM, bad, tmp_path / "bad.png")
 
 
 def test_mp4_needs_ffmpeg(tmp_path: Path) -> None:
