@@ -24,6 +24,26 @@ Kinds (:func:`make_replanner` by name):
   **Phase-2 hook**: until the swarm core can be re-rooted, it is the cold planner under the
   name ``"IMPSO"`` (:data:`WARM_START_AVAILABLE` is False).
 
+What the phase-2 warm start needs from the swarm core (``impso_ompl.swarm``), planning on
+the core directly (numpy, no OMPL setup per plan; the navigator verifies every path anyway),
+with one generator for the whole navigation:
+
+1. ``SwarmOptimizer`` must accept a new start and a new objective (the known world grew:
+   ``PathObjective.from_checker(BatchChecker.from_world(known), start, goal)``) while keeping
+   its particles, velocities, personal bests, archive and roadmap, then re-evaluate the
+   personal bests and the archive against the new objective and recompute the global best
+   (the stored costs are stale: the paths now start at the robot and may cross new
+   rectangles).
+2. Paths from the previous plan must be re-rooted at the robot's position: cut every
+   particle, personal best and archive path at its point nearest to the robot, drop the
+   waypoints behind it and resample the rest to K waypoints; the previous best, re-rooted,
+   becomes a particle (feasible unless a new rectangle blocks it).
+3. The roadmap must replace its start node (node 0) and that node's edges, swap its
+   violation function, and re-check only the nodes and edges near the new rectangles
+   (a ``BatchChecker`` of those rectangles), dropping the colliding ones and keeping the rest.
+4. A replan is then a short ``advance`` (a small iteration budget, interruptible by the time
+   limit) plus the final refinement.
+
 Seeds. Plan ``i`` of a navigation with seed ``s`` uses :func:`plan_seed` ``(s, i)`` for
 IMPSO's generator and for OMPL's global seed sequence (``ompl.util.RNG.setSeed``, called
 just before the plan's setup and planner are created, so every OMPL random generator of the
