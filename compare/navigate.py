@@ -249,16 +249,20 @@ def table(rows: Sequence[Record], group_label: str) -> str:
     return "\n".join(lines)
 
 
-def targets(records: Sequence[Record], impso: str = "IMPSO-cold") -> list[str]:
-    """The issue's targets, each with its measured value."""
+def targets(records: Sequence[Record]) -> list[str]:
+    """The issue's targets, each with its measured value (IMPSO's lines for whichever of
+    ``IMPSO`` and ``IMPSO-cold`` ran; the warm-start timing lines when both did)."""
     lines = []
     reached = sum(r["reached"] for r in records)
     colliding = sum(r["colliding_steps"] for r in records)
     lines.append(f"reached {reached}/{len(records)} (all worlds are solvable); colliding steps "
                  f"{colliding} (target 0)")  # fmt: skip
+    planners = sorted({r["planner"] for r in records})
     med = {p: _median(r["ratio_navigator"] for r in records if r["planner"] == p)
-           for p in sorted({r["planner"] for r in records})}  # fmt: skip
-    if med.get(impso) is not None:
+           for p in planners}  # fmt: skip
+    for impso in ("IMPSO", "IMPSO-cold"):
+        if med.get(impso) is None:
+            continue
         lines.append(
             f"{impso}: median travelled / optimal navigator {med[impso]:.4f} (target <= 1.03)"
         )
@@ -266,6 +270,18 @@ def targets(records: Sequence[Record], impso: str = "IMPSO-cold") -> list[str]:
             if med.get(other) is not None:
                 verdict = "met" if med[impso] <= med[other] else "not met"
                 lines.append(f"  vs {other} {med[other]:.4f}: no longer ({verdict})")
+    terrain = {
+        p: [t for r in records if r["planner"] == p and r["world"] in TERRAINS
+            for t in r["replan_times"]]
+        for p in ("IMPSO", "IMPSO-cold")
+    }  # fmt: skip
+    if terrain["IMPSO"] and terrain["IMPSO-cold"]:
+        warm = 1000.0 * statistics.median(terrain["IMPSO"])
+        cold = 1000.0 * statistics.median(terrain["IMPSO-cold"])
+        lines.append(
+            f"IMPSO (warm) median replan on the terrains {warm:.0f} ms (target < 50), "
+            f"{100.0 * warm / cold:.0f} % of the cold start's {cold:.0f} ms (target < 30 %)"
+        )
     return lines
 
 

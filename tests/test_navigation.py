@@ -292,6 +292,15 @@ def test_ompl_and_impso_navigators_reach_and_stay_free() -> None:
         assert verify_path(nav.trajectory, world).valid
 
 
+def test_known_world_rejects_a_robot_inside_a_known_obstacle() -> None:
+    # Cannot happen in a navigation (every executed position passed the exact check of the
+    # true world); the guard turns a bug into "planner failed" instead of a wrong plan.
+    from impso_ompl.world import WorldError
+
+    with pytest.raises(WorldError, match="start"):
+        known_world(ROOM, np.array([True, False, False]), [14.2, 3.0])
+
+
 def test_known_world_is_the_discovered_subset_with_the_robot_as_start() -> None:
     known = known_world(ROOM, np.array([True, False, True]), [3.0, 4.0])
     assert known.rectangles == (ROOM.rectangles[0], ROOM.rectangles[2])
@@ -590,6 +599,12 @@ def test_compare_navigate_small_sweep(tmp_path: Path) -> None:
     assert figures == ["navigate_random_clutter_4.png", "navigate_ratio.png",
                        "navigate_replan_ms.png"]  # fmt: skip
     assert bench.main(["--planners", "nope", "--out", str(tmp_path)]) == 2
+    warm = [{**r, "planner": "IMPSO", "world": "terrain1", "replan_times": [0.02]} for r in records]
+    cold = [{**r, "planner": "IMPSO-cold", "world": "terrain1", "replan_times": [0.1]}
+            for r in records]  # fmt: skip
+    lines = bench.targets(warm + cold)
+    assert lines[-1].startswith("IMPSO (warm) median replan on the terrains 20 ms")
+    assert "20 % of the cold start's 100 ms" in lines[-1]
 
 
 def test_turning_points_keep_only_where_the_robot_turns() -> None:
