@@ -12,11 +12,13 @@ labelled path, start and goal markers and the robot disc at start and goal.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+from matplotlib.animation import PillowWriter
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PolyCollection
@@ -216,3 +218,332 @@ def plot_world_paths(
     """
     fig = world_figure(world, paths, title, inflation=inflation)
     return save_figure(fig, out_path, dpi=dpi)
+
+
+# --------------------------------------------------------------------------- navigation
+#
+# Pictures of a navigation in partially known terrain (``impso_ompl.navigation``), drawn
+# from its data only (:class:`NavigationRun`): the true world, the executed positions, when
+# each rectangle was discovered, the plans followed and when each was adopted, the sensor
+# range and the radii of its rings.
+
+#: File extensions understood by :func:`animate_navigation`.
+ANIMATION_FORMATS = (".gif", ".mp4")
+
+_KNOWN_COLOR = "#555555"
+_UNKNOWN_EDGE = "#9a9a9a"
+_SENSOR_COLOR = "#2ca02c"
+_TRAJECTORY_STYLE = {"color": "#1f77b4", "lw": 1.6}
+_PLAN_STYLE = {"color": "#d62728", "lw": 1.0, "ls": "--"}
+
+
+class NavigationRun(Protocol):
+    """The data a navigation picture needs (``impso_ompl.navigation.Navigation`` has it).
+
+    Attributes:
+        trajectory: (T, 2) executed positions, start first.
+        discovered_at: (M,) trajectory index at which each rectangle was discovered, -1 never.
+        plans: the (L_i, 2) plans followed, in order.
+        plan_started: (P,) trajectory index at which each plan was adopted (non-decreasing).
+        sensor_range: R, world units.
+    """
+
+    trajectory: ArrayLike
+    discovered_at: ArrayLike
+    plans: Sequence[ArrayLike]
+    plan_started: ArrayLike
+    sensor_range: float
+
+
+@dataclass(frozen=True, eq=False)
+class _RunArrays:
+    """A :class:`NavigationRun` as checked float/int arrays."""
+
+    trajectory: FloatArray
+    discovered_at: NDArray[np.int64]
+    plans: tuple[FloatArray, ...]
+    plan_started: NDArray[np.int64]
+    sensor_range: float
+
+    @classmethod
+    def of(cls, run: NavigationRun) -> _RunArrays:
+        traj = np.asarray(run.trajectory, dtype=np.float64)
+        if traj.ndim != 2 or traj.shape[1] != 2 or traj.shape[0] < 1:
+            raise ValueError(f"run.trajectory: expected a (T >= 1, 2) array, got {traj.shape}")
+        plans = []
+        for i, plan in enumerate(run.plans):
+            xy = np.asarray(plan, dtype=np.float64)
+            if xy.ndim != 2 or xy.shape[1] != 2:
+                raise ValueError(f"run.plans[{i}]: expected an (L, 2) array, got {xy.shape}")
+            plans.append(xy)
+        return cls(
+            traj,
+            np.asarray(run.discovered_at, dtype=np.int64).reshape(-1),
+            tuple(plans),
+            np.asarray(run.plan_started, dtype=np.int64).reshape(-1),
+            float(run.sensor_range),
+        )
+
+    @property
+    def steps(self) -> int:
+        return int(self.trajectory.shape[0] - 1)
+
+
+def navigation_frame(
+    run: NavigationRun, index: int
+) -> tuple[FloatArray, NDArray[np.bool_], FloatArray | None]:
+    """The state after ``index`` steps (0 <= index < T): the robot's position (2,), the
+    known rectangles (M,) bool, and the plan it follows ((L, 2), None before the first)."""
+    r = run if isinstance(run, _RunArrays) else _RunArrays.of(run)
+    if not 0 <= index <= r.steps:
+        raise ValueError(f"index: must be in [0, {r.steps}], got {index!r}")
+    known = (r.discovered_at >= 0) & (r.discovered_at <= index)
+    j = int(np.searchsorted(r.plan_started, index, side="right")) - 1
+    return r.trajectory[index], known, (r.plans[j] if j >= 0 else None)
+
+
+def remaining_plan(plan: ArrayLike, position: ArrayLike) -> FloatArray:
+    """The part of an (L, 2) plan still ahead of a robot at ``position`` (2,) on it: the
+    position followed by the vertices after the plan segment nearest to it."""
+    xy = np.asarray(plan, dtype=np.float64).reshape(-1, 2)
+    p = np.asarray(position, dtype=np.float64).reshape(2)
+    if xy.shape[0] < 2:
+        return np.vstack([p[None], xy])
+    a, d = xy[:-1], np.diff(xy, axis=0)
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.clip(np.einsum("ij,ij->i", p - a, d) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+    gap = np.hypot(*(a + t[:, None] * d - p).T)
+    k = int(np.flatnonzero(gap <= gap.min() + 1e-12 * (1.0 + np.abs(p).max()))[-1])
+    return np.vstack([p[None], xy[k + 1 :]])
+
+
+class _NavigationArtists:
+    """The artists of one navigation picture, updated in place frame by frame."""
+
+    def __init__(
+        self, ax: Axes, world: World, sensor_range: float, rings: ArrayLike | None
+    ) -> None:
+        self.world = world
+        radius = float(world.robot_radius)
+        self.corners = world.obstacles.corners()
+        self.grown = inflated_outlines(self.corners, radius) if len(self.corners) else None
+        draw_world(ax, world, inflation=False)
+        for coll in list(ax.collections):  # draw_world's filled obstacles: redrawn below
+            coll.remove()
+        if len(self.corners):
+            ax.add_collection(
+                PolyCollection(
+                    list(self.corners),
+                    facecolors="none",
+                    edgecolors=_UNKNOWN_EDGE,
+                    linestyles="--",
+                    linewidths=0.7,
+                    zorder=2,
+                    label="unknown obstacle",
+                )
+            )
+        self.grown_known = PolyCollection(
+            [], facecolors="#bbbbbb", edgecolors="none", alpha=0.35, zorder=1
+        )
+        self.known = PolyCollection(
+            [],
+            facecolors=_KNOWN_COLOR,
+            edgecolors="#222222",
+            linewidths=0.6,
+            zorder=2,
+            label="known obstacle",
+        )
+        ax.add_collection(self.grown_known)
+        ax.add_collection(self.known)
+        (self.trajectory,) = ax.plot([], [], zorder=5, label="trajectory", **_TRAJECTORY_STYLE)
+        (self.plan,) = ax.plot([], [], zorder=4, label="current plan", **_PLAN_STYLE)
+        radii = [float(sensor_range)] if rings is None else sorted(float(r) for r in rings)
+        self.rings = [
+            Circle(
+                (0.0, 0.0),
+                r,
+                fill=False,
+                edgecolor=_SENSOR_COLOR,
+                lw=1.0 if k == len(radii) - 1 else 0.5,
+                ls="-" if k == len(radii) - 1 else ":",
+                zorder=6,
+                label="sensor range" if k == len(radii) - 1 else None,
+            )
+            for k, r in enumerate(radii)
+        ]
+        for ring in self.rings:
+            ax.add_patch(ring)
+        self.robot = Circle((0.0, 0.0), radius, color=_TRAJECTORY_STYLE["color"], zorder=7)
+        ax.add_patch(self.robot)
+
+    def update(self, run: _RunArrays, index: int) -> NDArray[np.bool_]:
+        """Show the state after ``index`` steps; returns the known mask."""
+        pos, known, plan = navigation_frame(run, index)
+        trajectory = run.trajectory
+        if len(self.corners):
+            self.known.set_verts(list(self.corners[known]))
+            self.grown_known.set_verts(list(self.grown[known]))
+        self.trajectory.set_data(trajectory[: index + 1, 0], trajectory[: index + 1, 1])
+        rest = np.zeros((0, 2)) if plan is None else remaining_plan(plan, pos)
+        self.plan.set_data(rest[:, 0], rest[:, 1])
+        for ring in self.rings:
+            ring.set_center((float(pos[0]), float(pos[1])))
+        self.robot.set_center((float(pos[0]), float(pos[1])))
+        return known
+
+
+def _navigation_axes(world: World, width_in: float) -> tuple[Figure, Axes]:
+    xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)
+    aspect = float(np.clip((ymax - ymin) / (xmax - xmin), 0.3, 3.0))
+    # 40 % wider than the map for the legend on the right (animations are not cropped)
+    fig = Figure(figsize=(1.4 * width_in, width_in * aspect), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot()
+
+
+def _frame_title(title: str, index: int, steps: int, known: NDArray[np.bool_]) -> str:
+    return f"{title}: step {index}/{steps}, {int(known.sum())}/{known.size} obstacles known"
+
+
+def navigation_figure(
+    world: World,
+    run: NavigationRun,
+    *,
+    rings: ArrayLike | None = None,
+    index: int | None = None,
+    title: str | None = None,
+    width_in: float = 6.0,
+) -> Figure:
+    """A still of a navigation after ``index`` steps (default: the final state).
+
+    Drawn: unknown obstacles as dashed outlines, known ones filled (with their growth by the
+    robot radius, faintly), the trajectory so far, the rest of the current plan (dashed), the
+    robot and the sensor disc with its rings (``rings``: radii, e.g. mu_1..mu_4; None: the
+    range only).
+    """
+    r = _RunArrays.of(run)
+    i = r.steps if index is None else int(index)
+    fig, ax = _navigation_axes(world, width_in)
+    artists = _NavigationArtists(ax, world, r.sensor_range, rings)
+    known = artists.update(r, i)
+    ax.set_title(_frame_title(title or world.name, i, r.steps, known), fontsize="small")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
+    return fig
+
+
+def plot_navigation(
+    world: World,
+    run: NavigationRun,
+    out_path: str | os.PathLike[str],
+    *,
+    rings: ArrayLike | None = None,
+    title: str | None = None,
+    dpi: int = 200,
+) -> Path:
+    """Write the final state of a navigation (:func:`navigation_figure`) to .png/.svg/.pdf."""
+    return save_figure(navigation_figure(world, run, rings=rings, title=title), out_path, dpi=dpi)
+
+
+def animation_writer(out_path: str | os.PathLike[str], fps: int, hold_s: float = 0.0) -> Any:
+    """The matplotlib writer for ``out_path``: Pillow for .gif, FFmpeg for .mp4.
+
+    A .gif shows its last frame ``hold_s`` seconds longer (one frame with a longer duration);
+    an .mp4 repeats it (:func:`animate_navigation` adds the frames).
+
+    Raises:
+        ValueError: another extension, or .mp4 without an ``ffmpeg`` executable.
+    """
+    from matplotlib import animation
+
+    suffix = Path(out_path).suffix.lower()
+    if suffix == ".gif":
+        return _HoldingPillowWriter(fps=fps, hold_ms=round(1000.0 * hold_s))
+    if suffix == ".mp4":
+        if not animation.writers.is_available("ffmpeg"):
+            raise ValueError(
+                f"out_path: writing {str(out_path)!r} (.mp4) needs ffmpeg on the PATH and "
+                "none was found; write a .gif instead"
+            )
+        return animation.FFMpegWriter(fps=fps)
+    raise ValueError(
+        f"out_path: extension must be one of {ANIMATION_FORMATS}, got {str(out_path)!r}"
+    )
+
+
+class _HoldingPillowWriter(PillowWriter):
+    """``PillowWriter`` whose last frame lasts ``hold_ms`` longer (GIF frame durations)."""
+
+    def __init__(self, *, fps: int, hold_ms: int) -> None:
+        super().__init__(fps=fps)
+        self.hold_ms = int(hold_ms)
+
+    def finish(self) -> None:
+        durations = [int(1000 / self.fps)] * len(self._frames)
+        durations[-1] += self.hold_ms
+        self._frames[0].save(
+            self.outfile, save_all=True, append_images=self._frames[1:], duration=durations, loop=0
+        )
+
+
+def animation_frames(steps: int, max_frames: int) -> NDArray[np.int64]:
+    """Trajectory indices shown: all of 0..steps if they fit in ``max_frames``, else evenly
+    spread ones with the first and the last."""
+    if max_frames < 2:
+        raise ValueError(f"max_frames: must be >= 2, got {max_frames!r}")
+    if steps + 1 <= max_frames:
+        return np.arange(steps + 1)
+    return np.unique(np.round(np.linspace(0, steps, max_frames)).astype(np.int64))
+
+
+def animate_navigation(
+    world: World,
+    run: NavigationRun,
+    out_path: str | os.PathLike[str],
+    *,
+    rings: ArrayLike | None = None,
+    title: str | None = None,
+    fps: int = 10,
+    max_frames: int = 200,
+    hold_s: float = 1.5,
+    dpi: int = 100,
+    width_in: float = 6.0,
+) -> Path:
+    """Write an animation of a navigation (.gif with Pillow, .mp4 with ffmpeg).
+
+    One frame per step (at most ``max_frames``, evenly spread, first and last kept), each
+    drawn as :func:`navigation_figure`; the last frame is held ``hold_s`` seconds. Uses
+    matplotlib's ``FuncAnimation``; the figure is laid out once.
+
+    Returns:
+        The path written (parent directories are created).
+
+    Raises:
+        ValueError: bad extension, .mp4 without ffmpeg, ``fps`` < 1, ``max_frames`` < 2.
+    """
+    from matplotlib.animation import FuncAnimation
+
+    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or fps < 1:
+        raise ValueError(f"fps: must be an integer >= 1, got {fps!r}")
+    writer = animation_writer(out_path, int(fps), hold_s)
+    r = _RunArrays.of(run)
+    frames = animation_frames(r.steps, max_frames).tolist()
+    if Path(out_path).suffix.lower() != ".gif":  # a .gif holds its last frame itself
+        frames += [r.steps] * max(0, round(hold_s * fps))
+    fig, ax = _navigation_axes(world, width_in)
+    artists = _NavigationArtists(ax, world, r.sensor_range, rings)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
+    name = title or world.name
+    ax.set_title(_frame_title(name, r.steps, r.steps, np.ones(len(world.rectangles), bool)))
+    fig.canvas.draw()  # lay the figure out once, with the widest title ...
+    fig.set_layout_engine("none")  # ... and keep it: constrained layout per frame is costly
+
+    def draw(i: int) -> list[Any]:
+        known = artists.update(r, i)
+        ax.set_title(_frame_title(name, i, r.steps, known), fontsize="small")
+        return []
+
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False, repeat=False)
+    anim.save(str(out), writer=writer, dpi=dpi)
+    return out
