@@ -15,12 +15,14 @@ FCL and the tests compare the two.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from impso_ompl.grid_index import GridIndex
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -313,6 +315,20 @@ class NearPairs:
     h: FloatArray
 
 
+#: Choices of ``BatchChecker(spatial_index=...)``.
+SPATIAL_INDEXES = ("auto", "grid", "dense")
+
+#: ``spatial_index="auto"`` tests a batch densely when (rectangles x queries) is at most
+#: this: the grid's fixed cost per batch (about 150 numpy calls) is larger there; measured
+#: with ``python -m compare.bench_geometry``.
+AUTO_DENSE_PAIRS = 1 << 15
+
+#: Dense (rectangles x queries) pre-filter entries per block, and segments per block of
+#: ``paths_valid`` / ``path_violation``: the memory bounds of huge batches.
+DENSE_BLOCK_ENTRIES = 1 << 20
+SEGMENT_BLOCK = 1 << 14
+
+
 class BatchChecker:
     """Vectorised validity and graded violation of a disc robot among rectangles.
 
@@ -321,21 +337,35 @@ class BatchChecker:
     the disc swept along it is: both endpoints in bounds (the bounds are convex) and the
     segment's distance to every rectangle is >= ``radius``.
 
-    Polyline queries first discard (segment, rectangle) pairs whose world bounding boxes are
-    apart by more than ``radius`` (such pairs are valid), then compute exact distances for
-    the remaining pairs only.
+    Every query pairs its queries (points, segments, triangles) with candidate rectangles
+    only, then computes exact distances for the candidates: the rectangles' world bounding
+    boxes grown by ``radius`` (and a little slack) are registered in a uniform grid
+    (:class:`~impso_ompl.grid_index.GridIndex`, built once here), a query gathers the boxes
+    of the grid cells it crosses, and a candidate pair must pass the *pre-filter*: the
+    query's bounding box overlaps the grown box and, for a segment, the segment itself meets
+    the grown box (no separating axis along the segment's normal). Every pair left out is at
+    distance > ``radius``. The candidates and all results do not depend on the index:
+    ``spatial_index="dense"`` tests every (rectangle, query) pair with the same pre-filter and
+    gives identical arrays, bit for bit.
 
     Args:
         obstacles: the rectangles.
         radius: disc radius (> 0), world units.
         bounds: (xmin, ymin, xmax, ymax) for the disc centre.
+        spatial_index: ``"grid"``, ``"dense"``, or ``"auto"``: per batch, dense when
+            (rectangles x queries) is at most :data:`AUTO_DENSE_PAIRS`, else grid.
     """
 
     # Relative and absolute slack of the bounding-box pre-filter, so that rounding can never
     # discard a pair closer than ``radius``.
     _FILTER_SLACK = 1e-9
+    # Relative tolerance of the segment-normal test of the pre-filter (its rounding errors
+    # are a few ulps of the terms; this is millions of times more).
+    _NORMAL_SLACK = 1e-10
 
-    def __init__(self, obstacles: Obstacles, radius: float, bounds: ArrayLike) -> None:
+    def __init__(
+        self, obstacles: Obstacles, radius: float, bounds: ArrayLike, *, spatial_index: str = "auto"
+    ) -> None:
         if not isinstance(obstacles, Obstacles):
             raise TypeError(f"BatchChecker.obstacles: expected Obstacles, got {type(obstacles)}")
         radius = float(radius)
@@ -347,28 +377,38 @@ class BatchChecker:
                 "BatchChecker.bounds: expected finite (xmin, ymin, xmax, ymax) with "
                 f"xmin < xmax and ymin < ymax, got {bounds!r}"
             )
+        if spatial_index not in SPATIAL_INDEXES:
+            raise ValueError(
+                f"BatchChecker.spatial_index: expected one of {SPATIAL_INDEXES}, "
+                f"got {spatial_index!r}"
+            )
         b.flags.writeable = False
         self.obstacles = obstacles
         self.radius = radius
         self.bounds = b
         # Pre-filter: each rectangle's world bounding box grown by the radius (and a little
-        # slack), as (M, 1) columns.
+        # slack): centre (cx, cy) and half extents (ex, ey), (M,) each.
         hx, hy = obstacles.half_sizes.T
         ac, as_ = np.abs(obstacles.cos), np.abs(obstacles.sin)
         slack = self._FILTER_SLACK
         ex = (hx * ac + hy * as_ + radius) * (1.0 + slack) + slack
         ey = (hx * as_ + hy * ac + radius) * (1.0 + slack) + slack
         cx, cy = obstacles.centers.T
-        self._xlo, self._xhi = (cx - ex)[:, None], (cx + ex)[:, None]
-        self._ylo, self._yhi = (cy - ey)[:, None], (cy + ey)[:, None]
-        # (7, M) table gathered per candidate pair: cx, cy, cos, sin, -sin, hx, hy.
+        # (M, 8) table gathered per candidate pair: xmin, xmax, ymin, ymax, cx, cy, ex, ey
+        # (tables are gathered by rows: np.take along axis 0 is the fast one).
+        self._boxes = np.stack([cx - ex, cx + ex, cy - ey, cy + ey, cx, cy, ex, ey], axis=1)
+        # (M, 7) table gathered per candidate pair: cx, cy, cos, sin, -sin, hx, hy.
         sin = obstacles.sin
-        self._table = np.vstack([obstacles.centers.T, obstacles.cos, sin, -sin, hx, hy])
+        self._table = np.stack([cx, cy, obstacles.cos, sin, -sin, hx, hy], axis=1)
+        self.spatial_index = spatial_index
+        self.index: GridIndex | None = None
+        if spatial_index != "dense" and len(obstacles) > 0:
+            self.index = GridIndex.build(self._boxes[:, [0, 2]], self._boxes[:, [1, 3]])
 
     @classmethod
-    def from_world(cls, world: Any) -> BatchChecker:
+    def from_world(cls, world: Any, *, spatial_index: str = "auto") -> BatchChecker:
         """From anything with ``.obstacles``, ``.robot_radius`` and ``.bounds`` (a World)."""
-        return cls(world.obstacles, world.robot_radius, world.bounds)
+        return cls(world.obstacles, world.robot_radius, world.bounds, spatial_index=spatial_index)
 
     # -- validity -----------------------------------------------------------------------
 
@@ -382,8 +422,10 @@ class BatchChecker:
     def states_valid(self, points: ArrayLike) -> BoolArray:
         """(P, 2) disc centres -> (P,) validity."""
         pts = _as_points("points", points, (2,))
-        d = _box_distance(self.obstacles.to_local(pts), self.obstacles.half_sizes.T[:, :, None])
-        return np.all(d >= self.radius, axis=0) & self.in_bounds(pts)
+        ok = self.in_bounds(pts)
+        _, p, d = self._point_pairs(pts)
+        ok[p[d < self.radius]] = False
+        return ok
 
     def segments_valid(self, a: ArrayLike, b: ArrayLike) -> BoolArray:
         """(S, 2), (S, 2) segment endpoints -> (S,) validity of the disc swept along them."""
@@ -395,15 +437,44 @@ class BatchChecker:
         if v.shape[1] == 1:
             return self.states_valid(v[:, 0])
         ok = np.all(self.in_bounds(v), axis=1)
-        near = self._near_pairs(v)
-        ok[near.segment[near.dist < self.radius] % v.shape[0]] = False
+        for lo, hi in self._path_blocks(v):
+            near = self._near_pairs(v[lo:hi])
+            ok[lo + near.segment[near.dist < self.radius] % (hi - lo)] = False
         return ok
 
     def triangles_valid(self, tri: ArrayLike) -> BoolArray:
         """(T, 3, 2) filled triangles -> (T,) True where the disc is valid all over them."""
         t = np.asarray(tri, dtype=np.float64)
-        ok = np.all(triangle_distances(t, self.obstacles) >= self.radius, axis=1)
-        return ok & np.all(self.in_bounds(t), axis=1)
+        if t.ndim != 3 or t.shape[1:] != (3, 2):
+            raise ValueError(f"tri: expected an array of shape (T, 3, 2), got shape {t.shape}")
+        ok = np.all(self.in_bounds(t), axis=1)
+        lo, hi = t.min(axis=1), t.max(axis=1)  # (T, 2)
+        box = np.stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]], axis=1)
+        edges = (t, np.roll(t, -1, axis=1))  # v0-v1, v1-v2, v2-v0
+        m, k = self._pairs(box, edges)
+        ok[k[self._triangle_distance(m, k, t) < self.radius]] = False
+        return ok
+
+    # -- distances to the nearest rectangle ----------------------------------------------
+
+    def nearest_point_distances(self, points: ArrayLike) -> FloatArray:
+        """(P, 2) points -> (P,) distance to the nearest rectangle, world units.
+
+        Equal to ``point_distances(points, obstacles).min(axis=1)`` (bit for bit), without
+        the (P, M) array: ``inf`` with no rectangles, NaN for a non-finite point. The bounds
+        are not obstacles here.
+        """
+        pts = _as_points("points", points, (2,))
+        return self._nearest(pts, pts, self._point_distance)
+
+    def nearest_segment_distances(self, a: ArrayLike, b: ArrayLike) -> FloatArray:
+        """(S, 2), (S, 2) segments -> (S,) distance to the nearest rectangle, world units.
+
+        Equal to ``segment_distances(a, b, obstacles).min(axis=1)`` (bit for bit), without
+        the (S, M) array; ``inf`` with no rectangles, NaN for a non-finite segment.
+        """
+        v = _segments_as_polylines(a, b)
+        return self._nearest(v[:, 0], v[:, 1], self._segment_distance)
 
     # -- graded violation ---------------------------------------------------------------
 
@@ -423,71 +494,263 @@ class BatchChecker:
         The obstacle terms of ``segment_violation`` summed over the L-1 segments plus, once
         per vertex, how far it lies outside the bounds (summed over both axes). For L == 1
         the obstacle term is the depth ``radius - d`` of the single point, summed over
-        rectangles. World units.
+        rectangles. World units. Per path, the obstacle terms are added in the order of the
+        rectangles, then of the segments.
         """
         v = self._as_paths(paths)
         excess = np.clip(v, self.bounds[:2], self.bounds[2:])
         excess -= v
         out = np.abs(excess, out=excess).sum(axis=(1, 2))
         if v.shape[1] == 1:
-            d = point_distances(v[:, 0], self.obstacles)
-            return out + np.maximum(self.radius - d, 0.0).sum(axis=1)
-        near = self._near_pairs(v)
-        hit = near.dist < self.radius
-        if np.any(hit):
-            n = v.shape[0]
-            out += np.bincount(
-                near.segment % n, weights=self._pair_violation(near, hit), minlength=n
-            )
+            return out + self._point_depths(v[:, 0])
+        for lo, hi in self._path_blocks(v):
+            near = self._near_pairs(v[lo:hi])
+            hit = near.dist < self.radius
+            if np.any(hit):
+                n = hi - lo
+                out[lo:hi] += np.bincount(
+                    near.segment % n, weights=self._pair_violation(near, hit), minlength=n
+                )
         return out
 
     def near_pairs(self, paths: ArrayLike) -> NearPairs:
         """Candidate (segment, rectangle) pairs of (N, L >= 2, 2) polylines with exact distances.
 
-        The pairs whose world bounding boxes (the rectangle's grown by ``radius``) overlap,
-        i.e. every pair that can be in collision, and exact distances for them: the same
-        pre-filter and distances :meth:`paths_valid` and :meth:`path_violation` use, so a
-        graded violation built on them (``swarm.violation.PenetrationViolation``) agrees with
-        this checker on validity. Segment ``j`` of polyline ``n`` is numbered ``j N + n``.
+        The pairs that pass the pre-filter (the segment meets the rectangle's bounding box
+        grown by ``radius``; see the class docstring), i.e. every pair that can be in
+        collision, sorted by rectangle, then segment, with exact distances: the same pairs
+        and distances :meth:`paths_valid` and :meth:`path_violation` use, so a graded
+        violation built on them (``swarm.violation.PenetrationViolation``) agrees with this
+        checker on validity. Segment ``j`` of polyline ``n`` is numbered ``j N + n``.
         """
         v = self._as_paths(paths)
         if v.shape[1] < 2:
             raise ValueError(f"paths: near_pairs needs L >= 2 vertices, got shape {v.shape}")
         return self._near_pairs(v)
 
-    # -- internals ----------------------------------------------------------------------
+    # -- internals: candidate pairs ------------------------------------------------------
+
+    def _pairs(
+        self, query: FloatArray, edges: tuple[FloatArray, FloatArray]
+    ) -> tuple[IndexArray, IndexArray]:
+        """(rectangle, query) pairs that pass the pre-filter, sorted by rectangle, then query.
+
+        Args:
+            query: (Q, 4) the queries' bounding boxes (xmin, xmax, ymin, ymax), or (Q, 8)
+                with the segments' endpoints (ax, ay, bx, by) after them: adds the
+                segment-normal test.
+            edges: (Q, E, 2) start and end points of the queries' edges (for the grid).
+
+        Returns:
+            ``(m, q)`` (C,) rectangle and query indices.
+        """
+        q = query.shape[0]
+        if len(self.obstacles) == 0 or q == 0:
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        grid = self._use_grid(q)
+        blocks = self.index.candidates(*edges) if grid else self._dense_candidates(query)
+        keys = []
+        for m, k in blocks:
+            r = np.take(self._boxes, m, axis=0).T  # (8, C)
+            s = np.take(query, k, axis=0).T  # (4 or 8, C)
+            if grid:  # (the dense candidates' boxes overlap already)
+                keep = s[1] >= r[0]
+                keep &= s[0] <= r[1]
+                keep &= s[3] >= r[2]
+                keep &= s[2] <= r[3]
+                if s.shape[0] == 8:
+                    keep &= self._meets_normal(r[4:], s[4:])
+            elif s.shape[0] == 8:
+                keep = self._meets_normal(r[4:], s[4:])
+            else:
+                keys.append(m * q + k)
+                continue
+            idx = np.flatnonzero(keep)
+            keys.append(m[idx] * q + k[idx])
+        if not keys:
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        key = np.concatenate(keys) if len(keys) != 1 else keys[0]
+        if grid or len(keys) > 1:
+            key = np.sort(key)
+            if key.size > 1 and np.any(key[1:] == key[:-1]):  # possible in rare roundings
+                key = np.unique(key)
+        m = key // q
+        return m, key - m * q
+
+    def _use_grid(self, q: int) -> bool:
+        """Whether a query batch of ``q`` queries goes through the grid (else dense)."""
+        if self.index is None:
+            return False
+        return self.spatial_index == "grid" or len(self.obstacles) * q > AUTO_DENSE_PAIRS
+
+    def _dense_candidates(self, query: FloatArray) -> Iterator[tuple[IndexArray, IndexArray]]:
+        """(rectangle, query) blocks of every pair whose bounding boxes overlap, in blocks of
+        queries, sorted by rectangle, then query within a block."""
+        q = query.shape[0]
+        finite = np.isfinite(query[:, :4]).all(axis=1)  # as the grid: no candidates for those
+        xlo, xhi, ylo, yhi = self._boxes[:, :4].T[:, :, None]
+        step = max(1, DENSE_BLOCK_ENTRIES // len(self.obstacles))
+        for lo in range(0, q, step):
+            hi = min(q, lo + step)
+            box = query[lo:hi, :4].T[:, None, :]  # (4, 1, Qb)
+            near = finite[None, lo:hi] & (box[1] >= xlo)
+            near &= box[0] <= xhi
+            near &= box[3] >= ylo
+            near &= box[2] <= yhi
+            flat = np.flatnonzero(near)
+            m = flat // (hi - lo)
+            yield m, flat - m * (hi - lo) + lo
+
+    def _meets_normal(self, r: FloatArray, s: FloatArray) -> BoolArray:
+        """(C,) False where segments are separated from grown boxes along their normal.
+
+        Args:
+            r: (4, C) the boxes' centres and half extents: cx, cy, ex, ey.
+            s: (4, C) the segments' endpoints: ax, ay, bx, by.
+
+        A segment meets a box iff its bounding box does and this test passes (separating
+        axes of a segment and a box: the box's two axes and the segment's normal).
+        """
+        dx = s[2] - s[0]
+        dy = s[3] - s[1]
+        p = r[1] - s[1]  # (box centre - a) cross d = uy dx - ux dy
+        p *= dx
+        q = r[0] - s[0]
+        q *= dy
+        reach = r[2] * np.abs(dy)
+        reach += r[3] * np.abs(dx)
+        tol = np.abs(p)
+        tol += np.abs(q)
+        tol += reach
+        tol *= self._NORMAL_SLACK
+        p -= q
+        np.abs(p, out=p)
+        p -= reach
+        return p <= tol
+
+    # -- internals: exact distances of the pairs -----------------------------------------
+
+    def _local(self, points: FloatArray, m: IndexArray) -> tuple[FloatArray, FloatArray]:
+        """(2, C) world points -> ``(local, h)``: (2, C) coordinates in the frames of
+        rectangles m (the arithmetic of ``Obstacles.to_local``) and their (2, C) half sizes."""
+        tab = np.take(self._table, m, axis=0).T  # (7, C)
+        p = points - tab[0:2]
+        local = p * tab[2]
+        p[::-1] *= tab[3:5]  # (sin * y, -sin * x)
+        local += p[::-1]
+        return local, tab[5:7]
+
+    def _point_pairs(self, pts: FloatArray) -> tuple[IndexArray, IndexArray, FloatArray]:
+        """(P, 2) points -> ``(m, p, d)``: the pairs that pass the pre-filter and distances."""
+        m, p = self._pairs(pts[:, [0, 0, 1, 1]], (pts[:, None], pts[:, None]))
+        d = self._point_distance(m, p, pts)
+        return m, p, d
+
+    def _point_distance(self, m: IndexArray, p: IndexArray, pts: FloatArray) -> FloatArray:
+        """(C,) distances of points ``pts[p]`` to rectangles m."""
+        return _box_distance(*self._local(np.take(pts, p, axis=0).T, m))
+
+    def _segment_distance(
+        self, m: IndexArray, k: IndexArray, a: FloatArray, b: FloatArray
+    ) -> FloatArray:
+        """(C,) distances of segments ``a[k]-b[k]`` ((S, 2) each) to rectangles m."""
+        c = k.size
+        local, h = self._local(np.concatenate([a[k], b[k]]).T, np.concatenate([m, m]))
+        f = _box_distance(local, h)
+        return _segment_box_distance(local[:, :c], local[:, c:], f[:c], f[c:], h[:, :c])
+
+    def _triangle_distance(self, m: IndexArray, k: IndexArray, t: FloatArray) -> FloatArray:
+        """(C,) distances of triangles ``t[k]`` ((T, 3, 2)) to rectangles m, computed as
+        :func:`triangle_distances` does (least edge distance; 0 with the rectangle's centre
+        inside a non-degenerate triangle)."""
+        c = k.size
+        tk = t[k]  # (C, 3, 2)
+        pts = np.concatenate([tk[:, 0], tk[:, 1], tk[:, 2]]).T  # (2, 3C) vertex-major
+        local, h = self._local(pts, np.concatenate([m, m, m]))
+        f = _box_distance(local, h)
+        nxt = np.concatenate([np.arange(c, 3 * c), np.arange(c)])  # v0 -> v1 -> v2 -> v0
+        dist = _segment_box_distance(local, local[:, nxt], f, f[nxt], h)
+        dist = dist.reshape(3, c).min(axis=0)
+        e = np.roll(tk, -1, axis=1) - tk  # (C, 3, 2) edge vectors
+        w = self.obstacles.centers[m][:, None, :] - tk
+        cross = e[..., 0] * w[..., 1] - e[..., 1] * w[..., 0]  # (C, 3)
+        area2 = e[:, 0, 0] * e[:, 1, 1] - e[:, 0, 1] * e[:, 1, 0]
+        inside = np.all(cross * area2[:, None] >= 0.0, axis=1) & (area2 != 0.0)
+        dist[inside] = 0.0
+        return dist
+
+    def _point_depths(self, pts: FloatArray) -> FloatArray:
+        """(P,) summed depths ``max(radius - d, 0)`` over rectangles, in rectangle order."""
+        n = pts.shape[0]
+        m, p, d = self._point_pairs(pts)
+        depth = np.maximum(self.radius - d, 0.0)
+        if n == 1:
+            # numpy sums one contiguous row pairwise (a (P >= 2, M) array column by column,
+            # in order): the full row keeps the value bit for bit equal to a dense sum.
+            row = np.zeros(len(self.obstacles))
+            row[m] = depth
+            return np.array([row.sum()])
+        return np.bincount(p, weights=depth, minlength=n)
 
     def _near_pairs(self, v: FloatArray) -> NearPairs:
-        """Exact distances of the (segment, rectangle) pairs that survive the pre-filter.
+        """Exact distances of the (segment, rectangle) pairs that pass the pre-filter.
 
         Args:
             v: (N, L, 2) polylines, L >= 2; segment ``j`` of polyline ``n`` is numbered
                 ``j N + n``.
         """
         n = v.shape[0]
-        xy = np.ascontiguousarray(v.transpose(2, 1, 0)).reshape(2, -1)  # (2, L N) vertex-major
-        k_seg = xy.shape[1] - n  # (L-1) N segments; explicit so that N == 0 works
-        ax, bx, ay, by = xy[0, :k_seg], xy[0, n:], xy[1, :k_seg], xy[1, n:]
-        # World bounding boxes of the segment and of the grown rectangle overlap: (M, K).
-        near = np.maximum(ax, bx) >= self._xlo
-        near &= np.minimum(ax, bx) <= self._xhi
-        near &= np.maximum(ay, by) >= self._ylo
-        near &= np.minimum(ay, by) <= self._yhi
-        flat = np.flatnonzero(near)
-        m = flat // max(k_seg, 1)
-        k = flat - m * k_seg
+        xy = np.ascontiguousarray(v.transpose(1, 0, 2)).reshape(-1, 2)  # (L N, 2) vertex-major
+        k_seg = xy.shape[0] - n  # (L-1) N segments; explicit so that N == 0 works
+        a, b = xy[:k_seg], xy[n:]
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        query = np.concatenate([lo[:, :1], hi[:, :1], lo[:, 1:], hi[:, 1:], a, b], axis=1)
+        m, k = self._pairs(query, (a[:, None], b[:, None]))
         c = k.shape[0]
         # Both endpoints of every pair at once: columns [0, C) are a, [C, 2C) are b.
-        p = np.take(xy, np.concatenate([k, k + n]), axis=1)  # (2, 2C)
-        tab = np.take(self._table, np.concatenate([m, m]), axis=1)  # (7, 2C)
-        p -= tab[0:2]
-        local = p * tab[2]
-        p[::-1] *= tab[3:5]  # (sin * y, -sin * x)
-        local += p[::-1]
-        h = tab[5:7]
+        p = np.take(xy, np.concatenate([k, k + n]), axis=0).T  # (2, 2C)
+        local, h = self._local(p, np.concatenate([m, m]))
         f = _box_distance(local, h)
         a, b, h = local[:, :c], local[:, c:], h[:, :c]
         return NearPairs(m, k, _segment_box_distance(a, b, f[:c], f[c:], h), a, b, h)
+
+    def _nearest(
+        self, a: FloatArray, b: FloatArray, distance: Callable[..., FloatArray]
+    ) -> FloatArray:
+        """(Q,) least distance of Q queries (points: ``a is b``; segments a-b) to the rectangles.
+
+        With the grid: queries widened by ``pad`` gather every rectangle within ``pad``;
+        a query whose least candidate distance is <= ``pad`` is done (that minimum is exact),
+        the others retry with ``pad`` doubled. Dense: in blocks of queries.
+        """
+        q = a.shape[0]
+        out = np.full(q, np.inf)
+        if len(self.obstacles) == 0 or q == 0:
+            return out
+        args = (a,) if a is b else (a, b)
+        finite = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+        out[~finite] = np.nan
+        todo = np.flatnonzero(finite)
+        if not self._use_grid(todo.size):
+            m_all = np.arange(len(self.obstacles))
+            step = max(1, DENSE_BLOCK_ENTRIES // len(self.obstacles))
+            for lo in range(0, todo.size, step):
+                blk = todo[lo : lo + step]
+                m = np.tile(m_all, blk.size)
+                k = np.repeat(blk, m_all.size)
+                out[blk] = distance(m, k, *args).reshape(blk.size, -1).min(axis=1)
+            return out
+        assert self.index is not None
+        pad = self.index.cell
+        while todo.size:
+            best = np.full(todo.size, np.inf)
+            for m, j in self.index.candidates(a[todo, None], b[todo, None], pad):
+                np.minimum.at(best, j, distance(m, todo[j], *args))
+            done = best <= pad
+            out[todo[done]] = best[done]
+            todo = todo[~done]
+            pad *= 2.0
+        return out
 
     def _pair_violation(self, near: NearPairs, hit: BoolArray) -> FloatArray:
         """(C,) obstacle violation of each candidate pair; 0 where ``hit`` is False.
@@ -517,6 +780,14 @@ class BatchChecker:
         t_out += r
         t_out -= near.dist
         return np.where(hit, t_out, 0.0)
+
+    @staticmethod
+    def _path_blocks(v: FloatArray) -> Iterator[tuple[int, int]]:
+        """``(lo, hi)`` ranges of whole paths with at most about SEGMENT_BLOCK segments."""
+        n, n_vert = v.shape[:2]
+        step = max(1, SEGMENT_BLOCK // max(n_vert - 1, 1))
+        for lo in range(0, n, step):
+            yield lo, min(n, lo + step)
 
     @staticmethod
     def _as_paths(paths: ArrayLike) -> FloatArray:
