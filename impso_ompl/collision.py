@@ -56,6 +56,21 @@ def _overlap_callback(o1: fcl.CollisionObject, o2: fcl.CollisionObject, hit: lis
     return False
 
 
+_SIGNED_REQUEST = fcl.DistanceRequest(enable_signed_distance=True)
+
+
+def _depth_callback(
+    box: fcl.CollisionObject, disc: fcl.CollisionObject, depth: list[float]
+) -> bool:
+    """Broadphase callback (the manager passes its box first): lowers ``depth[0]`` to the
+    pair's signed FCL distance, taken disc first (GJK/EPA's last digits depend on the order);
+    never stops the traversal."""
+    d = float(fcl.distance(disc, box, _SIGNED_REQUEST, fcl.DistanceResult()))
+    if d < depth[0]:
+        depth[0] = d
+    return False
+
+
 def _rotation_z(theta: float) -> np.ndarray:
     """(3, 3) rotation by ``theta`` radians about z."""
     c, s = math.cos(theta), math.sin(theta)
@@ -212,12 +227,11 @@ class FCLWorld:
         d = self._min_distance(disc)
         if d >= 0.0:
             return d
-        request = fcl.DistanceRequest(enable_signed_distance=True)
-        depth = 0.0
-        for box in self._boxes:
-            result = fcl.DistanceResult()
-            depth = min(depth, float(fcl.distance(disc, box, request, result)))
-        return depth
+        # The deepest penetration among the boxes whose bounding boxes overlap the disc's
+        # (the broadphase's candidates; every other box is apart, at a positive distance).
+        depth = [0.0]
+        self._manager.collide(disc, depth, _depth_callback)
+        return depth[0]
 
     def segment_clearance(self, a: Sequence[float], b: Sequence[float]) -> float:
         """FCL's unsigned distance from the swept disc to the rectangles (< 0 if colliding).

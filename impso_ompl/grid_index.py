@@ -174,10 +174,11 @@ class GridIndex:
         n_col *= ok
         # Per query and edge, for the rows of a column: x-range, start, 1 / dx, vertical
         # flag, start y, y-step; then the query's first column.
-        dx = b[..., 0] - a[..., 0]
+        with np.errstate(invalid="ignore"):  # inf - inf of queries that get no columns
+            dx = b[..., 0] - a[..., 0]
+            dy = b[..., 1] - a[..., 1]
         flat = dx == 0.0
         inv = np.divide(1.0, dx, out=np.zeros_like(dx), where=~flat)
-        dy = b[..., 1] - a[..., 1]
         edges = np.concatenate(
             [lo[..., 0], hi[..., 0], a[..., 0], inv, flat, a[..., 1], dy, c0[:, None]], axis=1
         )  # (Q, 7 E + 1), gathered by rows

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from impso_ompl.hypocycloid import checked_polyline, polyline_length, turning_angles
 
 if TYPE_CHECKING:
+    from impso_ompl.geometry import BatchChecker
     from impso_ompl.world import World
 
 FloatArray = NDArray[np.float64]
@@ -99,7 +100,11 @@ def _resample(xy: FloatArray, n: int) -> FloatArray:
 
 
 def clearances(
-    xy: ArrayLike, world: World, samples: int = DEFAULT_CLEARANCE_SAMPLES
+    xy: ArrayLike,
+    world: World,
+    samples: int = DEFAULT_CLEARANCE_SAMPLES,
+    *,
+    checker: BatchChecker | None = None,
 ) -> tuple[float, float]:
     """Least and mean clearance of a path: distance to the nearest rectangle minus the radius.
 
@@ -107,33 +112,37 @@ def clearances(
         xy: (L, 2) vertices.
         world: obstacles and robot radius.
         samples: points (uniform by arc length, ends included) averaged for the mean.
+        checker: the world's ``geometry.BatchChecker`` if one exists already (its spatial
+            index finds the nearest rectangles without a (queries x rectangles) array).
 
     Returns:
         ``(minimum, mean)`` in world units. The minimum is exact (segment-to-rectangle
         distances); negative or ``-radius`` means collision; both ``inf`` with no rectangles.
         The bounds are not obstacles here.
     """
-    from impso_ompl.geometry import point_distances, segment_distances
-
     pts = as_polyline(xy)
     if int(samples) != samples or samples < 2:
         raise ValueError(f"samples: must be an integer >= 2, got {samples}")
-    obs = world.obstacles
-    if len(obs) == 0:
+    if len(world.obstacles) == 0:
         return float("inf"), float("inf")
+    if checker is None:
+        checker = _checker(world)
     radius = float(world.robot_radius)
     if pts.shape[0] == 1:
-        d_min = float(point_distances(pts, obs).min())
+        d_min = float(checker.nearest_point_distances(pts).min())
     else:
-        d_min = float(segment_distances(pts[:-1], pts[1:], obs).min())
-    d_mean = float(point_distances(_resample(pts, int(samples)), obs).min(axis=1).mean())
+        d_min = float(checker.nearest_segment_distances(pts[:-1], pts[1:]).min())
+    d_mean = float(checker.nearest_point_distances(_resample(pts, int(samples))).mean())
     return d_min - radius, d_mean - radius
 
 
-def _collision_free(xy: FloatArray, world: World) -> bool:
-    from impso_ompl.geometry import BatchChecker
+def _checker(world: World) -> BatchChecker:
+    from impso_ompl.geometry import BatchChecker  # lazy, like the other geometry imports
 
-    checker = BatchChecker(world.obstacles, world.robot_radius, world.bounds)
+    return BatchChecker(world.obstacles, world.robot_radius, world.bounds)
+
+
+def _collision_free(xy: FloatArray, checker: BatchChecker) -> bool:
     if not bool(np.all(checker.states_valid(xy))):
         return False
     if xy.shape[0] < 2:
@@ -182,8 +191,11 @@ def path_metrics(
         "collision_free": None,
     }
     if world is not None:
-        out["clearance_min"], out["clearance_mean"] = clearances(xy, world, clearance_samples)
-        out["collision_free"] = _collision_free(xy, world)
+        checker = _checker(world)
+        out["clearance_min"], out["clearance_mean"] = clearances(
+            xy, world, clearance_samples, checker=checker
+        )
+        out["collision_free"] = _collision_free(xy, checker)
     return out
 
 

@@ -244,6 +244,57 @@ def test_fcl_and_batch_agree_on_terrain(path: Path) -> None:
     np.testing.assert_array_equal(bc.segment_violation(a, b) == 0.0, batch_ok)
 
 
+def large_fake_world(rng: np.random.Generator, m: int = 2000) -> FakeWorld:
+    """``m`` random rectangles (0.4 to 2 wide, 30 % rotated) at the density of a 30-box
+    10 x 10 map, in a square map whose side grows with sqrt(m); robot radius 0.2."""
+    side = 10.0 * math.sqrt(m / 30.0)
+    centers = rng.uniform(0.0, side, (m, 2))
+    sizes = rng.uniform(0.4, 2.0, (m, 2))
+    rot = np.where(rng.random(m) < 0.3, rng.uniform(-180.0, 180.0, m), 0.0)
+    rects = tuple(
+        Rect(tuple(c), tuple(s), float(d))
+        for c, s, d in zip(centers.tolist(), sizes.tolist(), rot.tolist(), strict=True)
+    )
+    return FakeWorld(rects, 0.2, bounds=(0.0, 0.0, side, side))
+
+
+def test_fcl_and_batch_agree_on_a_large_world() -> None:
+    """2,000 rectangles: the indexed checker and FCL agree on every state and segment outside
+    the tangency band; FCL's clearance of colliding discs is the deepest box's."""
+    rng = np.random.default_rng(2000)
+    world = large_fake_world(rng)
+    fw = FCLWorld(world)
+    bc = BatchChecker.from_world(world)
+    assert bc.index is not None
+    r = world.robot_radius
+    pts = sample_states(rng, world, 3000)
+    fcl_ok = np.array([fw.state_valid(p) for p in pts])
+    exact_gap = bc.nearest_point_distances(pts) - r
+    keep = outside_band(exact_gap, lambda idx: np.array([fw.clearance(pts[i]) for i in idx]))
+    assert keep.mean() > 0.99
+    batch_ok = bc.states_valid(pts)
+    np.testing.assert_array_equal(fcl_ok[keep], batch_ok[keep])
+    assert 0.05 < batch_ok.mean() < 0.95
+    a, b = sample_segments(rng, world, 3000)
+    fcl_ok = np.array([fw.segment_valid(p, q) for p, q in zip(a, b, strict=True)])
+    exact_gap = bc.nearest_segment_distances(a, b) - r
+    keep = outside_band(
+        exact_gap, lambda idx: np.array([fw.segment_clearance(a[i], b[i]) for i in idx])
+    )
+    assert keep.mean() > 0.99
+    batch_ok = bc.segments_valid(a, b)
+    np.testing.assert_array_equal(fcl_ok[keep], batch_ok[keep])
+    assert 0.05 < batch_ok.mean() < 0.95
+    # Colliding discs: the broadphase's deepest box is the deepest of all boxes.
+    request = fcl.DistanceRequest(enable_signed_distance=True)
+    colliding = pts[bc.nearest_point_distances(pts) < r - 0.01]
+    assert len(colliding) >= 5
+    for p in colliding[:5]:
+        disc = fcl.CollisionObject(fcl.Sphere(r), fcl.Transform(np.array([p[0], p[1], 0.0])))
+        deepest = min(fcl.distance(disc, box, request, fcl.DistanceResult()) for box in fw._boxes)
+        assert fw.clearance(p) == min(deepest, 0.0)
+
+
 # -- OMPL adapters ------------------------------------------------------------------------
 
 

@@ -15,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from impso_ompl import geometry, grid_index
 from impso_ompl.geometry import (
     BatchChecker,
     Obstacles,
@@ -22,6 +23,7 @@ from impso_ompl.geometry import (
     segment_distances,
     triangle_distances,
 )
+from impso_ompl.grid_index import GridIndex
 
 SQRT2 = math.sqrt(2.0)
 
@@ -282,17 +284,25 @@ def test_triangle_distances_match_reference_random() -> None:
 # -- BatchChecker ---------------------------------------------------------------------------
 
 
-def checker(obs: Obstacles, r: float = 0.5, bounds=(-10.0, -10.0, 10.0, 10.0)) -> BatchChecker:
-    return BatchChecker(obs, r, bounds)
+@pytest.fixture(params=["grid", "dense"])
+def index(request: pytest.FixtureRequest) -> str:
+    """Each checker test runs with the spatial index and with the dense pre-filter."""
+    return request.param
 
 
-def test_tangency_valid_and_just_inside_invalid() -> None:
-    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5)
+def checker(
+    obs: Obstacles, r: float = 0.5, bounds=(-10.0, -10.0, 10.0, 10.0), index: str = "auto"
+) -> BatchChecker:
+    return BatchChecker(obs, r, bounds, spatial_index=index)
+
+
+def test_tangency_valid_and_just_inside_invalid(index: str) -> None:
+    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5, index=index)
     eps = 1e-6
     # Edge tangency (1.5, 0) and a corner tangency with r = 5 on a 3-4-5 offset.
     assert bc.states_valid([(1.5, 0.0), (0.0, -1.5)]).all()
     assert not bc.states_valid([(1.5 - eps, 0.0)]).any()
-    bc5 = checker(box(0.0, 0.0, 2.0, 2.0), r=5.0, bounds=(-20, -20, 20, 20))
+    bc5 = checker(box(0.0, 0.0, 2.0, 2.0), r=5.0, bounds=(-20, -20, 20, 20), index=index)
     assert bc5.states_valid([(4.0, 5.0)])[0]
     assert not bc5.states_valid([(4.0 - eps, 5.0)])[0]
     # Segments: tangent to the top edge; grazing the corner (1,1) at exactly r = 5.
@@ -303,8 +313,8 @@ def test_tangency_valid_and_just_inside_invalid() -> None:
     assert bc.segment_violation([(-3, 1.5)], [(3, 1.5)])[0] == 0.0
 
 
-def test_rotated_box_tangency() -> None:
-    bc = checker(box(0.0, 0.0, 1.0, 1.0, 45.0), r=0.25)
+def test_rotated_box_tangency(index: str) -> None:
+    bc = checker(box(0.0, 0.0, 1.0, 1.0, 45.0), r=0.25, index=index)
     d = 0.75 / SQRT2  # (d, d) is sqrt2 d = 0.75 from the centre along the edge normal
     assert bc.states_valid([(d + 1e-12, d + 1e-12)])[0]
     assert not bc.states_valid([(d - 1e-6, d - 1e-6)])[0]
@@ -313,9 +323,9 @@ def test_rotated_box_tangency() -> None:
     assert not bc.states_valid([(x - 1e-6, 0.0)])[0]
 
 
-def test_thin_wall_between_far_endpoints_is_caught() -> None:
+def test_thin_wall_between_far_endpoints_is_caught(index: str) -> None:
     wall = box(5.0, 5.0, 0.01, 8.0)
-    bc = checker(wall, r=0.1, bounds=(0, 0, 10, 10))
+    bc = checker(wall, r=0.1, bounds=(0, 0, 10, 10), index=index)
     a, b = np.array([[1.0, 5.0]]), np.array([[9.0, 5.0]])
     assert bc.states_valid(np.vstack([a, b])).all()
     assert not bc.segments_valid(a, b)[0]
@@ -327,8 +337,8 @@ def test_thin_wall_between_far_endpoints_is_caught() -> None:
     assert bc.paths_valid(around)[0] and bc.path_violation(around)[0] == 0.0
 
 
-def test_bounds_are_closed_and_counted() -> None:
-    bc = checker(Obstacles.from_rectangles([]), r=0.5, bounds=(0, 0, 10, 10))
+def test_bounds_are_closed_and_counted(index: str) -> None:
+    bc = checker(Obstacles.from_rectangles([]), r=0.5, bounds=(0, 0, 10, 10), index=index)
     assert bc.states_valid([(0.0, 0.0), (10.0, 10.0), (0.0, 5.0)]).all()
     assert not bc.states_valid([(-1e-12, 5.0), (5.0, 10.0 + 1e-12)]).any()
     path = np.array([[[1.0, 1.0], [10.5, 5.0], [5.0, -0.25]]])
@@ -338,8 +348,8 @@ def test_bounds_are_closed_and_counted() -> None:
     assert not bc.triangles_valid([[(1, 1), (2, 1), (1, 11)]])[0]
 
 
-def test_violation_by_hand_and_grows_with_depth() -> None:
-    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5)
+def test_violation_by_hand_and_grows_with_depth(index: str) -> None:
+    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5, index=index)
     # Horizontal segment y = c over x in [-3, 3], 1 <= c < 1.5: the grown box [-1.5, 1.5]^2
     # holds a length 3 of it, and the depth is r - (c - 1) = 1.5 - c.
     cs = np.array([1.6, 1.5, 1.45, 1.3, 1.1, 1.0])
@@ -358,10 +368,10 @@ def test_violation_by_hand_and_grows_with_depth() -> None:
     assert np.all(np.diff(v[1:8]) > 0)  # strictly growing until the segment passes through
 
 
-def test_violation_zero_iff_valid_random() -> None:
+def test_violation_zero_iff_valid_random(index: str) -> None:
     rng = np.random.default_rng(2)
     obs = random_obstacles(rng, 12)
-    bc = checker(obs, r=0.3, bounds=(-5, -5, 5, 5))
+    bc = checker(obs, r=0.3, bounds=(-5, -5, 5, 5), index=index)
     a = rng.uniform(-5.5, 5.5, (3000, 2))
     b = a + rng.normal(0.0, 1.0, (3000, 2))
     b[:100] = a[:100]
@@ -375,10 +385,10 @@ def test_violation_zero_iff_valid_random() -> None:
     np.testing.assert_array_equal(valid, full)
 
 
-def test_path_violation_is_sum_over_segments_and_paths_valid() -> None:
+def test_path_violation_is_sum_over_segments_and_paths_valid(index: str) -> None:
     rng = np.random.default_rng(4)
     obs = random_obstacles(rng, 10, extent=2.5)  # reaches |y| <= 2.5 + 1.5 sqrt2 < 4.75
-    bc = checker(obs, r=0.2, bounds=(-5, -5, 5, 5))
+    bc = checker(obs, r=0.2, bounds=(-5, -5, 5, 5), index=index)
     n, length = 60, 7
     line = np.linspace([-4.5, -4.5], [4.5, 4.5], length)
     paths = line + rng.normal(0.0, 0.8, (n, length, 2))
@@ -400,8 +410,8 @@ def test_path_violation_is_sum_over_segments_and_paths_valid() -> None:
     assert 0 < bc.paths_valid(paths).sum() < n
 
 
-def test_empty_batches() -> None:
-    bc = checker(box(0.0, 0.0, 2.0, 2.0))
+def test_empty_batches(index: str) -> None:
+    bc = checker(box(0.0, 0.0, 2.0, 2.0), index=index)
     assert bc.path_violation(np.zeros((0, 5, 2))).shape == (0,)
     assert bc.paths_valid(np.zeros((0, 5, 2))).shape == (0,)
     assert bc.segments_valid(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
@@ -410,15 +420,15 @@ def test_empty_batches() -> None:
     assert triangle_distances(np.zeros((0, 3, 2)), bc.obstacles).shape == (0, 1)
 
 
-def test_single_vertex_paths_are_states() -> None:
-    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5)
+def test_single_vertex_paths_are_states(index: str) -> None:
+    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5, index=index)
     pts = np.array([[1.5, 0.0], [1.2, 0.0], [0.0, 0.0]])
     np.testing.assert_array_equal(bc.paths_valid(pts[:, None]), bc.states_valid(pts))
     np.testing.assert_allclose(bc.path_violation(pts[:, None]), [0.0, 0.3, 0.5])
 
 
-def test_triangles_valid() -> None:
-    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5)
+def test_triangles_valid(index: str) -> None:
+    bc = checker(box(0.0, 0.0, 2.0, 2.0), r=0.5, index=index)
     tri = np.array([[(1.5, -3), (4, 0), (1.5, 3)], [(1.4, -3), (4, 0), (1.4, 3)]])
     np.testing.assert_array_equal(bc.triangles_valid(tri), [True, False])
 
@@ -444,3 +454,233 @@ def test_bad_query_shapes_name_the_argument() -> None:
         bc.segments_valid(np.zeros((2, 2)), np.zeros((3, 2)))
     with pytest.raises(ValueError, match=r"tri: expected"):
         triangle_distances(np.zeros((2, 4, 2)), bc.obstacles)
+
+
+# -- the spatial index: identical to the dense pre-filter and to today's dense checker ----
+
+
+def today_path_violation(bc: BatchChecker, v: np.ndarray) -> np.ndarray:
+    """``BatchChecker.path_violation`` as it was before the spatial index, on the public dense
+    distance functions: every (rectangle, segment) pair whose bounding boxes overlap (the
+    rectangle's grown by the radius and the slack), in ``np.flatnonzero`` order over the
+    (M, K) mask, violations summed by ``np.bincount``; a single vertex sums its depths over
+    all rectangles."""
+    obs, r = bc.obstacles, bc.radius
+    n, n_vert = v.shape[:2]
+    out = (np.maximum(bc.bounds[:2] - v, 0) + np.maximum(v - bc.bounds[2:], 0)).sum(axis=(1, 2))
+    if n_vert == 1:
+        return out + np.maximum(r - point_distances(v[:, 0], obs), 0.0).sum(axis=1)
+    a = v[:, :-1].transpose(1, 0, 2).reshape(-1, 2)  # segment j N + n
+    b = v[:, 1:].transpose(1, 0, 2).reshape(-1, 2)
+    hx, hy = obs.half_sizes.T
+    ac, as_ = np.abs(obs.cos), np.abs(obs.sin)
+    ex = ((hx * ac + hy * as_ + r) * (1.0 + 1e-9) + 1e-9)[:, None]
+    ey = ((hx * as_ + hy * ac + r) * (1.0 + 1e-9) + 1e-9)[:, None]
+    cx, cy = obs.centers.T[:, :, None]
+    near = np.maximum(a[:, 0], b[:, 0]) >= cx - ex
+    near &= np.minimum(a[:, 0], b[:, 0]) <= cx + ex
+    near &= np.maximum(a[:, 1], b[:, 1]) >= cy - ey
+    near &= np.minimum(a[:, 1], b[:, 1]) <= cy + ey
+    m, k = np.nonzero(near)
+    dist = segment_distances(a, b, obs)[k, m]
+    pa, pb = obs.to_local(a)[:, m, k], obs.to_local(b)[:, m, k]
+    g = obs.half_sizes.T[:, m] + r
+    d = pb - pa
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / d
+        t1, t2 = (-g - pa) * inv, (g - pa) * inv
+    t_in = np.maximum(np.minimum(t1, t2).max(axis=0), 0.0)
+    t_out = np.minimum(np.maximum(t1, t2).min(axis=0), 1.0)
+    inside = np.maximum(t_out - t_in, 0.0) * np.sqrt(d[0] * d[0] + d[1] * d[1])
+    viol = np.where(dist < r, inside + r - dist, 0.0)
+    return out + np.bincount(k % n, weights=viol, minlength=n)
+
+
+def grid_case(rng: np.random.Generator, kind: str):
+    """(obstacles, radius, bounds, paths (N, L, 2)) of one kind of random world and batch."""
+    side, m, r = 30.0, 250, 0.3
+    centers = rng.uniform(0.0, side, (m, 2))
+    halves = rng.uniform(0.1, 1.0, (m, 2))
+    rot = np.where(rng.random(m) < 0.3, rng.uniform(-math.pi, math.pi, m), 0.0)
+    if kind == "huge-and-tiny":
+        halves[:4] = [[20.0, 0.5], [0.3, 14.0], [6.0, 6.0], [40.0, 0.05]]
+        halves[4:120] = rng.uniform(1e-4, 1e-3, (116, 2))
+    elif kind == "outside-bounds":
+        centers[::2] = rng.uniform(-15.0, side + 15.0, (len(centers[::2]), 2))
+    elif kind == "axis-aligned":  # touching unit tiles, like an occupancy grid
+        cells = rng.choice(900, m, replace=False)
+        centers = np.stack([cells // 30 + 0.5, cells % 30 + 0.5], axis=1)
+        halves, rot = np.full((m, 2), 0.5), np.zeros(m)
+    elif kind == "empty":
+        centers, halves, rot = np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
+    obs = Obstacles(centers, halves, rot)
+    n, n_vert = 30, 9
+    line = np.linspace([1.0, 1.0], [side - 1.0, side - 1.0], n_vert)
+    paths = np.concatenate(
+        [
+            line + rng.normal(0.0, 4.0, (n // 3, n_vert, 2)),  # swarm-like
+            rng.uniform(-3.0, side + 3.0, (n // 3, n_vert, 2)),  # long, crossing the map
+            rng.uniform(0.0, side, (n - 2 * (n // 3), 1, 2)) + rng.normal(0, 0.7, (1, n_vert, 2)),
+        ]
+    )
+    paths[:3, 4] = paths[:3, 3]  # zero-length segments
+    paths[3:6, 5, 1] = paths[3:6, 4, 1]  # horizontal ones
+    paths[6:9, 5, 0] = paths[6:9, 4, 0]  # vertical ones
+    paths[9] = np.linspace([-5.0, -5.0], [side + 5.0, side + 5.0], n_vert)  # the diagonal
+    if kind == "axis-aligned":  # along tile edges at the radius: tangent to whole rows
+        paths[10:13, :, 1] = np.floor(paths[10:13, :1, 1]) - r
+    return obs, r, (0.0, 0.0, side, side), paths
+
+
+def grid_aligned_queries(bc: BatchChecker, rng: np.random.Generator) -> np.ndarray:
+    """(N, 3, 2) paths whose vertices lie on grid lines and corners of ``bc.index``."""
+    g = bc.index
+    cols, rows = g.shape
+    i = rng.integers(0, cols + 1, (40, 3)).astype(float)
+    j = rng.integers(0, rows + 1, (40, 3)).astype(float)
+    v = np.stack([g.origin[0] + i * g.cell, g.origin[1] + j * g.cell], axis=-1)
+    v[::2, :, 0] = v[::2, :1, 0]  # along a grid line
+    return v
+
+
+def assert_same_checkers(grid: BatchChecker, dense: BatchChecker, paths: np.ndarray) -> None:
+    """Every query of the indexed checker equals the dense one's and today's, bit for bit."""
+    obs, r = grid.obstacles, grid.radius
+    ng, nd = grid.near_pairs(paths), dense.near_pairs(paths)
+    for name in ("rect", "segment", "dist", "a", "b", "h"):
+        np.testing.assert_array_equal(getattr(ng, name), getattr(nd, name), err_msg=name)
+    key = ng.rect * max(ng.segment.size, 1) + ng.segment
+    assert np.all(np.diff(key) > 0)  # sorted by rectangle, then segment, no repeats
+    a = paths[:, :-1].transpose(1, 0, 2).reshape(-1, 2)
+    b = paths[:, 1:].transpose(1, 0, 2).reshape(-1, 2)
+    dist = segment_distances(a, b, obs)  # (K, M)
+    np.testing.assert_array_equal(dist[ng.segment, ng.rect], ng.dist)
+    hit_m, hit_k = np.nonzero(dist.T < r)  # every colliding pair, in today's order
+    hit = ng.dist < r
+    np.testing.assert_array_equal(ng.rect[hit], hit_m)
+    np.testing.assert_array_equal(ng.segment[hit], hit_k)
+    today = today_path_violation(grid, paths)
+    for bc in (grid, dense):
+        np.testing.assert_array_equal(bc.path_violation(paths), today)
+        np.testing.assert_array_equal(bc.paths_valid(paths), today == 0.0)
+        np.testing.assert_array_equal(
+            bc.segment_violation(a, b), today_path_violation(bc, np.stack([a, b], axis=1))
+        )
+    pts = paths.reshape(-1, 2)
+    ok = np.all(point_distances(pts, obs) >= r, axis=1) & grid.in_bounds(pts)
+    for p in (pts, pts[:1], pts[:0]):
+        single = p[:, None]
+        np.testing.assert_array_equal(grid.states_valid(p), ok[: len(p)])
+        np.testing.assert_array_equal(
+            grid.path_violation(single), today_path_violation(grid, single)
+        )
+        np.testing.assert_array_equal(dense.path_violation(single), grid.path_violation(single))
+    tri = paths[:, :3]
+    t_ok = np.all(triangle_distances(tri, obs) >= r, axis=1) & np.all(grid.in_bounds(tri), axis=1)
+    np.testing.assert_array_equal(grid.triangles_valid(tri), t_ok)
+    np.testing.assert_array_equal(dense.triangles_valid(tri), t_ok)
+    if len(obs):
+        near_p, near_s = point_distances(pts, obs).min(axis=1), dist.min(axis=1)
+    else:
+        near_p, near_s = np.full(len(pts), np.inf), np.full(len(a), np.inf)
+    for bc in (grid, dense):
+        np.testing.assert_array_equal(bc.nearest_point_distances(pts), near_p)
+        np.testing.assert_array_equal(bc.nearest_segment_distances(a, b), near_s)
+
+
+@pytest.mark.parametrize(
+    "kind", ["clutter", "huge-and-tiny", "outside-bounds", "axis-aligned", "empty"]
+)
+def test_grid_index_equals_dense_and_today_bit_for_bit(kind: str) -> None:
+    rng = np.random.default_rng(
+        ["clutter", "huge-and-tiny", "outside-bounds", "axis-aligned", "empty"].index(kind)
+    )
+    obs, r, bounds, paths = grid_case(rng, kind)
+    grid = BatchChecker(obs, r, bounds, spatial_index="grid")
+    dense = BatchChecker(obs, r, bounds, spatial_index="dense")
+    assert (grid.index is None) == (len(obs) == 0) and dense.index is None
+    assert_same_checkers(grid, dense, paths)
+    segments = np.stack([paths[:, :-1], paths[:, 1:]], axis=2).reshape(-1, 2, 2)
+    if len(obs):  # both verdicts occur among the segments
+        assert 0.05 < np.mean(grid.paths_valid(segments)) < 0.95
+    assert_same_checkers(grid, dense, paths[:0])  # empty batch
+    assert_same_checkers(grid, dense, paths[:1])
+    if grid.index is not None:
+        assert_same_checkers(grid, dense, grid_aligned_queries(grid, rng))
+
+
+@pytest.mark.parametrize("pad", [0.0, 0.7])
+def test_grid_candidates_hold_every_near_box_once(pad: float) -> None:
+    rng = np.random.default_rng(3)
+    m = 400
+    lo = rng.uniform(0.0, 40.0, (m, 2))
+    hi = lo + rng.uniform(0.01, 3.0, (m, 2))
+    hi[:5] = lo[:5] + np.array([[30, 0.5], [0.5, 30], [10, 10], [1e-4, 1e-4], [39, 39]])
+    index = GridIndex.build(lo, hi)
+    a = rng.uniform(-5.0, 45.0, (300, 2))
+    b = np.where(rng.random((300, 1)) < 0.5, rng.uniform(-5.0, 45.0, (300, 2)), a)
+    b[:20, 1] = a[:20, 1]  # horizontal
+    b[20:40, 0] = a[20:40, 0]  # vertical
+    pairs = [np.stack(block) for block in index.candidates(a[:, None], b[:, None], pad)]
+    box, seg = np.concatenate(pairs, axis=1)
+    key = box * len(a) + seg
+    assert np.unique(key).size == key.size  # each pair once
+    # Brute force: the segment meets the box grown by pad (separating axes: x, y and the
+    # segment's normal), boxes shrunk by 1e-9 to stay clear of rounding at contact.
+    c, e = 0.5 * (lo + hi), 0.5 * (hi - lo) + pad - 1e-9
+    d = b - a
+    smin, smax = np.minimum(a, b), np.maximum(a, b)
+    meets = np.all(smax[None] >= (c - e)[:, None], axis=2) & np.all(
+        smin[None] <= (c + e)[:, None], axis=2
+    )
+    u = c[:, None] - a[None]
+    cross = np.abs(u[..., 1] * d[None, :, 0] - u[..., 0] * d[None, :, 1])
+    meets &= cross <= e[:, None, 0] * np.abs(d[None, :, 1]) + e[:, None, 1] * np.abs(d[None, :, 0])
+    want = np.flatnonzero(meets.ravel())
+    assert want.size > 1000
+    assert np.isin(want, key).all()
+    assert key.size < 3 * want.size  # a few cells' worth of extra candidates, not the map
+
+
+def test_small_blocks_give_the_same_arrays(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Huge batches are processed in blocks (memory bound); block boundaries change nothing."""
+    rng = np.random.default_rng(12)
+    obs, r, bounds, paths = grid_case(rng, "clutter")
+    grid = BatchChecker(obs, r, bounds, spatial_index="grid")
+    dense = BatchChecker(obs, r, bounds, spatial_index="dense")
+    pts = paths.reshape(-1, 2)
+    a, b = paths[:, :-1].reshape(-1, 2), paths[:, 1:].reshape(-1, 2)
+
+    def results() -> list[np.ndarray]:
+        out = []
+        for bc in (grid, dense):
+            near = bc.near_pairs(paths)
+            out += [near.rect, near.segment, near.dist, bc.path_violation(paths)]
+            out += [bc.paths_valid(paths), bc.path_violation(pts[:, None])]
+            out += [bc.triangles_valid(paths[:, :3]), bc.nearest_segment_distances(a, b)]
+        return out
+
+    before = results()
+    monkeypatch.setattr(grid_index, "BLOCK_ENTRIES", 64)
+    monkeypatch.setattr(geometry, "SEGMENT_BLOCK", 16)
+    monkeypatch.setattr(geometry, "DENSE_BLOCK_ENTRIES", 500)
+    for x, y in zip(before, results(), strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_non_finite_queries_are_invalid_without_obstacle_terms() -> None:
+    rng = np.random.default_rng(1)
+    obs, r, bounds, _ = grid_case(rng, "clutter")
+    paths = np.array([[[1.0, 1.0], [np.nan, 2.0]], [[np.inf, 1.0], [2.0, 2.0]]])
+    for index in ("grid", "dense"):
+        bc = BatchChecker(obs, r, bounds, spatial_index=index)
+        assert not bc.paths_valid(paths).any()
+        assert not bc.states_valid([[np.nan, 2.0], [np.inf, 1.0], [1.0, -np.inf]]).any()
+        assert bc.near_pairs(paths).rect.size == 0
+        near = bc.nearest_point_distances(paths[:, 1])
+        assert np.isnan(near[0]) and near[1] == point_distances(paths[1:, 1], obs).min()
+
+
+def test_bad_spatial_index_is_named() -> None:
+    with pytest.raises(ValueError, match=r"BatchChecker.spatial_index: expected one of .*got 'kd'"):
+        BatchChecker(box(0, 0, 1, 1), 0.5, (0, 0, 1, 1), spatial_index="kd")
