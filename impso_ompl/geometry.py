@@ -394,16 +394,17 @@ class BatchChecker:
         ex = (hx * ac + hy * as_ + radius) * (1.0 + slack) + slack
         ey = (hx * as_ + hy * ac + radius) * (1.0 + slack) + slack
         cx, cy = obstacles.centers.T
-        # (M, 8) table gathered per candidate pair: xmin, xmax, ymin, ymax, cx, cy, ex, ey
-        # (tables are gathered by rows: np.take along axis 0 is the fast one).
-        self._boxes = np.stack([cx - ex, cx + ex, cy - ey, cy + ey, cx, cy, ex, ey], axis=1)
-        # (M, 7) table gathered per candidate pair: cx, cy, cos, sin, -sin, hx, hy.
+        # Tables gathered per candidate pair (np.take along axis 1: contiguous rows out).
+        # (8, M): xmin, xmax, ymin, ymax, cx, cy, ex, ey of the grown boxes.
+        self._boxes = np.stack([cx - ex, cx + ex, cy - ey, cy + ey, cx, cy, ex, ey])
+        # (5, M) frames: cx, cy, cos, sin, -sin; (2, M) half sizes.
         sin = obstacles.sin
-        self._table = np.stack([cx, cy, obstacles.cos, sin, -sin, hx, hy], axis=1)
+        self._frames = np.stack([cx, cy, obstacles.cos, sin, -sin])
+        self._halves = np.stack([hx, hy])
         self.spatial_index = spatial_index
         self.index: GridIndex | None = None
         if spatial_index != "dense" and len(obstacles) > 0:
-            self.index = GridIndex.build(self._boxes[:, [0, 2]], self._boxes[:, [1, 3]])
+            self.index = GridIndex.build(self._boxes[[0, 2]].T, self._boxes[[1, 3]].T)
 
     @classmethod
     def from_world(cls, world: Any, *, spatial_index: str = "auto") -> BatchChecker:
@@ -449,7 +450,7 @@ class BatchChecker:
             raise ValueError(f"tri: expected an array of shape (T, 3, 2), got shape {t.shape}")
         ok = np.all(self.in_bounds(t), axis=1)
         lo, hi = t.min(axis=1), t.max(axis=1)  # (T, 2)
-        box = np.stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]], axis=1)
+        box = np.stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]])
         edges = (t, np.roll(t, -1, axis=1))  # v0-v1, v1-v2, v2-v0
         m, k = self._pairs(box, edges)
         ok[k[self._triangle_distance(m, k, t) < self.radius]] = False
@@ -536,23 +537,23 @@ class BatchChecker:
         """(rectangle, query) pairs that pass the pre-filter, sorted by rectangle, then query.
 
         Args:
-            query: (Q, 4) the queries' bounding boxes (xmin, xmax, ymin, ymax), or (Q, 8)
-                with the segments' endpoints (ax, ay, bx, by) after them: adds the
+            query: (4, Q) the queries' bounding boxes (xmin, xmax, ymin, ymax), or (8, Q)
+                with the segments' endpoints (ax, ay, bx, by) below them: adds the
                 segment-normal test.
             edges: (Q, E, 2) start and end points of the queries' edges (for the grid).
 
         Returns:
             ``(m, q)`` (C,) rectangle and query indices.
         """
-        q = query.shape[0]
+        q = query.shape[1]
         if len(self.obstacles) == 0 or q == 0:
             return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
         grid = self._use_grid(q)
         blocks = self.index.candidates(*edges) if grid else self._dense_candidates(query)
         keys = []
         for m, k in blocks:
-            r = np.take(self._boxes, m, axis=0).T  # (8, C)
-            s = np.take(query, k, axis=0).T  # (4 or 8, C)
+            r = np.take(self._boxes, m, axis=1)  # (8, C)
+            s = np.take(query, k, axis=1)  # (4 or 8, C)
             if grid:  # (the dense candidates' boxes overlap already)
                 keep = s[1] >= r[0]
                 keep &= s[0] <= r[1]
@@ -586,13 +587,13 @@ class BatchChecker:
     def _dense_candidates(self, query: FloatArray) -> Iterator[tuple[IndexArray, IndexArray]]:
         """(rectangle, query) blocks of every pair whose bounding boxes overlap, in blocks of
         queries, sorted by rectangle, then query within a block."""
-        q = query.shape[0]
-        finite = np.isfinite(query[:, :4]).all(axis=1)  # as the grid: no candidates for those
-        xlo, xhi, ylo, yhi = self._boxes[:, :4].T[:, :, None]
+        q = query.shape[1]
+        finite = np.isfinite(query[:4]).all(axis=0)  # as the grid: no candidates for those
+        xlo, xhi, ylo, yhi = self._boxes[:4, :, None]
         step = max(1, DENSE_BLOCK_ENTRIES // len(self.obstacles))
         for lo in range(0, q, step):
             hi = min(q, lo + step)
-            box = query[lo:hi, :4].T[:, None, :]  # (4, 1, Qb)
+            box = query[:4, None, lo:hi]  # (4, 1, Qb)
             near = finite[None, lo:hi] & (box[1] >= xlo)
             near &= box[0] <= xhi
             near &= box[3] >= ylo
@@ -631,46 +632,51 @@ class BatchChecker:
     # -- internals: exact distances of the pairs -----------------------------------------
 
     def _local(self, points: FloatArray, m: IndexArray) -> tuple[FloatArray, FloatArray]:
-        """(2, C) world points -> ``(local, h)``: (2, C) coordinates in the frames of
-        rectangles m (the arithmetic of ``Obstacles.to_local``) and their (2, C) half sizes."""
-        tab = np.take(self._table, m, axis=0).T  # (7, C)
+        """World points -> ``(local, h)``: coordinates in the frames of rectangles m (the
+        arithmetic of ``Obstacles.to_local``) and the rectangles' (2, C) half sizes.
+
+        Args:
+            points: (2, C) or (2, E, C): x row, y row of E points per pair.
+            m: (C,) rectangle of each pair.
+        """
+        tab = np.take(self._frames, m, axis=1)  # (5, C)
+        if points.ndim == 3:
+            tab = tab[:, None]
         p = points - tab[0:2]
         local = p * tab[2]
         p[::-1] *= tab[3:5]  # (sin * y, -sin * x)
         local += p[::-1]
-        return local, tab[5:7]
+        return local, np.take(self._halves, m, axis=1)
 
     def _point_pairs(self, pts: FloatArray) -> tuple[IndexArray, IndexArray, FloatArray]:
         """(P, 2) points -> ``(m, p, d)``: the pairs that pass the pre-filter and distances."""
-        m, p = self._pairs(pts[:, [0, 0, 1, 1]], (pts[:, None], pts[:, None]))
+        m, p = self._pairs(pts.T[[0, 0, 1, 1]], (pts[:, None], pts[:, None]))
         d = self._point_distance(m, p, pts)
         return m, p, d
 
     def _point_distance(self, m: IndexArray, p: IndexArray, pts: FloatArray) -> FloatArray:
         """(C,) distances of points ``pts[p]`` to rectangles m."""
-        return _box_distance(*self._local(np.take(pts, p, axis=0).T, m))
+        return _box_distance(*self._local(np.take(pts.T, p, axis=1), m))
 
     def _segment_distance(
         self, m: IndexArray, k: IndexArray, a: FloatArray, b: FloatArray
     ) -> FloatArray:
         """(C,) distances of segments ``a[k]-b[k]`` ((S, 2) each) to rectangles m."""
-        c = k.size
-        local, h = self._local(np.concatenate([a[k], b[k]]).T, np.concatenate([m, m]))
-        f = _box_distance(local, h)
-        return _segment_box_distance(local[:, :c], local[:, c:], f[:c], f[c:], h[:, :c])
+        ends = np.stack([np.take(a.T, k, axis=1), np.take(b.T, k, axis=1)], axis=1)
+        local, h = self._local(ends, m)  # (2, 2, C)
+        f = _box_distance(local, h[:, None])
+        return _segment_box_distance(local[:, 0], local[:, 1], f[0], f[1], h)
 
     def _triangle_distance(self, m: IndexArray, k: IndexArray, t: FloatArray) -> FloatArray:
         """(C,) distances of triangles ``t[k]`` ((T, 3, 2)) to rectangles m, computed as
         :func:`triangle_distances` does (least edge distance; 0 with the rectangle's centre
         inside a non-degenerate triangle)."""
-        c = k.size
         tk = t[k]  # (C, 3, 2)
-        pts = np.concatenate([tk[:, 0], tk[:, 1], tk[:, 2]]).T  # (2, 3C) vertex-major
-        local, h = self._local(pts, np.concatenate([m, m, m]))
+        local, h = self._local(np.ascontiguousarray(tk.transpose(2, 1, 0)), m)  # (2, 3, C)
+        h = h[:, None]
         f = _box_distance(local, h)
-        nxt = np.concatenate([np.arange(c, 3 * c), np.arange(c)])  # v0 -> v1 -> v2 -> v0
-        dist = _segment_box_distance(local, local[:, nxt], f, f[nxt], h)
-        dist = dist.reshape(3, c).min(axis=0)
+        nxt = [1, 2, 0]  # edges v0 -> v1 -> v2 -> v0
+        dist = _segment_box_distance(local, local[:, nxt], f, f[nxt], h).min(axis=0)
         e = np.roll(tk, -1, axis=1) - tk  # (C, 3, 2) edge vectors
         w = self.obstacles.centers[m][:, None, :] - tk
         cross = e[..., 0] * w[..., 1] - e[..., 1] * w[..., 0]  # (C, 3)
@@ -704,15 +710,16 @@ class BatchChecker:
         k_seg = xy.shape[0] - n  # (L-1) N segments; explicit so that N == 0 works
         a, b = xy[:k_seg], xy[n:]
         lo, hi = np.minimum(a, b), np.maximum(a, b)
-        query = np.concatenate([lo[:, :1], hi[:, :1], lo[:, 1:], hi[:, 1:], a, b], axis=1)
+        query = np.stack(
+            [lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1], a[:, 0], a[:, 1], b[:, 0], b[:, 1]]
+        )
         m, k = self._pairs(query, (a[:, None], b[:, None]))
-        c = k.shape[0]
-        # Both endpoints of every pair at once: columns [0, C) are a, [C, 2C) are b.
-        p = np.take(xy, np.concatenate([k, k + n]), axis=0).T  # (2, 2C)
-        local, h = self._local(p, np.concatenate([m, m]))
-        f = _box_distance(local, h)
-        a, b, h = local[:, :c], local[:, c:], h[:, :c]
-        return NearPairs(m, k, _segment_box_distance(a, b, f[:c], f[c:], h), a, b, h)
+        # Both endpoints of every pair at once: (2 coordinates, 2 endpoints, C).
+        p = np.take(np.ascontiguousarray(xy.T), np.stack([k, k + n]), axis=1)
+        local, h = self._local(p, m)
+        f = _box_distance(local, h[:, None])
+        a, b = local[:, 0], local[:, 1]
+        return NearPairs(m, k, _segment_box_distance(a, b, f[0], f[1], h), a, b, h)
 
     def _nearest(
         self, a: FloatArray, b: FloatArray, distance: Callable[..., FloatArray]

@@ -55,7 +55,7 @@ CELLS_PER_BOX = 4
 #: Most registrations (box, cell) per box on average (the cell side grows until this holds).
 REGISTRATIONS_PER_BOX = 16
 #: Entries per block of work ((query, column) slices or candidate pairs).
-BLOCK_ENTRIES = 1 << 17
+BLOCK_ENTRIES = 1 << 12
 #: Relative margin of every cell computation, in cells.
 MARGIN_CELLS = 1e-6
 #: Margin of every cell computation relative to the coordinates' magnitude.
@@ -107,7 +107,7 @@ class GridIndex:
         cell: the cells' side, world units.
         shape: ``(columns, rows)``; cell ``(i, j)`` is numbered ``i * rows + j``.
         start: (columns * rows + 1,) CSR offsets of each cell's registrations.
-        registrations: (R, 4) per registration, sorted by cell and box: the box, the row
+        registrations: (4, R) per registration, sorted by cell and box: the box, the row
             of its cell, the box's first row, and the box's last row -- or -1 when the cell
             is in the box's first column (then no earlier column can hold the pair).
         margin: widening of every cell computation, world units.
@@ -141,7 +141,7 @@ class GridIndex:
         order = np.argsort(cell_id, kind="stable")  # stable: boxes ascending within a cell
         start = np.zeros(cols * rows + 1, dtype=np.intp)
         np.cumsum(np.bincount(cell_id, minlength=cols * rows), out=start[1:])
-        table = np.stack([box, row, r0[box], last[entry]], axis=1)[order]
+        table = np.stack([box[order], row[order], r0[box[order]], last[entry[order]]])
         return cls(origin, cell, (cols, rows), start, table, margin)
 
     def candidates(
@@ -181,11 +181,12 @@ class GridIndex:
         inv = np.divide(1.0, dx, out=np.zeros_like(dx), where=~flat)
         edges = np.concatenate(
             [lo[..., 0], hi[..., 0], a[..., 0], inv, flat, a[..., 1], dy, c0[:, None]], axis=1
-        )  # (Q, 7 E + 1), gathered by rows
+        ).T  # (7 E + 1, Q)
+        edges = np.ascontiguousarray(edges)  # gathered along axis 1: contiguous rows out
         for lo_q, hi_q in _chunks(n_col, BLOCK_ENTRIES):
             owner, col = ragged_ranges(c0[lo_q:hi_q], n_col[lo_q:hi_q])
             owner += lo_q
-            per = np.take(edges, owner, axis=0).T
+            per = np.take(edges, owner, axis=1)
             yield from self._column_pairs(per, n_edges, pad, owner, col)
 
     def _column_pairs(
@@ -212,7 +213,7 @@ class GridIndex:
         for lo, hi in _chunks(count, BLOCK_ENTRIES):
             _, reg = ragged_ranges(s0[lo:hi], count[lo:hi])
             ent = np.repeat(per_entry[:, lo:hi], count[lo:hi], axis=1)
-            box, row, row0, last = np.take(self.registrations, reg, axis=0).T
+            box, row, row0, last = np.take(self.registrations, reg, axis=1)
             # Keep a pair in one cell only: the lowest row the box shares with the query in
             # the first column where they share a row. The query's row runs of consecutive
             # columns overlap, so those columns are consecutive: the first one is the box's
