@@ -318,9 +318,10 @@ class NearPairs:
 #: Choices of ``BatchChecker(spatial_index=...)``.
 SPATIAL_INDEXES = ("auto", "grid", "dense")
 
-#: ``spatial_index="auto"`` tests a batch densely when (rectangles x queries) is at most
-#: this: the grid's fixed cost per batch (about 150 numpy calls) is larger there; measured
-#: with ``python -m compare.bench_geometry``.
+#: ``spatial_index="auto"`` tests a batch densely with at most this many rectangles, or
+#: when (rectangles x queries) is at most :data:`AUTO_DENSE_PAIRS`: the grid's fixed cost
+#: per batch (about 150 numpy calls) is larger there (``python -m compare.bench_geometry``).
+AUTO_DENSE_RECTANGLES = 128
 AUTO_DENSE_PAIRS = 1 << 15
 
 #: Dense (rectangles x queries) pre-filter entries per block, and segments per block of
@@ -337,23 +338,33 @@ class BatchChecker:
     the disc swept along it is: both endpoints in bounds (the bounds are convex) and the
     segment's distance to every rectangle is >= ``radius``.
 
-    Every query pairs its queries (points, segments, triangles) with candidate rectangles
-    only, then computes exact distances for the candidates: the rectangles' world bounding
-    boxes grown by ``radius`` (and a little slack) are registered in a uniform grid
-    (:class:`~impso_ompl.grid_index.GridIndex`, built once here), a query gathers the boxes
-    of the grid cells it crosses, and a candidate pair must pass the *pre-filter*: the
-    query's bounding box overlaps the grown box and, for a segment, the segment itself meets
-    the grown box (no separating axis along the segment's normal). Every pair left out is at
-    distance > ``radius``. The candidates and all results do not depend on the index:
-    ``spatial_index="dense"`` tests every (rectangle, query) pair with the same pre-filter and
-    gives identical arrays, bit for bit.
+    Every query pairs its queries (points, segments, triangles) with candidate rectangles,
+    then computes exact distances for the candidates only. A pair is a candidate when the
+    query's world bounding box overlaps the rectangle's grown by ``radius`` (and a little
+    slack), so every pair left out is at distance > ``radius``. Two ways to find them:
+
+    * ``"dense"``: that test on every (rectangle, query) pair, in blocks;
+    * ``"grid"``: the grown boxes are registered in a uniform grid
+      (:class:`~impso_ompl.grid_index.GridIndex`, built once here), each query gathers the
+      boxes of the grid cells it crosses, and then the same bounding-box test and, for a
+      segment, the exact test that the segment itself meets the grown box (no separating
+      axis along the segment's normal): a long diagonal segment's bounding box overlaps
+      much of the map, the segment itself only the boxes along it. This makes the grid's
+      candidates independent of the grid.
+
+    The colliding pairs (distance < ``radius``) are among the candidates either way, in the
+    same order (by rectangle, then query) with the same exact distances, so every result --
+    validity, violations, distances, and :meth:`near_pairs`' colliding pairs -- is
+    identical bit for bit whichever way is used; ``near_pairs`` lists fewer non-colliding
+    pairs with the grid. Non-finite queries have no candidates (they are out of bounds).
 
     Args:
         obstacles: the rectangles.
         radius: disc radius (> 0), world units.
         bounds: (xmin, ymin, xmax, ymax) for the disc centre.
-        spatial_index: ``"grid"``, ``"dense"``, or ``"auto"``: per batch, dense when
-            (rectangles x queries) is at most :data:`AUTO_DENSE_PAIRS`, else grid.
+        spatial_index: ``"grid"``, ``"dense"``, or ``"auto"``: per batch, dense with at
+            most :data:`AUTO_DENSE_RECTANGLES` rectangles or (rectangles x queries) at most
+            :data:`AUTO_DENSE_PAIRS`, else grid.
     """
 
     # Relative and absolute slack of the bounding-box pre-filter, so that rounding can never
@@ -395,8 +406,9 @@ class BatchChecker:
         ey = (hx * as_ + hy * ac + radius) * (1.0 + slack) + slack
         cx, cy = obstacles.centers.T
         # Tables gathered per candidate pair (np.take along axis 1: contiguous rows out).
-        # (8, M): xmin, xmax, ymin, ymax, cx, cy, ex, ey of the grown boxes.
-        self._boxes = np.stack([cx - ex, cx + ex, cy - ey, cy + ey, cx, cy, ex, ey])
+        # The grown boxes: (4, M) xmin, xmax, ymin, ymax and (4, M) cx, cy, ex, ey.
+        self._aabb = np.stack([cx - ex, cx + ex, cy - ey, cy + ey])
+        self._centred = np.stack([cx, cy, ex, ey])
         # (5, M) frames: cx, cy, cos, sin, -sin; (2, M) half sizes.
         sin = obstacles.sin
         self._frames = np.stack([cx, cy, obstacles.cos, sin, -sin])
@@ -404,7 +416,7 @@ class BatchChecker:
         self.spatial_index = spatial_index
         self.index: GridIndex | None = None
         if spatial_index != "dense" and len(obstacles) > 0:
-            self.index = GridIndex.build(self._boxes[[0, 2]].T, self._boxes[[1, 3]].T)
+            self.index = GridIndex.build(self._aabb[[0, 2]].T, self._aabb[[1, 3]].T)
 
     @classmethod
     def from_world(cls, world: Any, *, spatial_index: str = "auto") -> BatchChecker:
@@ -517,12 +529,13 @@ class BatchChecker:
     def near_pairs(self, paths: ArrayLike) -> NearPairs:
         """Candidate (segment, rectangle) pairs of (N, L >= 2, 2) polylines with exact distances.
 
-        The pairs that pass the pre-filter (the segment meets the rectangle's bounding box
-        grown by ``radius``; see the class docstring), i.e. every pair that can be in
-        collision, sorted by rectangle, then segment, with exact distances: the same pairs
-        and distances :meth:`paths_valid` and :meth:`path_violation` use, so a graded
-        violation built on them (``swarm.violation.PenetrationViolation``) agrees with this
-        checker on validity. Segment ``j`` of polyline ``n`` is numbered ``j N + n``.
+        The candidate pairs (see the class docstring: with the dense pre-filter, the pairs
+        whose bounding boxes overlap; with the grid, those where the segment meets the
+        rectangle's grown bounding box), i.e. every pair that can be in collision, sorted by
+        rectangle, then segment, with exact distances: the same pairs and distances
+        :meth:`paths_valid` and :meth:`path_violation` use, so a graded violation built on
+        them (``swarm.violation.PenetrationViolation``) agrees with this checker on
+        validity. Segment ``j`` of polyline ``n`` is numbered ``j N + n``.
         """
         v = self._as_paths(paths)
         if v.shape[1] < 2:
@@ -532,49 +545,54 @@ class BatchChecker:
     # -- internals: candidate pairs ------------------------------------------------------
 
     def _pairs(
-        self, query: FloatArray, edges: tuple[FloatArray, FloatArray]
+        self,
+        box: FloatArray,
+        edges: tuple[FloatArray, FloatArray],
+        segments: tuple[FloatArray, FloatArray] | None = None,
     ) -> tuple[IndexArray, IndexArray]:
         """(rectangle, query) pairs that pass the pre-filter, sorted by rectangle, then query.
 
         Args:
-            query: (4, Q) the queries' bounding boxes (xmin, xmax, ymin, ymax), or (8, Q)
-                with the segments' endpoints (ax, ay, bx, by) below them: adds the
-                segment-normal test.
+            box: (4, Q) the queries' bounding boxes: xmin, xmax, ymin, ymax.
             edges: (Q, E, 2) start and end points of the queries' edges (for the grid).
+            segments: (2, Q) start and end points (x row, y row) when the queries are
+                segments: the grid adds the segment-normal test.
 
         Returns:
             ``(m, q)`` (C,) rectangle and query indices.
         """
-        q = query.shape[1]
+        q = box.shape[1]
+        empty = np.zeros(0, dtype=np.intp)
         if len(self.obstacles) == 0 or q == 0:
-            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+            return empty, empty
         grid = self._use_grid(q)
-        blocks = self.index.candidates(*edges) if grid else self._dense_candidates(query)
-        keys = []
+        blocks = self.index.candidates(*edges) if grid else self._dense_candidates(box)
+        if grid and segments is not None:  # ax, ay, dx, dy, |dx|, |dy| per segment
+            d = segments[1] - segments[0]
+            segments = np.concatenate([segments[0], d, np.abs(d)])
+        found = []
         for m, k in blocks:
-            r = np.take(self._boxes, m, axis=1)  # (8, C)
-            s = np.take(query, k, axis=1)  # (4 or 8, C)
-            if grid:  # (the dense candidates' boxes overlap already)
-                keep = s[1] >= r[0]
-                keep &= s[0] <= r[1]
-                keep &= s[3] >= r[2]
-                keep &= s[2] <= r[3]
-                if s.shape[0] == 8:
-                    keep &= self._meets_normal(r[4:], s[4:])
-            elif s.shape[0] == 8:
-                keep = self._meets_normal(r[4:], s[4:])
-            else:
-                keys.append(m * q + k)
+            if not grid:  # (the dense candidates' boxes overlap already)
+                found.append((m, k))
                 continue
+            r = np.take(self._aabb, m, axis=1)
+            s = np.take(box, k, axis=1)
+            keep = s[1] >= r[0]
+            keep &= s[0] <= r[1]
+            keep &= s[3] >= r[2]
+            keep &= s[2] <= r[3]
+            if segments is not None:
+                keep &= self._meets_normal(m, np.take(segments, k, axis=1))
             idx = np.flatnonzero(keep)
-            keys.append(m[idx] * q + k[idx])
-        if not keys:
-            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-        key = np.concatenate(keys) if len(keys) != 1 else keys[0]
-        if grid or len(keys) > 1:
-            key = np.sort(key)
-            if key.size > 1 and np.any(key[1:] == key[:-1]):  # possible in rare roundings
-                key = np.unique(key)
+            found.append((m[idx], k[idx]))
+        if not grid and len(found) == 1:  # one dense block: sorted already
+            return found[0]
+        if not found:
+            return empty, empty
+        key = np.concatenate([m.astype(np.intp) * q + k for m, k in found])
+        key.sort()
+        if key.size > 1 and np.any(key[1:] == key[:-1]):  # possible in rare roundings
+            key = np.unique(key)
         m = key // q
         return m, key - m * q
 
@@ -582,44 +600,54 @@ class BatchChecker:
         """Whether a query batch of ``q`` queries goes through the grid (else dense)."""
         if self.index is None:
             return False
-        return self.spatial_index == "grid" or len(self.obstacles) * q > AUTO_DENSE_PAIRS
+        if self.spatial_index == "grid":
+            return True
+        m = len(self.obstacles)
+        return m > AUTO_DENSE_RECTANGLES and m * q > AUTO_DENSE_PAIRS
 
-    def _dense_candidates(self, query: FloatArray) -> Iterator[tuple[IndexArray, IndexArray]]:
+    def _dense_candidates(self, box: FloatArray) -> Iterator[tuple[IndexArray, IndexArray]]:
         """(rectangle, query) blocks of every pair whose bounding boxes overlap, in blocks of
-        queries, sorted by rectangle, then query within a block."""
-        q = query.shape[1]
-        finite = np.isfinite(query[:4]).all(axis=0)  # as the grid: no candidates for those
-        xlo, xhi, ylo, yhi = self._boxes[:4, :, None]
+        queries, sorted by rectangle, then query within a block; no pairs for queries with
+        a non-finite coordinate (as the grid)."""
+        q = box.shape[1]
+        # (A finite sum proves every coordinate finite; else look at each query.)
+        finite = None if np.isfinite(box.sum()) else np.isfinite(box).all(axis=0)
+        xlo, xhi, ylo, yhi = self._aabb[:, :, None]
         step = max(1, DENSE_BLOCK_ENTRIES // len(self.obstacles))
         for lo in range(0, q, step):
             hi = min(q, lo + step)
-            box = query[:4, None, lo:hi]  # (4, 1, Qb)
-            near = finite[None, lo:hi] & (box[1] >= xlo)
-            near &= box[0] <= xhi
-            near &= box[3] >= ylo
-            near &= box[2] <= yhi
+            qx0, qx1, qy0, qy1 = box[:, None, lo:hi]  # (1, Qb) each
+            near = qx1 >= xlo
+            near &= qx0 <= xhi
+            near &= qy1 >= ylo
+            near &= qy0 <= yhi
             flat = np.flatnonzero(near)
             m = flat // (hi - lo)
-            yield m, flat - m * (hi - lo) + lo
+            k = flat - m * (hi - lo) + lo
+            if finite is not None:
+                keep = finite[k]
+                m, k = m[keep], k[keep]
+            yield m, k
 
-    def _meets_normal(self, r: FloatArray, s: FloatArray) -> BoolArray:
+    def _meets_normal(self, m: IndexArray, s: FloatArray) -> BoolArray:
         """(C,) False where segments are separated from grown boxes along their normal.
 
         Args:
-            r: (4, C) the boxes' centres and half extents: cx, cy, ex, ey.
-            s: (4, C) the segments' endpoints: ax, ay, bx, by.
+            m: (C,) the rectangles.
+            s: (6, C) the segments: ax, ay, dx, dy, |dx|, |dy|.
 
         A segment meets a box iff its bounding box does and this test passes (separating
         axes of a segment and a box: the box's two axes and the segment's normal).
         """
-        dx = s[2] - s[0]
-        dy = s[3] - s[1]
-        p = r[1] - s[1]  # (box centre - a) cross d = uy dx - ux dy
+        cx, cy, ex, ey = np.take(self._centred, m, axis=1)
+        ax, ay, dx, dy, adx, ady = s
+        p = cy - ay  # (box centre - a) cross d = uy dx - ux dy
         p *= dx
-        q = r[0] - s[0]
+        q = cx - ax
         q *= dy
-        reach = r[2] * np.abs(dy)
-        reach += r[3] * np.abs(dx)
+        reach = ex * ady
+        ey *= adx
+        reach += ey
         tol = np.abs(p)
         tol += np.abs(q)
         tol += reach
@@ -706,16 +734,15 @@ class BatchChecker:
                 ``j N + n``.
         """
         n = v.shape[0]
-        xy = np.ascontiguousarray(v.transpose(1, 0, 2)).reshape(-1, 2)  # (L N, 2) vertex-major
-        k_seg = xy.shape[0] - n  # (L-1) N segments; explicit so that N == 0 works
-        a, b = xy[:k_seg], xy[n:]
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        query = np.stack(
-            [lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1], a[:, 0], a[:, 1], b[:, 0], b[:, 1]]
-        )
-        m, k = self._pairs(query, (a[:, None], b[:, None]))
+        xy = np.ascontiguousarray(v.transpose(2, 1, 0)).reshape(2, -1)  # (2, L N) vertex-major
+        k_seg = xy.shape[1] - n  # (L-1) N segments; explicit so that N == 0 works
+        a, b = xy[:, :k_seg], xy[:, n:]
+        box = np.empty((4, k_seg))  # xmin, xmax, ymin, ymax
+        np.minimum(a, b, out=box[0::2])
+        np.maximum(a, b, out=box[1::2])
+        m, k = self._pairs(box, (a.T[:, None], b.T[:, None]), (a, b))
         # Both endpoints of every pair at once: (2 coordinates, 2 endpoints, C).
-        p = np.take(np.ascontiguousarray(xy.T), np.stack([k, k + n]), axis=1)
+        p = np.take(xy, np.stack([k, k + n]), axis=1)
         local, h = self._local(p, m)
         f = _box_distance(local, h[:, None])
         a, b = local[:, 0], local[:, 1]

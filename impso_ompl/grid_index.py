@@ -79,6 +79,15 @@ def ragged_ranges(first: IndexArray, count: IndexArray) -> tuple[IndexArray, Ind
     return owner, value
 
 
+def ragged_values(first: IndexArray, count: IndexArray) -> IndexArray:
+    """Concatenated ranges ``first[i] .. first[i] + count[i] - 1`` ((sum(count),))."""
+    offset = np.cumsum(count)
+    total = int(offset[-1]) if offset.size else 0
+    offset -= count
+    offset -= first
+    return np.arange(total, dtype=first.dtype) - np.repeat(offset, count)
+
+
 def _chunks(weights: IndexArray, limit: int) -> Iterator[tuple[int, int]]:
     """``(lo, hi)`` ranges of consecutive items whose summed ``weights`` stay <= ``limit``
     (an item heavier than ``limit`` gets a range of its own)."""
@@ -107,7 +116,7 @@ class GridIndex:
         cell: the cells' side, world units.
         shape: ``(columns, rows)``; cell ``(i, j)`` is numbered ``i * rows + j``.
         start: (columns * rows + 1,) CSR offsets of each cell's registrations.
-        registrations: (4, R) per registration, sorted by cell and box: the box, the row
+        registrations: (4, R) int32 per registration, sorted by cell and box: the box, the row
             of its cell, the box's first row, and the box's last row -- or -1 when the cell
             is in the box's first column (then no earlier column can hold the pair).
         margin: widening of every cell computation, world units.
@@ -142,6 +151,7 @@ class GridIndex:
         start = np.zeros(cols * rows + 1, dtype=np.intp)
         np.cumsum(np.bincount(cell_id, minlength=cols * rows), out=start[1:])
         table = np.stack([box[order], row[order], r0[box[order]], last[entry[order]]])
+        table = table.astype(np.int32)
         return cls(origin, cell, (cols, rows), start, table, margin)
 
     def candidates(
@@ -156,7 +166,7 @@ class GridIndex:
             pad: widening >= 0, world units.
 
         Yields:
-            ``(box, query)`` (C,) index arrays, each block at most about
+            ``(box, query)`` (C,) int32 index arrays, each block at most about
             :data:`BLOCK_ENTRIES` long. Together they hold every (box, query) pair such that
             a point of the box lies within ``pad`` (per axis) of a point of the query, each
             pair once (in rare rounding cases twice; callers that need uniqueness check).
@@ -198,7 +208,7 @@ class GridIndex:
         r0, r1 = self._column_rows(per, n_edges, pad, col)
         # Per entry: its rows, the previous column's rows of the same query (the empty range
         # (rows, -1) for a first column), its query.
-        per_entry = np.empty((4, col.size), dtype=np.intp)
+        per_entry = np.empty((4, col.size), dtype=np.int32)
         per_entry[0], per_entry[3] = r0, owner
         first = col == per[-1]
         per_entry[1, 1:], per_entry[2, 1:] = r0[:-1], r1[:-1]
@@ -211,7 +221,7 @@ class GridIndex:
         count = self.start[r1]
         count -= s0  # 0 where the entry is empty
         for lo, hi in _chunks(count, BLOCK_ENTRIES):
-            _, reg = ragged_ranges(s0[lo:hi], count[lo:hi])
+            reg = ragged_values(s0[lo:hi], count[lo:hi])
             ent = np.repeat(per_entry[:, lo:hi], count[lo:hi], axis=1)
             box, row, row0, last = np.take(self.registrations, reg, axis=1)
             # Keep a pair in one cell only: the lowest row the box shares with the query in

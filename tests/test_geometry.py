@@ -459,17 +459,12 @@ def test_bad_query_shapes_name_the_argument() -> None:
 # -- the spatial index: identical to the dense pre-filter and to today's dense checker ----
 
 
-def today_path_violation(bc: BatchChecker, v: np.ndarray) -> np.ndarray:
-    """``BatchChecker.path_violation`` as it was before the spatial index, on the public dense
+def today_near_pairs(bc: BatchChecker, v: np.ndarray):
+    """``BatchChecker.near_pairs`` as it was before the spatial index, on the public dense
     distance functions: every (rectangle, segment) pair whose bounding boxes overlap (the
     rectangle's grown by the radius and the slack), in ``np.flatnonzero`` order over the
-    (M, K) mask, violations summed by ``np.bincount``; a single vertex sums its depths over
-    all rectangles."""
+    (M, K) mask. Returns (rect, segment, dist, a, b, h) like ``NearPairs``."""
     obs, r = bc.obstacles, bc.radius
-    n, n_vert = v.shape[:2]
-    out = (np.maximum(bc.bounds[:2] - v, 0) + np.maximum(v - bc.bounds[2:], 0)).sum(axis=(1, 2))
-    if n_vert == 1:
-        return out + np.maximum(r - point_distances(v[:, 0], obs), 0.0).sum(axis=1)
     a = v[:, :-1].transpose(1, 0, 2).reshape(-1, 2)  # segment j N + n
     b = v[:, 1:].transpose(1, 0, 2).reshape(-1, 2)
     hx, hy = obs.half_sizes.T
@@ -484,7 +479,20 @@ def today_path_violation(bc: BatchChecker, v: np.ndarray) -> np.ndarray:
     m, k = np.nonzero(near)
     dist = segment_distances(a, b, obs)[k, m]
     pa, pb = obs.to_local(a)[:, m, k], obs.to_local(b)[:, m, k]
-    g = obs.half_sizes.T[:, m] + r
+    return m, k, dist, pa, pb, obs.half_sizes.T[:, m]
+
+
+def today_path_violation(bc: BatchChecker, v: np.ndarray) -> np.ndarray:
+    """``BatchChecker.path_violation`` as it was before the spatial index: the violations of
+    :func:`today_near_pairs` summed by ``np.bincount``; a single vertex sums its depths over
+    all rectangles."""
+    r = bc.radius
+    n, n_vert = v.shape[:2]
+    out = (np.maximum(bc.bounds[:2] - v, 0) + np.maximum(v - bc.bounds[2:], 0)).sum(axis=(1, 2))
+    if n_vert == 1:
+        return out + np.maximum(r - point_distances(v[:, 0], bc.obstacles), 0.0).sum(axis=1)
+    _, k, dist, pa, pb, h = today_near_pairs(bc, v)
+    g = h + r
     d = pb - pa
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / d
@@ -547,14 +555,21 @@ def assert_same_checkers(grid: BatchChecker, dense: BatchChecker, paths: np.ndar
     """Every query of the indexed checker equals the dense one's and today's, bit for bit."""
     obs, r = grid.obstacles, grid.radius
     ng, nd = grid.near_pairs(paths), dense.near_pairs(paths)
-    for name in ("rect", "segment", "dist", "a", "b", "h"):
-        np.testing.assert_array_equal(getattr(ng, name), getattr(nd, name), err_msg=name)
-    key = ng.rect * max(ng.segment.size, 1) + ng.segment
-    assert np.all(np.diff(key) > 0)  # sorted by rectangle, then segment, no repeats
+    fields = ("rect", "segment", "dist", "a", "b", "h")
+    for name, want in zip(fields, today_near_pairs(grid, paths), strict=True):
+        np.testing.assert_array_equal(getattr(nd, name), want, err_msg=name)  # dense = today
+    # The grid's pairs: the dense ones whose segment meets the grown box, same order.
+    key_g = ng.rect * max(nd.segment.size, 1) + ng.segment
+    key_d = nd.rect * max(nd.segment.size, 1) + nd.segment
+    assert np.all(np.diff(key_g) > 0)  # sorted by rectangle, then segment, no repeats
+    kept = np.isin(key_d, key_g)
+    assert kept.sum() == key_g.size
+    for name in fields:
+        np.testing.assert_array_equal(getattr(ng, name), getattr(nd, name)[..., kept], err_msg=name)
+    assert np.all(nd.dist[~kept] > r)  # only non-colliding pairs are left out
     a = paths[:, :-1].transpose(1, 0, 2).reshape(-1, 2)
     b = paths[:, 1:].transpose(1, 0, 2).reshape(-1, 2)
     dist = segment_distances(a, b, obs)  # (K, M)
-    np.testing.assert_array_equal(dist[ng.segment, ng.rect], ng.dist)
     hit_m, hit_k = np.nonzero(dist.T < r)  # every colliding pair, in today's order
     hit = ng.dist < r
     np.testing.assert_array_equal(ng.rect[hit], hit_m)
@@ -684,3 +699,21 @@ def test_non_finite_queries_are_invalid_without_obstacle_terms() -> None:
 def test_bad_spatial_index_is_named() -> None:
     with pytest.raises(ValueError, match=r"BatchChecker.spatial_index: expected one of .*got 'kd'"):
         BatchChecker(box(0, 0, 1, 1), 0.5, (0, 0, 1, 1), spatial_index="kd")
+
+
+@pytest.mark.parametrize("factor", [0.3, 3.0])
+def test_grid_pairs_do_not_depend_on_the_cell_size(
+    monkeypatch: pytest.MonkeyPatch, factor: float
+) -> None:
+    rng = np.random.default_rng(21)
+    obs, r, bounds, paths = grid_case(rng, "huge-and-tiny")
+    usual = BatchChecker(obs, r, bounds, spatial_index="grid")
+    monkeypatch.setattr(grid_index, "CELL_FACTOR", factor)
+    monkeypatch.setattr(grid_index, "CELLS_PER_BOX", 64)
+    monkeypatch.setattr(grid_index, "REGISTRATIONS_PER_BOX", 256)
+    other = BatchChecker(obs, r, bounds, spatial_index="grid")
+    assert other.index.cell != usual.index.cell
+    for name in ("rect", "segment", "dist", "a", "b", "h"):
+        np.testing.assert_array_equal(
+            getattr(other.near_pairs(paths), name), getattr(usual.near_pairs(paths), name)
+        )
