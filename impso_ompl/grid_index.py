@@ -55,7 +55,7 @@ CELLS_PER_BOX = 4
 #: Most registrations (box, cell) per box on average (the cell side grows until this holds).
 REGISTRATIONS_PER_BOX = 16
 #: Entries per block of work ((query, column) slices or candidate pairs).
-BLOCK_ENTRIES = 1 << 12
+BLOCK_ENTRIES = 1 << 13
 #: Relative margin of every cell computation, in cells.
 MARGIN_CELLS = 1e-6
 #: Margin of every cell computation relative to the coordinates' magnitude.
