@@ -549,6 +549,7 @@ class BatchChecker:
         box: FloatArray,
         edges: tuple[FloatArray, FloatArray],
         segments: tuple[FloatArray, FloatArray] | None = None,
+        points: FloatArray | None = None,
     ) -> tuple[IndexArray, IndexArray]:
         """(rectangle, query) pairs that pass the pre-filter, sorted by rectangle, then query.
 
@@ -557,6 +558,7 @@ class BatchChecker:
             edges: (Q, E, 2) start and end points of the queries' edges (for the grid).
             segments: (2, Q) start and end points (x row, y row) when the queries are
                 segments: the grid adds the segment-normal test.
+            points: (Q, 2) when the queries are points (the grid's cell lookup).
 
         Returns:
             ``(m, q)`` (C,) rectangle and query indices.
@@ -566,7 +568,12 @@ class BatchChecker:
         if len(self.obstacles) == 0 or q == 0:
             return empty, empty
         grid = self._use_grid(q)
-        blocks = self.index.candidates(*edges) if grid else self._dense_candidates(box)
+        if not grid:
+            blocks = self._dense_candidates(box)
+        elif points is not None:
+            blocks = self.index.point_candidates(points)
+        else:
+            blocks = self.index.candidates(*edges)
         if grid and segments is not None:  # ax, ay, dx, dy, |dx|, |dy| per segment
             d = segments[1] - segments[0]
             segments = np.concatenate([segments[0], d, np.abs(d)])
@@ -678,7 +685,7 @@ class BatchChecker:
 
     def _point_pairs(self, pts: FloatArray) -> tuple[IndexArray, IndexArray, FloatArray]:
         """(P, 2) points -> ``(m, p, d)``: the pairs that pass the pre-filter and distances."""
-        m, p = self._pairs(pts.T[[0, 0, 1, 1]], (pts[:, None], pts[:, None]))
+        m, p = self._pairs(pts.T[[0, 0, 1, 1]], (pts[:, None], pts[:, None]), points=pts)
         d = self._point_distance(m, p, pts)
         return m, p, d
 

@@ -199,6 +199,37 @@ class GridIndex:
             per = np.take(edges, owner, axis=1)
             yield from self._column_pairs(per, n_edges, pad, owner, col)
 
+    def point_candidates(self, points: FloatArray) -> Iterator[tuple[IndexArray, IndexArray]]:
+        """(box, point) candidate pairs of (P, 2) points, in blocks.
+
+        Every box containing a point is registered in the point's cell (registrations are
+        widened by the margin and cells are found by the same monotone arithmetic), so the
+        candidates are that cell's boxes: no rows, columns or duplicates. Points beside the
+        grid or not finite have none.
+
+        Yields:
+            ``(box, point)`` (C,) int32 index arrays, each block at most about
+            :data:`BLOCK_ENTRIES` long.
+        """
+        cols, rows = self.shape
+        f = points - self.origin
+        f *= 1.0 / self.cell
+        ok = np.all(f >= -MARGIN_CELLS, axis=1)
+        ok &= f[:, 0] <= cols + MARGIN_CELLS
+        ok &= f[:, 1] <= rows + MARGIN_CELLS  # (False for NaN)
+        np.floor(f, out=f)
+        np.fmax(f, 0.0, out=f)
+        np.fmin(f, [cols - 1.0, rows - 1.0], out=f)  # inf and NaN become a cell (not ok)
+        cell = f[:, 0].astype(np.intp) * rows
+        cell += f[:, 1].astype(np.intp)
+        s0 = self.start[cell]
+        count = self.start[cell + 1] - s0
+        count *= ok
+        for lo, hi in _chunks(count, BLOCK_ENTRIES):
+            reg = ragged_values(s0[lo:hi], count[lo:hi])
+            owner = np.repeat(np.arange(lo, hi, dtype=np.int32), count[lo:hi])
+            yield self.registrations[0, reg], owner
+
     def _column_pairs(
         self, per: FloatArray, n_edges: int, pad: float, owner: IndexArray, col: IndexArray
     ) -> Iterator[tuple[IndexArray, IndexArray]]:
