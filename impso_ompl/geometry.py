@@ -327,7 +327,7 @@ AUTO_DENSE_PAIRS = 1 << 15
 #: Dense (rectangles x queries) pre-filter entries per block, and segments per block of
 #: ``paths_valid`` / ``path_violation``: the memory bounds of huge batches.
 DENSE_BLOCK_ENTRIES = 1 << 20
-SEGMENT_BLOCK = 1 << 14
+SEGMENT_BLOCK = 1 << 12
 
 
 class BatchChecker:
@@ -436,8 +436,9 @@ class BatchChecker:
         """(P, 2) disc centres -> (P,) validity."""
         pts = _as_points("points", points, (2,))
         ok = self.in_bounds(pts)
-        _, p, d = self._point_pairs(pts)
-        ok[p[d < self.radius]] = False
+        for lo, hi in self._point_blocks(pts.shape[0]):
+            _, p, d = self._point_pairs(pts[lo:hi])
+            ok[lo + p[d < self.radius]] = False
         return ok
 
     def segments_valid(self, a: ArrayLike, b: ArrayLike) -> BoolArray:
@@ -723,15 +724,18 @@ class BatchChecker:
     def _point_depths(self, pts: FloatArray) -> FloatArray:
         """(P,) summed depths ``max(radius - d, 0)`` over rectangles, in rectangle order."""
         n = pts.shape[0]
-        m, p, d = self._point_pairs(pts)
-        depth = np.maximum(self.radius - d, 0.0)
         if n == 1:
             # numpy sums one contiguous row pairwise (a (P >= 2, M) array column by column,
             # in order): the full row keeps the value bit for bit equal to a dense sum.
+            m, _, d = self._point_pairs(pts)
             row = np.zeros(len(self.obstacles))
-            row[m] = depth
+            row[m] = np.maximum(self.radius - d, 0.0)
             return np.array([row.sum()])
-        return np.bincount(p, weights=depth, minlength=n)
+        out = np.zeros(n)
+        for lo, hi in self._point_blocks(n):
+            _, p, d = self._point_pairs(pts[lo:hi])
+            out[lo:hi] = np.bincount(p, weights=np.maximum(self.radius - d, 0.0), minlength=hi - lo)
+        return out
 
     def _near_pairs(self, v: FloatArray) -> NearPairs:
         """Exact distances of the (segment, rectangle) pairs that pass the pre-filter.
@@ -822,11 +826,26 @@ class BatchChecker:
         t_out -= near.dist
         return np.where(hit, t_out, 0.0)
 
-    @staticmethod
-    def _path_blocks(v: FloatArray) -> Iterator[tuple[int, int]]:
-        """``(lo, hi)`` ranges of whole paths with at most about SEGMENT_BLOCK segments."""
+    def _point_blocks(self, n: int) -> Iterator[tuple[int, int]]:
+        """``(lo, hi)`` ranges of points: 16 :data:`SEGMENT_BLOCK` with the grid (one cell
+        each), about :data:`DENSE_BLOCK_ENTRIES` pairs with the dense test."""
+        step = 16 * SEGMENT_BLOCK
+        if not self._use_grid(n):
+            step = max(1, DENSE_BLOCK_ENTRIES // max(len(self.obstacles), 1))
+        for lo in range(0, n, step):
+            yield lo, min(n, lo + step)
+
+    def _path_blocks(self, v: FloatArray) -> Iterator[tuple[int, int]]:
+        """``(lo, hi)`` ranges of whole paths whose pairs fit in memory: at most about
+        :data:`SEGMENT_BLOCK` segments with the grid, about :data:`DENSE_BLOCK_ENTRIES`
+        (rectangle, segment) pairs with the dense test (whose candidates can be every pair)."""
         n, n_vert = v.shape[:2]
-        step = max(1, SEGMENT_BLOCK // max(n_vert - 1, 1))
+        k = max(n_vert - 1, 1)
+        if self._use_grid(n * k):
+            segments = SEGMENT_BLOCK
+        else:
+            segments = DENSE_BLOCK_ENTRIES // max(len(self.obstacles), 1)
+        step = max(1, segments // k)
         for lo in range(0, n, step):
             yield lo, min(n, lo + step)
 
