@@ -201,7 +201,32 @@ def _fcl_costs(world: World, batches: dict[str, np.ndarray]) -> dict[str, float]
 
     out["fcl clearance dense"] = cpu_us(lambda: [loop_clearance(p) for p in inside], 1, 2) / 50
     out["fcl clearance"] = cpu_us(lambda: [fw.clearance(p) for p in inside], 1, 3) / 50
-    return out
+    return out | _ompl_costs(world, states, edges)
+
+
+def _ompl_costs(world: World, states: np.ndarray, edges: np.ndarray) -> dict[str, float]:
+    """us per ``si.isValid`` / ``si.checkMotion`` call through OMPL (``make_setup``'s FCL
+    checkers), the states set from Python beforehand."""
+    from impso_ompl.problem import make_setup
+
+    ss = make_setup(world)
+    si = ss.getSpaceInformation()
+    s1, s2 = si.allocState(), si.allocState()
+    pts = [(float(x), float(y)) for x, y in states]
+    mot = [(float(a), float(b), float(c), float(d)) for (a, b), (c, d) in edges]
+
+    def valid() -> None:
+        for s1[0], s1[1] in pts:
+            si.isValid(s1)
+
+    def motion() -> None:
+        for s1[0], s1[1], s2[0], s2[1] in mot:
+            si.checkMotion(s1, s2)
+
+    return {
+        "ompl isValid": cpu_us(valid, 1, 3) / len(pts),
+        "ompl checkMotion": cpu_us(motion, 1, 3) / len(mot),
+    }
 
 
 MAP_SIZE_COLUMNS = (
@@ -224,7 +249,8 @@ def part_map_size(rng: np.random.Generator, sizes: Sequence[int], quick: bool) -
     head = "| M | side m | colliding pairs per crossing segment |"
     for _, _, title in MAP_SIZE_COLUMNS:
         head += f" {title}: dense / grid |"
-    head += " FCL state / edge / crossing (us) | FCL clearance, colliding: loop / broadphase (us) |"
+    head += " FCL state / edge / crossing (us) | OMPL isValid / checkMotion (us) |"
+    head += " FCL clearance, colliding: loop / broadphase (us) |"
     head += " grid build (ms) |"
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
@@ -233,6 +259,7 @@ def part_map_size(rng: np.random.Generator, sizes: Sequence[int], quick: bool) -
         for dense, grid, _ in MAP_SIZE_COLUMNS:
             line += f" {c[dense]:.2f} / {c[grid]:.2f} |"
         line += f" {c['fcl state']:.1f} / {c['fcl edge']:.1f} / {c['fcl crossing']:.1f} |"
+        line += f" {c['ompl isValid']:.1f} / {c['ompl checkMotion']:.1f} |"
         line += f" {c['fcl clearance dense']:.0f} / {c['fcl clearance']:.0f} |"
         line += f" {c['build grid']:.1f} |"
         print(line)
@@ -357,7 +384,7 @@ def part_impso(rng: np.random.Generator, solves: int, profile: bool) -> None:
                 f"terrain1)  median length {statistics.median(lengths[w.name]):.2f}"
             )
     if profile:
-        for w in worlds[1:]:
+        for w in worlds:
             print_profile(w)
 
 
@@ -398,6 +425,16 @@ def print_profile(world: World) -> None:
     from impso_ompl.swarm import optimizer, roadmap, violation
 
     phases = _Phases()
+    counts = [0, 0]  # candidate pairs, colliding pairs of near_pairs
+    near_pairs = BatchChecker.near_pairs
+
+    def counted(self: BatchChecker, paths: Any) -> Any:
+        near = near_pairs(self, paths)
+        counts[0] += near.rect.size
+        counts[1] += int(np.count_nonzero(near.dist < self.radius))
+        return near
+
+    BatchChecker.near_pairs = counted  # type: ignore[method-assign]
     for name in ("near_pairs", "path_violation", "paths_valid", "states_valid", "triangles_valid"):
         phases.wrap(BatchChecker, name, "checker (BatchChecker)")
     phases.wrap(violation.PenetrationViolation, "__call__", "graded violation (swarm)")
@@ -412,8 +449,12 @@ def print_profile(world: World) -> None:
         solve_cpu(world, 0)
     finally:
         phases.restore()
+        BatchChecker.near_pairs = near_pairs  # type: ignore[method-assign]
     total = sum(phases.exclusive.values())
-    print(f"  profile of one solve on {world.name} ({total:.3f} s CPU, exclusive times):")
+    print(
+        f"  profile of one solve on {world.name} ({total:.3f} s CPU, exclusive times; "
+        f"near_pairs: {counts[0]} candidate pairs, {counts[1]} colliding):"
+    )
     for phase, seconds in sorted(phases.exclusive.items(), key=lambda kv: -kv[1]):
         print(f"    {phase:38s} {seconds:6.3f} s  {100 * seconds / total:5.1f} %")
 
@@ -432,14 +473,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer repeats (development)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
-    rng = np.random.default_rng(args.seed)
     parts = args.part or list(PARTS)
+
+    def rng(part: str) -> np.random.Generator:  # one stream per part: parts run alone alike
+        return np.random.default_rng([args.seed, PARTS.index(part)])
+
     if "batches" in parts:
-        part_batches(rng)
+        part_batches(rng("batches"))
     if "map-size" in parts:
-        part_map_size(rng, args.sizes, args.quick)
+        part_map_size(rng("map-size"), args.sizes, args.quick)
     if "impso" in parts:
-        part_impso(rng, args.solves, args.profile)
+        part_impso(rng("impso"), args.solves, args.profile)
     return 0
 
 

@@ -2,8 +2,10 @@
 
 Rectangles are filled, possibly rotated (counter-clockwise about their centre, radians) and
 possibly overlapping. Every query works in each rectangle's local frame, where the
-rectangle is the axis-aligned box ``[-hx, hx] x [-hy, hy]``, and broadcasts over
-(queries x rectangles), so that no Python loop runs over obstacles or queries.
+rectangle is the axis-aligned box ``[-hx, hx] x [-hy, hy]``, vectorised so that no Python
+loop runs over obstacles or queries. The distance functions return dense (queries x
+rectangles) arrays; :class:`BatchChecker` pairs each query with the rectangles near it only
+(a spatial index, :mod:`impso_ompl.grid_index`) and gives the same results bit for bit.
 
 Internally coordinates are stacked along a leading axis of length 2 (x row, y row) so that
 one numpy call treats both axes; public functions take and return the usual ``(..., 2)``

@@ -14,7 +14,8 @@ Design (why a grid, and why columns):
   the checker's batches mix long segments (IMPSO's initial particles cross the map) with
   short ones (roadmap edges). A uniform grid handles both; a sort-and-sweep on one axis
   would gather a whole band of the map for a long segment, and a tree needs a Python-level
-  traversal per query.
+  traversal per query. Points take a shortcut: one cell each
+  (:meth:`GridIndex.point_candidates`).
 * A query is swept column by column (a supercover): in every grid column its x-range crosses,
   the y-range of the query within that column strip (from its edges, linear in x) gives a
   run of rows. Cells are numbered column-major, so the boxes registered in one column's run
