@@ -27,7 +27,7 @@ IntArray = NDArray[np.int64]
 
 #: Most nodes whose neighbours are computed together (see ``_astar``).
 _BATCH = 48
-_ARC = 16
+_ARC = 33
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,6 +80,8 @@ def solve_polygons(
         exhaustive: test every node pair with the tangency filter (validation).
     """
     ends = np.stack([start, goal])
+    if len(polys) == 0:  # the bounds box is convex: the straight segment
+        return Solution(float(np.hypot(*(goal - start))), ends, 2, 1, 1, False)
     loose = None
     if exact is not None and len(polys):
         which, poly = polys.inside(ends)
@@ -151,7 +153,9 @@ def _batch(
     if m >= 0 and _ARC > 0:
         k = nodes.node_of.shape[1]
         ring = nodes.node_of[m, (nodes.vertex[u] + np.arange(-_ARC, _ARC + 1)) % k]
-        batch += [v for v in ring.tolist() if v >= 0 and v != u and v not in closed and v not in cache]
+        batch += [
+            v for v in ring.tolist() if v >= 0 and v != u and v not in closed and v not in cache
+        ]
     while heap and len(batch) < _BATCH and len(popped) < 4 * _BATCH:
         item = heapq.heappop(heap)
         popped.append(item)

@@ -45,10 +45,12 @@ TANGENT_EPS = 1e-7
 #: Extra half-width of a wedge beyond its supporting directions (> TANGENT_EPS), radians.
 _WEDGE_MARGIN = 4.0 * TANGENT_EPS
 #: First gathering radius, in median polygon bounding radii.
-_FIRST_RADIUS = 4.0
+_FIRST_RADIUS = 8.0
 #: Largest (candidates x gathered polygons) pair count of one wedge tested pairwise; a wedge
 #: with more (the start's, in an open map) tests its segments with the box tree instead.
-_DENSE_PAIRS = 1 << 16
+_DENSE_PAIRS = 1 << 18
+#: Angular slack of the "outside the polygon's interval" test, radians (rounding).
+_ANGLE_SLACK = 1e-9
 #: Exempt pairs per exact-distance call (bounds the (S, S) temporaries).
 _EXACT_BLOCK = 256
 
@@ -119,11 +121,44 @@ class _Wedges:
 
 
 @dataclass(frozen=True, eq=False)
-class _Gathered:
-    """(wedge, polygon) pairs of the gathered polygons, and each wedge's radius."""
+class _Views:
+    """How the polygons of P (wedge, polygon) pairs look from their wedge's apex.
+
+    Angles are radians from the wedge's axis; ``lo <= hi < lo + pi`` bound the polygon's
+    angular interval (the directions of its two tangent vertices ``tv``), possibly beyond
+    ``pi``. ``near`` is a lower bound of the distance from the apex to the polygon (its
+    largest half-plane value: negative inside), ``far`` an upper bound of its farthest
+    point's distance; the interval means something only where ``outside``
+    (``near > 4 shrink``).
+    """
 
     wedge: IntArray  # (P,)
     poly: IntArray  # (P,)
+    tv: IntArray  # (P, 2) tangent vertex indices, for lo and hi
+    lo: FloatArray  # (P,)
+    hi: FloatArray  # (P,)
+    d_lo: FloatArray  # (P,) distance to the tangent vertex at lo
+    d_hi: FloatArray  # (P,) and at hi
+    near: FloatArray  # (P,)
+    far: FloatArray  # (P,)
+    outside: BoolArray  # (P,)
+
+    def take(self, sel: IntArray | BoolArray) -> _Views:
+        """The views of the selected pairs."""
+        return _Views(*(getattr(self, f)[sel] for f in self.__dataclass_fields__))
+
+
+def _concat_views(parts: list[_Views]) -> _Views:
+    return _Views(
+        *(np.concatenate([getattr(p, f) for p in parts]) for f in _Views.__dataclass_fields__)
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _Gathered:
+    """The views of every wedge's gathered polygons, and each wedge's radius."""
+
+    views: _Views
     radius: FloatArray  # (W,)
     cut: BoolArray  # (W,) covered at ``radius``: nothing farther is visible
 
@@ -173,26 +208,28 @@ class Expander:
     def expand(self, us: IntArray) -> Neighbours:
         """Visible tangent neighbours of the nodes ``us``: node -> ((C,) ids, (C,) lengths)."""
         us = np.asarray(us, dtype=np.int64)
+        nodes = self.nodes
         if self.exhaustive:
             found = [(np.full(c.size, u), c) for u in us.tolist() for c in [self._every(u)]]
         else:
             wedges = self._wedges(us)
-            gathered = self._gather(wedges)
-            cand_w, cand = self._candidates(wedges, gathered)
-            ok = self._visible(wedges, gathered, cand_w, cand)
+            got = self._gather(wedges)
+            cand_w, cand = self._candidates(wedges, got)
+            ok = self._visible(wedges, got, cand_w, cand)
             found = [(wedges.node[cand_w[ok]], cand[ok])]
-            to_goal = us[(self.nodes.poly[us] >= 0) & self.goal_polys[self.nodes.poly[us]]]
-            for u in to_goal.tolist():  # to a loose goal: no tangency test at u
+            owner = nodes.poly[us]
+            for u in us[(owner >= 0) & self.goal_polys[np.maximum(owner, 0)]].tolist():
+                # To a loose goal from a polygon containing it: no tangency test at u.
                 found.append((np.array([u]), np.array([GOAL])[self._clear_from(u, [GOAL])]))
         owner = np.concatenate([f[0] for f in found])
         target = np.concatenate([f[1] for f in found])
         order = np.argsort(owner, kind="stable")
         owner, target = owner[order], target[order]
-        lengths = np.hypot(*(self.nodes.points[target] - self.nodes.points[owner]).T)
-        bounds = np.searchsorted(owner, us, side="left"), np.searchsorted(owner, us, side="right")
+        lengths = np.hypot(*(nodes.points[target] - nodes.points[owner]).T)
+        cuts = np.searchsorted(owner, us, side="left"), np.searchsorted(owner, us, side="right")
         return {
             u: (target[i:j], lengths[i:j])
-            for u, i, j in zip(us.tolist(), *(b.tolist() for b in bounds), strict=True)
+            for u, i, j in zip(us.tolist(), *(c.tolist() for c in cuts), strict=True)
         }
 
     def _wedges(self, us: IntArray) -> _Wedges:
@@ -200,13 +237,10 @@ class Expander:
         nodes = self.nodes
         ends, verts = us[nodes.poly[us] < 0], us[nodes.poly[us] >= 0]
         p = nodes.points[verts]
-        to_prev, to_next = nodes.prev_pt[verts] - p, nodes.next_pt[verts] - p
-        to_prev /= np.hypot(*to_prev.T)[:, None]
-        to_next /= np.hypot(*to_next.T)[:, None]
-        axis = to_next - to_prev  # e_in + e_out, both unit
-        axis /= np.hypot(*axis.T)[:, None]
+        to_prev, to_next = _unit(nodes.prev_pt[verts] - p), _unit(nodes.next_pt[verts] - p)
+        axis = _unit(to_next - to_prev)  # e_in + e_out, both unit
         turn = np.arctan2(
-            -(to_prev[:, 0] * to_next[:, 1] - to_prev[:, 1] * to_next[:, 0]),
+            to_prev[:, 1] * to_next[:, 0] - to_prev[:, 0] * to_next[:, 1],
             -np.einsum("wd,wd->w", to_prev, to_next),
         )
         half = 0.5 * np.abs(turn) + _WEDGE_MARGIN
@@ -230,123 +264,183 @@ class Expander:
         radius = np.minimum(self.first_radius, wedges.far)
         cut = np.zeros(radius.size, dtype=bool)
         active = np.arange(radius.size)
-        out_w: list[IntArray] = []
-        out_p: list[IntArray] = []
+        kept: list[_Views] = []
         while active.size:
             shapes = _wedge_shapes(
                 wedges.apex[active], wedges.axis[active], wedges.half[active], radius[active]
             )
             qi, poly = (x.astype(np.int64) for x in tree.query(shapes, "intersects"))
-            at_far = radius[active] >= wedges.far[active]
-            done = at_far.copy()
-            test = ~at_far[qi]
-            done[~at_far] = self._covers(wedges, active, qi[test], poly[test], radius)[~at_far]
-            cut[active[done & ~at_far]] = True
-            keep = done[qi]
-            out_w.append(active[qi[keep]])
-            out_p.append(poly[keep])
+            views = self._views(wedges, active[qi], poly)
+            done = radius[active] >= wedges.far[active]
+            test = np.nonzero(~done)[0]
+            covers = self._covers(wedges, views.take(~done[qi]), active[test], radius)
+            cut[active[test[covers]]] = True
+            done[test[covers]] = True
+            kept.append(views.take(done[qi]))
             active = active[~done]
             radius[active] = np.minimum(2.0 * radius[active], wedges.far[active])
-        return _Gathered(np.concatenate(out_w), np.concatenate(out_p), radius, cut)
+        return _Gathered(_concat_views(kept), radius, cut)
 
-    def _covers(
-        self, wedges: _Wedges, active: IntArray, qi: IntArray, poly: IntArray, radius: FloatArray
-    ) -> BoolArray:
-        """(A,) whether every ray of wedge ``active[a]`` enters a polygon of its pairs
-        ``(qi, poly)`` (shrunk) whose farthest vertex is within the wedge's radius.
+    def _views(self, wedges: _Wedges, w: IntArray, poly: IntArray) -> _Views:
+        """The :class:`_Views` of polygons ``poly`` from the apexes of wedges ``w``.
 
-        A polygon blocks the rays strictly inside its angular interval as seen from the apex,
-        narrowed by ``3 shrink / distance`` at each end (the shrunk polygon's interval is
-        narrower); polygons within ``4 shrink`` of the apex, or exempt, are left out.
+        The edges facing the apex (half-plane value > -shrink) form one run; its ends are the
+        tangent vertices (for an apex on an edge's line, that edge's ends).
         """
         polys = self.polys
-        w = active[qi]
-        keep = ~self.exempt[poly]
-        qi, w, poly = qi[keep], w[keep], poly[keep]
         apex = wedges.apex[w]
-        rel = polys.vertices[poly] - apex[:, None, :]  # (P, K, 2)
-        dist = np.hypot(rel[..., 0], rel[..., 1])
-        gap = polys.nx[poly] * apex[:, 0, None] + polys.ny[poly] * apex[:, 1, None]
-        gap = (gap - polys.offsets[poly]).max(axis=1)
-        use = (gap > 4.0 * polys.shrink) & (dist.max(axis=1) <= radius[w])
-        qi, w, rel, dist = qi[use], w[use], rel[use], dist[use]
+        hp = polys.nx[poly] * apex[:, 0, None] + polys.ny[poly] * apex[:, 1, None]
+        hp -= polys.offsets[poly]  # (P, K)
+        front = hp > -polys.shrink  # an apex on an edge's line faces that edge
+        before = np.roll(front, 1, axis=1)
+        tv = np.stack([np.argmax(front & ~before, axis=1), np.argmax(~front & before, axis=1)], 1)
+        rel = polys.vertices[poly[:, None], tv] - apex[:, None, :]  # (P, 2, 2)
         axis = wedges.axis[w][:, None, :]
         psi = np.arctan2(
             axis[..., 0] * rel[..., 1] - axis[..., 1] * rel[..., 0],
-            np.einsum("pkd,pkd->pk", rel, np.broadcast_to(axis, rel.shape)),
+            axis[..., 0] * rel[..., 0] + axis[..., 1] * rel[..., 1],
         )
-        wrap = psi.max(axis=1, initial=-np.inf) - psi.min(axis=1, initial=np.inf) > math.pi
-        psi[wrap] += np.where(psi[wrap] < 0.0, 2.0 * math.pi, 0.0)
-        rows = np.arange(psi.shape[0])
-        i_lo, i_hi = psi.argmin(axis=1), psi.argmax(axis=1)
-        margin = 3.0 * polys.shrink + 1e-15 * dist.max(axis=1)
-        lo = psi[rows, i_lo] + margin / dist[rows, i_lo]
-        hi = psi[rows, i_hi] - margin / dist[rows, i_hi]
-        full = wedges.half[w] >= math.pi  # the whole circle: intervals may pass +-pi
-        seg = np.concatenate([qi, qi[full], qi[full]])
+        dist = np.hypot(rel[..., 0], rel[..., 1])
+        swap = psi[:, 0] > psi[:, 1]
+        psi[swap], dist[swap], tv[swap] = psi[swap, ::-1], dist[swap, ::-1], tv[swap, ::-1]
+        wrap = psi[:, 1] - psi[:, 0] > math.pi  # the interval passes -pi: [hi, lo + 2 pi]
+        psi[wrap] = np.stack([psi[wrap, 1], psi[wrap, 0] + 2.0 * math.pi], axis=1)
+        dist[wrap], tv[wrap] = dist[wrap, ::-1], tv[wrap, ::-1]
+        near = hp.max(axis=1)
+        centre = polys.centers[poly] - apex
+        return _Views(
+            wedge=w,
+            poly=poly,
+            tv=tv,
+            lo=psi[:, 0],
+            hi=psi[:, 1],
+            d_lo=dist[:, 0],
+            d_hi=dist[:, 1],
+            near=near,
+            far=np.hypot(centre[:, 0], centre[:, 1]) + polys.radii[poly],
+            outside=near > 4.0 * polys.shrink,
+        )
+
+    def _shrunk_interval(self, v: _Views) -> tuple[FloatArray, FloatArray]:
+        """The rays strictly inside ``(lo, hi)`` of a view enter the shrunk polygon: its
+        interval narrowed by ``3 shrink / distance`` at each end (and a rounding margin)."""
+        margin = 3.0 * self.polys.shrink + 1e-15 * np.maximum(v.d_lo, v.d_hi)
+        return v.lo + margin / np.maximum(v.d_lo, 1e-300), v.hi - margin / np.maximum(
+            v.d_hi, 1e-300
+        )
+
+    def _covers(
+        self, wedges: _Wedges, views: _Views, wedge_ids: IntArray, radius: FloatArray
+    ) -> BoolArray:
+        """(len(wedge_ids),) whether every ray of each wedge enters one of its ``views``'
+        polygons (shrunk) within the wedge's radius, so that nothing farther is visible.
+
+        Polygons within ``4 shrink`` of the apex, or exempt (loose ends), are left out.
+        """
+        v = views.take(
+            views.outside & ~self.exempt[views.poly] & (views.far <= radius[views.wedge])
+        )
+        lo, hi = self._shrunk_interval(v)
+        seg = np.searchsorted(wedge_ids, v.wedge)  # wedge_ids is sorted
+        full = wedges.half[v.wedge] >= math.pi  # the whole circle: intervals may pass +-pi
+        seg = np.concatenate([seg, seg[full], seg[full]])
         lo = np.concatenate([lo, lo[full] - 2.0 * math.pi, lo[full] + 2.0 * math.pi])
         hi = np.concatenate([hi, hi[full] - 2.0 * math.pi, hi[full] + 2.0 * math.pi])
-        return covered(seg, lo, hi, wedges.half[active])
+        return covered(seg, lo, hi, wedges.half[wedge_ids])
 
     def _candidates(self, wedges: _Wedges, got: _Gathered) -> tuple[IntArray, IntArray]:
-        """Candidate neighbours ``(wedge, node)``: gathered polygon vertices and the goal."""
-        polys, nodes = self.polys, self.nodes
-        rows = max(1, BLOCK // (8 * max(1, polys.k)))
-        out_w: list[IntArray] = []
-        out_c: list[IntArray] = []
-        for i0 in range(0, got.wedge.size, rows):
-            w, poly = got.wedge[i0 : i0 + rows], got.poly[i0 : i0 + rows]
-            rel = polys.vertices[poly] - wedges.apex[w][:, None, :]  # (P, K, 2)
-            ids = nodes.node_of[poly]  # (P, K)
-            ok = (ids >= 0) & (ids != wedges.node[w][:, None])
-            reach = np.where(got.cut[w], got.radius[w], np.inf)[:, None]
-            ok &= np.einsum("pkd,pkd->pk", rel, rel) <= reach * reach
-            ok &= in_wedge(rel, wedges.axis[w][:, None, :], wedges.half[w][:, None])
-            ok &= tangent(rel, wedges.prev_dir[w][:, None, :], wedges.next_dir[w][:, None, :])
-            at_v = tangent(rel, polys.prev_dir[poly], polys.next_dir[poly])
-            at_v |= ((wedges.node[w] == START) & self.start_polys[poly])[:, None]
-            pi, ki = np.nonzero(ok & at_v)
-            out_w.append(w[pi])
-            out_c.append(ids[pi, ki])
-        # The goal: tangency at the apex only; a node on a polygon containing a loose goal
-        # tests it separately (see ``expand``).
-        g = self.goal[None, :] - wedges.apex
-        reach = np.where(got.cut, got.radius, np.inf)
-        ok = (np.einsum("wd,wd->w", g, g) <= reach * reach) & (wedges.node != GOAL)
-        ok &= in_wedge(g, wedges.axis, wedges.half) & tangent(g, wedges.prev_dir, wedges.next_dir)
-        owner = nodes.poly[wedges.node]
-        ok &= ~((owner >= 0) & self.goal_polys[np.maximum(owner, 0)])
-        out_w.append(np.nonzero(ok)[0])
-        out_c.append(np.full(int(ok.sum()), GOAL))
-        return np.concatenate(out_w), np.concatenate(out_c)
+        """Candidate neighbours ``(wedge, node)``, unique: the vertices at and next to each
+        gathered polygon's tangent vertices, the apex's polygon neighbours, every vertex of a
+        polygon containing a loose start (from the start), and the goal."""
+        polys, nodes, v = self.polys, self.nodes, got.views
+        k = polys.k
+        w = np.repeat(v.wedge, 6)
+        poly = np.repeat(v.poly, 6)
+        vert = ((v.tv[:, :, None] + np.arange(-1, 2)).reshape(-1, 6) % max(k, 1)).reshape(-1)
+        at_v = tangent(
+            polys.vertices[poly, vert] - wedges.apex[w],
+            polys.prev_dir[poly, vert],
+            polys.next_dir[poly, vert],
+        )
+        w, ids = w[at_v], nodes.node_of[poly[at_v], vert[at_v]]
+        own = nodes.poly[wedges.node] >= 0
+        ring = nodes.node_of[np.maximum(nodes.poly[wedges.node], 0)]
+        k_own = nodes.vertex[wedges.node]
+        extra_w = [w, np.nonzero(own)[0], np.nonzero(own)[0], np.arange(wedges.node.size)]
+        extra_c = [ids, ring[own, (k_own[own] + 1) % max(k, 1)]]
+        extra_c += [ring[own, (k_own[own] - 1) % max(k, 1)], np.full(wedges.node.size, GOAL)]
+        loose = np.nonzero((wedges.node[v.wedge] == START) & self.start_polys[v.poly])[0]
+        if loose.size:  # from a loose start: every vertex of the polygons containing it
+            extra_w.append(np.repeat(v.wedge[loose], k))
+            extra_c.append(nodes.node_of[v.poly[loose]].reshape(-1))
+        w, c = np.concatenate(extra_w), np.concatenate(extra_c)
+        keep = (c >= 0) & (c != wedges.node[w]) & (c != START)
+        key = np.unique(w[keep] * len(nodes) + c[keep])
+        w, c = key // len(nodes), key % len(nodes)
+        d = nodes.points[c] - wedges.apex[w]
+        reach = np.where(got.cut[w], got.radius[w], np.inf)
+        keep = np.einsum("cd,cd->c", d, d) <= reach * reach
+        keep &= in_wedge(d, wedges.axis[w], wedges.half[w])
+        keep &= tangent(d, wedges.prev_dir[w], wedges.next_dir[w])
+        at_goal = c == GOAL  # from a node of a polygon containing a loose goal: see expand
+        owner = nodes.poly[wedges.node[w]]
+        keep &= ~(at_goal & (owner >= 0) & self.goal_polys[np.maximum(owner, 0)])
+        return w[keep], c[keep]
 
     def _visible(
         self, wedges: _Wedges, got: _Gathered, cand_w: IntArray, cand: IntArray
     ) -> BoolArray:
-        """(C,) whether each candidate segment (wedge apex -> node) is unblocked, tested
-        against the polygons gathered for its wedge whose bounding circle it meets."""
-        order = np.argsort(got.wedge, kind="stable")
-        g_w, g_p = got.wedge[order], got.poly[order]
+        """(C,) whether each candidate segment (wedge apex -> node) is unblocked.
+
+        Against each polygon gathered for its wedge: clear if its direction is outside the
+        polygon's angular interval or the polygon is farther than the candidate; blocked if
+        strictly inside the shrunk interval and the polygon nearer; otherwise (the polygon
+        it ends on or leaves from, or one it passes beside) the exact test.
+        """
+        v = got.views
+        order = np.argsort(v.wedge, kind="stable")
+        v = v.take(order)
         n_w = wedges.node.size
-        first = np.searchsorted(g_w, np.arange(n_w))
-        count = np.bincount(g_w, minlength=n_w)
-        per_wedge = np.bincount(cand_w, minlength=n_w)
-        dense = (per_wedge * count <= _DENSE_PAIRS)[cand_w]
+        first = np.searchsorted(v.wedge, np.arange(n_w))
+        count = np.bincount(v.wedge, minlength=n_w)
+        dense = (np.bincount(cand_w, minlength=n_w) * count <= _DENSE_PAIRS)[cand_w]
         ok = np.zeros(cand.size, dtype=bool)
         for w in np.unique(cand_w[~dense]).tolist():  # wide open wedges: the box tree
             sel = np.nonzero(cand_w == w)[0]
             ok[sel] = self._clear_from(int(wedges.node[w]), cand[sel])
         idx = np.nonzero(dense)[0]
-        counts = count[cand_w[idx]]
+        cw, cc = cand_w[idx], cand[idx]
+        a, b = wedges.apex[cw], self.nodes.points[cc]
+        d = b - a
+        dist = np.hypot(d[:, 0], d[:, 1])
+        psi = np.arctan2(
+            wedges.axis[cw, 0] * d[:, 1] - wedges.axis[cw, 1] * d[:, 0],
+            np.einsum("cd,cd->c", wedges.axis[cw], d),
+        )
+        counts = count[cw]
         seg = np.repeat(np.arange(idx.size), counts)
-        local = np.arange(seg.size) - np.repeat(np.cumsum(counts) - counts, counts)
-        poly = g_p[first[cand_w[idx]][seg] + local]
-        a = wedges.apex[cand_w[idx]]
-        b = self.nodes.points[cand[idx]]
-        near = self.polys.near_segment(a[seg], b[seg], poly)
-        seg, poly = seg[near], poly[near]
-        from_start = wedges.node[cand_w[idx]][seg] == START
-        ok[idx] = ~self._blocked(a, b, seg, poly, from_start, cand[idx])
+        pair = first[cw][seg] + np.arange(seg.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        p = v.take(pair)
+        ang = psi[seg]
+        ang = np.where(ang < p.lo - _ANGLE_SLACK, ang + 2.0 * math.pi, ang)
+        in_view = (ang >= p.lo - _ANGLE_SLACK) & (ang <= p.hi + _ANGLE_SLACK) | ~p.outside
+        maybe = in_view & (p.near < dist[seg])
+        lo, hi = self._shrunk_interval(p)
+        from_start = wedges.node[cw][seg] == START
+        exempt = (from_start & self.start_polys[p.poly]) | (
+            (cc[seg] == GOAL) & self.goal_polys[p.poly]
+        )
+        sure = maybe & p.outside & ~exempt & (ang > lo) & (ang < hi) & (p.far <= dist[seg])
+        # A polygon the segment strictly supports at its end (vertex) is not entered.
+        nodes = self.nodes
+        ends = wedges.node[cw]
+        maybe &= ~((p.poly == nodes.poly[ends][seg]) & _supports(d, a, ends, nodes)[seg])
+        maybe &= ~((p.poly == nodes.poly[cc][seg]) & _supports(d, b, cc, nodes)[seg])
+        blocked = np.zeros(idx.size, dtype=bool)
+        blocked[seg[sure]] = True
+        test = np.nonzero(maybe & ~sure & ~blocked[seg])[0]
+        blocked |= self._blocked(a, b, seg[test], p.poly[test], from_start[test], cc)
+        ok[idx] = ~blocked
         return ok
 
     # ----------------------------------------------------------------------- box tree
@@ -421,6 +515,15 @@ class Expander:
             dist = np.diagonal(segment_distances(a[s], b[s], sub))
             out.append(s[dist < radius])
         return np.concatenate(out)
+
+
+def _supports(d: FloatArray, p: FloatArray, ids: IntArray, nodes: Nodes) -> BoolArray:
+    """(C,) whether the lines through nodes ``ids`` (at ``p``) along ``d`` have both polygon
+    neighbours of the node on one side (strictly: no leniency), i.e. support its polygon."""
+    pu, nu = nodes.prev_pt[ids] - p, nodes.next_pt[ids] - p
+    a = d[:, 0] * pu[:, 1] - d[:, 1] * pu[:, 0]
+    b = d[:, 0] * nu[:, 1] - d[:, 1] * nu[:, 0]
+    return a * b >= 0.0
 
 
 def _unit(v: FloatArray) -> FloatArray:
