@@ -155,14 +155,14 @@ def _runs(grid: np.ndarray) -> list[tuple[int, int, int]]:
 
 def grid_world(n: int, seed: int = 0, radius: float = 0.25) -> World:
     """Row runs of a random occupancy grid, about ``n`` rectangles (module docstring)."""
-    side = max(8, int(round(math.sqrt(n) * 2.2)))
+    side = max(8, round(math.sqrt(n) * 2.2))
     for _ in range(3):  # adjust the side so that the runs number about n
         rng = np.random.default_rng(seed)
         grid = _occupancy(rng, side)
         runs = _runs(grid)
         if abs(len(runs) - n) <= 0.1 * n:
             break
-        side = max(8, int(round(side * math.sqrt(n / max(1, len(runs))))))
+        side = max(8, round(side * math.sqrt(n / max(1, len(runs)))))
     free = ~grid
     label = _label(free)
     sizes = np.bincount(label[free])
@@ -244,8 +244,14 @@ def _run_extremitypathfinder(world: World, _: argparse.Namespace) -> dict[str, A
     env.prepare()
     prepared = time.perf_counter() - t0
     path, length = env.find_shortest_path(tuple(world.start), tuple(world.goal))
-    return {"lower": length, "upper": None, "nodes": len(boundary) + sum(map(len, holes)),
-            "expanded": None, "prepare_s": prepared, "path_points": len(path or [])}
+    return {
+        "lower": length,
+        "upper": None,
+        "nodes": len(boundary) + sum(map(len, holes)),
+        "expanded": None,
+        "prepare_s": prepared,
+        "path_points": len(path or []),
+    }
 
 
 def _run_pyvisgraph(world: World, _: argparse.Namespace) -> dict[str, Any]:
@@ -278,7 +284,7 @@ def child(impl: str, case: str, args: argparse.Namespace) -> dict[str, Any]:
         row = _RUNNERS[impl](world, args)
     except MemoryError:
         row = {"error": "MemoryError"}
-    except Exception as exc:  # noqa: BLE001 - reported in the table, not raised
+    except Exception as exc:
         row = {"error": f"{type(exc).__name__}: {str(exc)[:80]}"}
     row["seconds"] = time.perf_counter() - t0
     row["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -305,8 +311,14 @@ def run_case(impl: str, case: str, args: argparse.Namespace) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(
-            cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=args.timeout,
-            preexec_fn=limit_memory, check=False,
+            cmd,
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=args.timeout,
+            preexec_fn=limit_memory,
+            check=False,
         )
     except subprocess.TimeoutExpired:
         return {"error": f"timeout > {args.timeout:g} s", "seconds": time.perf_counter() - t0}
@@ -318,8 +330,10 @@ def run_case(impl: str, case: str, args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _fmt(value: Any, spec: str) -> str:
-    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else format(
-        value, spec
+    return (
+        "-"
+        if value is None or (isinstance(value, float) and math.isnan(value))
+        else format(value, spec)
     )
 
 

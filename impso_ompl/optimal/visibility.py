@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from impso_ompl.geometry import Obstacles, segment_distances
 from impso_ompl.optimal.free_space import GOAL, START, Nodes
-from impso_ompl.optimal.polygons import BLOCK, PolygonSet
+from impso_ompl.optimal.polygons import PolygonSet
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -422,8 +422,11 @@ class Expander:
         pair = first[cw][seg] + np.arange(seg.size) - np.repeat(np.cumsum(counts) - counts, counts)
         p = v.take(pair)
         ang = psi[seg]
-        ang = np.where(ang < p.lo - _ANGLE_SLACK, ang + 2.0 * math.pi, ang)
-        in_view = (ang >= p.lo - _ANGLE_SLACK) & (ang <= p.hi + _ANGLE_SLACK) | ~p.outside
+        # The tangent vertices may be off by one edge nearly in line with the apex (within
+        # ``shrink``): rays that close to the interval's ends enter the shrunk polygon not.
+        slack = _ANGLE_SLACK + 2.0 * self.polys.shrink / np.maximum(p.near, 1e-300)
+        ang = np.where(ang < p.lo - slack, ang + 2.0 * math.pi, ang)
+        in_view = (ang >= p.lo - slack) & (ang <= p.hi + slack) | ~p.outside
         maybe = in_view & (p.near < dist[seg])
         lo, hi = self._shrunk_interval(p)
         from_start = wedges.node[cw][seg] == START
