@@ -199,7 +199,8 @@ class Expander:
             self.start_polys[loose[2]] = True
             self.goal_polys[loose[3]] = True
         self.exempt = self.start_polys | self.goal_polys
-        self.first_radius = _FIRST_RADIUS * float(np.median(polys.radii)) if m_count else 1.0
+        self.min_radius = float(np.median(polys.radii)) if m_count else 1.0
+        self.first_radius = _FIRST_RADIUS * self.min_radius
         self.goal = nodes.points[GOAL]
         self.evaluated = 0  # candidate segments tested
 
@@ -259,27 +260,45 @@ class Expander:
         )
 
     def _gather(self, wedges: _Wedges) -> _Gathered:
-        """Polygons meeting each wedge up to the radius where it is covered (or the bounds)."""
-        tree = self.polys.tree
+        """Polygons meeting each wedge up to the radius where it is covered (or the bounds).
+
+        Each round queries only the part of a wedge beyond the previous radius; the first
+        radius follows the radii the previous batch needed.
+        """
         radius = np.minimum(self.first_radius, wedges.far)
+        inner = np.zeros(radius.size)
         cut = np.zeros(radius.size, dtype=bool)
         active = np.arange(radius.size)
-        kept: list[_Views] = []
+        parts: list[_Views] = []
+        seen = np.zeros(0, dtype=np.int64)  # sorted keys wedge * M + polygon
         while active.size:
             shapes = _wedge_shapes(
-                wedges.apex[active], wedges.axis[active], wedges.half[active], radius[active]
+                wedges.apex[active],
+                wedges.axis[active],
+                wedges.half[active],
+                radius[active],
+                inner[active],
             )
-            qi, poly = (x.astype(np.int64) for x in tree.query(shapes, "intersects"))
-            views = self._views(wedges, active[qi], poly)
+            qi, poly = (x.astype(np.int64) for x in self.polys.tree.query(shapes, "intersects"))
+            key = active[qi] * len(self.polys) + poly
+            pos = np.searchsorted(seen, key).clip(max=max(seen.size - 1, 0))
+            new = ~(seen[pos] == key) if seen.size else np.ones(key.size, dtype=bool)
+            seen = np.union1d(seen, key[new])
+            parts.append(self._views(wedges, active[qi[new]], poly[new]))
             done = radius[active] >= wedges.far[active]
-            test = np.nonzero(~done)[0]
-            covers = self._covers(wedges, views.take(~done[qi]), active[test], radius)
-            cut[active[test[covers]]] = True
-            done[test[covers]] = True
-            kept.append(views.take(done[qi]))
+            test = active[~done]
+            if test.size:
+                views = _concat_views(parts)
+                views = views.take(np.isin(views.wedge, test))
+                covers = self._covers(wedges, views, test, radius)
+                cut[test[covers]] = True
+                done[np.isin(active, test[covers])] = True
             active = active[~done]
+            inner[active] = radius[active]
             radius[active] = np.minimum(2.0 * radius[active], wedges.far[active])
-        return _Gathered(_concat_views(kept), radius, cut)
+        if cut.any():
+            self.first_radius = max(self.min_radius, float(np.quantile(radius[cut], 0.25)))
+        return _Gathered(_concat_views(parts), radius, cut)
 
     def _views(self, wedges: _Wedges, w: IntArray, poly: IntArray) -> _Views:
         """The :class:`_Views` of polygons ``poly`` from the apexes of wedges ``w``.
@@ -536,20 +555,25 @@ def _unit(v: FloatArray) -> FloatArray:
 
 
 def _wedge_shapes(
-    apex: FloatArray, axis: FloatArray, half: FloatArray, radius: FloatArray
+    apex: FloatArray, axis: FloatArray, half: FloatArray, radius: FloatArray, inner: FloatArray
 ) -> NDArray[np.object_]:
-    """(W,) polygons containing each wedge cut at its radius: a triangle, or a square when
-    the wedge is wider than a quarter turn."""
-    wide = half >= 0.25 * math.pi
+    """(W,) polygons containing the part of each wedge within ``radius`` and beyond the
+    triangle of ``inner`` (0: the whole wedge): a triangle or trapezoid, or a square (all of
+    it) when the wedge is wider than a quarter turn."""
     out = np.empty(apex.shape[0], dtype=object)
+    wide = half >= 0.25 * math.pi
     lo, hi = apex[wide] - radius[wide, None], apex[wide] + radius[wide, None]
     out[wide] = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
-    n = ~wide
-    c, s = np.cos(half[n]), np.sin(half[n])
-    ax = axis[n]
-    left = np.stack([c * ax[:, 0] - s * ax[:, 1], s * ax[:, 0] + c * ax[:, 1]], axis=1)
-    right = np.stack([c * ax[:, 0] + s * ax[:, 1], -s * ax[:, 0] + c * ax[:, 1]], axis=1)
-    reach = (radius[n] / c)[:, None]
-    p = apex[n]
-    out[n] = shapely.polygons(np.stack([p, p + reach * right, p + reach * left], axis=1))
+    c, s = np.cos(half), np.sin(half)
+    left = np.stack([c * axis[:, 0] - s * axis[:, 1], s * axis[:, 0] + c * axis[:, 1]], axis=1)
+    right = np.stack([c * axis[:, 0] + s * axis[:, 1], -s * axis[:, 0] + c * axis[:, 1]], axis=1)
+    far, near = (radius / c)[:, None], (inner / c)[:, None]
+    tri = ~wide & (inner <= 0.0)
+    p = apex[tri]
+    out[tri] = shapely.polygons(
+        np.stack([p, p + far[tri] * right[tri], p + far[tri] * left[tri]], axis=1)
+    )
+    trap = ~wide & (inner > 0.0)
+    p, r, f, n, lf = apex[trap], right[trap], far[trap], near[trap], left[trap]
+    out[trap] = shapely.polygons(np.stack([p + n * r, p + f * r, p + f * lf, p + n * lf], axis=1))
     return out
