@@ -589,3 +589,203 @@ def test_rrt_star_never_beats_the_lower_bound() -> None:
     assert gap_percent(path.length(), opt) >= 0.0
     # Not a loose bound either: RRT* in 0.5 s is within 20 % of the optimum here.
     assert gap_percent(path.length(), opt) < 20.0
+
+
+# --------------------------------------------------------------------------- union, scale
+
+
+def test_touching_rectangles_merge_into_one_outline() -> None:
+    # Two boxes [-2, 0] x [-1, 1] and [0, 2] x [-1, 1] share a side: their union is the box
+    # [-2, 2] x [-1, 1]. The grown polygons' arcs at the seam lie inside the other polygon,
+    # so they are no graph nodes: the graph is the single box's, plus at most the two seam
+    # apexes (flat outline points on the other polygon's side), and the optimum is equal.
+    pair = [((-1.0, 0.0), (2.0, 2.0), 0.0), ((1.0, 0.0), (2.0, 2.0), 0.0)]
+    one = [((0.0, 0.0), (4.0, 2.0), 0.0)]
+    start, goal = (-6.0, -0.5), (6.0, 0.5)
+    merged = shortest_path(make_world(pair, start, goal))
+    single = shortest_path(make_world(one, start, goal))
+    wraps = [((-2.0, 1.0), "right"), ((2.0, 1.0), "right")]
+    exact = taut_length(start, wraps, goal, R)
+    assert merged.lower <= exact <= merged.upper
+    assert merged.lower == pytest.approx(single.lower, rel=1e-12)
+    assert merged.upper == pytest.approx(single.upper, rel=1e-12)
+    assert single.nodes <= merged.nodes <= single.nodes + 4
+    assert_valid_upper(make_world(pair, start, goal), merged)
+
+
+def ring_walls(half: float = 4.0, thick: float = 1.0) -> list:
+    """Four overlapping walls enclosing the square of half side ``half`` about the origin."""
+    long = 2.0 * half + 2.0 * thick
+    c = half + 0.5 * thick
+    return [
+        ((0.0, c), (long, thick), 0.0),
+        ((0.0, -c), (long, thick), 0.0),
+        ((c, 0.0), (thick, long), 0.0),
+        ((-c, 0.0), (thick, long), 0.0),
+    ]
+
+
+def test_path_inside_an_enclosed_pocket() -> None:
+    # Start and goal inside a closed ring (a hole of the free space: the union of the walls
+    # is a polygon with a hole), a box between them: the path stays in the pocket, around
+    # the box; the graph holds the pocket's vertices only (the ring's outer corners are in
+    # another free component).
+    rects = [*ring_walls(), ((0.0, 0.0), (1.0, 4.0), 0.0)]
+    world = make_world(rects, (-3.0, 0.0), (3.0, 0.0))
+    wraps = [((-0.5, 2.0), "right"), ((0.5, 2.0), "right")]
+    exact = taut_length(world.start, wraps, world.goal, R)
+    opt = solve_and_bracket(world, exact)
+    assert np.all(np.abs(opt.path) < 4.0)
+    outside = make_world(ring_walls(), (-8.0, -8.0), (8.0, 8.0))
+    around = shortest_path(outside)
+    assert around.nodes > opt.nodes  # the outer corners and nothing of the pocket
+    assert np.all(np.abs(around.path).max(axis=1) > 4.0)
+
+
+def test_walled_goal_is_refused_without_a_search() -> None:
+    # The goal is in another free component than the start: the lower problem is not
+    # searched at all (the free space's components already separate them).
+    from impso_ompl.optimal.polygons import PolygonSet
+    from impso_ompl.optimal.search import solve_polygons
+
+    world = make_world(ring_walls(), (-8.0, 0.0), (0.0, 0.0), name="walled")
+    polys = PolygonSet.build(world.obstacles, "inscribed", R, 8, 2e-10)
+    found = solve_polygons(
+        polys, *map(np.array, (world.start, world.goal)), np.array(world.bounds), 2e-10, None
+    )
+    assert found.separated and not found.found and found.expanded == 0
+    with pytest.raises(NoPathError, match="walled"):
+        shortest_path(world)
+
+
+def test_obstacles_crossing_the_bounds() -> None:
+    # Box A (y in [-1.5, 1.5]) leaves a band of centres y in [2, 2.5] under the top bound
+    # 2.5; box B crosses the bottom bound and leaves A a gap of 0.5 < 2 r below: the path
+    # goes over A, tangent to its top corners' circles (the bound itself bends nothing);
+    # the grown polygons' vertices beyond the bounds are no nodes. A wall across the whole
+    # map (crossing both bounds) cuts it in two.
+    rects = [((0.0, 0.0), (2.0, 3.0), 0.0), ((0.0, -6.5), (2.0, 9.0), 0.0)]
+    world = make_world(rects, (-5.0, 0.0), (5.0, 0.0), bounds=(-10.0, -10.0, 10.0, 2.5))
+    wraps = [((-1.0, 1.5), "right"), ((1.0, 1.5), "right")]
+    exact = taut_length(world.start, wraps, world.goal, R)
+    opt = solve_and_bracket(world, exact)
+    assert np.all(opt.path[:, 1] <= 2.5)
+    assert np.all(opt.path[1:-1, 1] >= 1.5)
+    assert exact_optimum(world) == pytest.approx(exact, rel=1e-9)
+    wall = make_world([((0.0, 0.0), (1.0, 30.0), 0.0)], (-5.0, 0.0), (5.0, 0.0), name="cut")
+    with pytest.raises(NoPathError, match="cut"):
+        shortest_path(wall)
+
+
+def test_goal_tangent_and_both_ends_tangent() -> None:
+    # Goal touching the box's right side, then start and goal touching its left and right
+    # sides: both are loose ends of the upper problem (inside the circumscribed polygon).
+    box = [((0.0, 0.0), (2.0, 2.0), 0.0)]
+    world = make_world(box, (-5.0, 0.0), (1.0 + R, 0.0))
+    wraps = [((-1.0, 1.0), "right"), ((1.0, 1.0), "right")]
+    exact = taut_length(world.start, wraps, world.goal, R)
+    opt = solve_and_bracket(world, exact, fcl_from=0)
+    both = make_world(box, (-1.0 - R, 0.0), (1.0 + R, 0.0))
+    exact = taut_length(both.start, wraps, both.goal, R)
+    solve_and_bracket(both, exact, fcl_from=1)
+    slow = shortest_path(both, arc_segments=8, exhaustive=True)
+    fast = shortest_path(both, arc_segments=8)
+    assert fast.lower == pytest.approx(slow.lower, rel=1e-13)
+    assert fast.upper == pytest.approx(slow.upper, rel=1e-13)
+    assert opt.lower <= opt.upper
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    boxes=st.lists(
+        st.tuples(
+            st.floats(-1.0, 21.0),
+            st.floats(-1.0, 21.0),
+            st.floats(0.5, 6.0),
+            st.floats(0.5, 6.0),
+            st.sampled_from([0.0, 0.0, 30.0, -45.0, 90.0]),
+            st.sampled_from(["alone", "alone", "touching", "overlapping", "gap-2r"]),
+        ),
+        min_size=1,
+        max_size=6,
+    ),
+)
+def test_random_worlds_match_exhaustive_and_bracket_exact(boxes) -> None:
+    # Touching, overlapping, rotated, bounds-crossing rectangles and passages exactly 2 r
+    # wide: the wedge search equals the exhaustive one (every node a candidate) to rounding,
+    # and both bracket the independent exact tangent graph.
+    rects = []
+    for x, y, w, h, a in ((b[0], b[1], b[2], b[3], b[4]) for b in boxes):
+        rects.append(((x, y), (w, h), a))
+    for x, y, w, h, a, mode in boxes:
+        if mode == "alone":
+            continue
+        shift = {"touching": w, "overlapping": 0.6 * w, "gap-2r": w + 2.0 * R}[mode]
+        c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
+        rects.append(((x + shift * c, y + shift * s), (w, h), a))
+    try:
+        world = make_world(rects, (1.0, 1.0), (19.0, 19.0), bounds=(0.0, 0.0, 20.0, 20.0))
+    except WorldError:
+        assume(False)
+        return
+    exact = exact_optimum(world)
+    if exact == math.inf:
+        with pytest.raises(NoPathError):
+            shortest_path(world, arc_segments=8)
+        return
+    fast = shortest_path(world, arc_segments=8)
+    slow = shortest_path(world, arc_segments=8, exhaustive=True)
+    assert fast.lower == pytest.approx(slow.lower, rel=1e-12)
+    assert fast.upper == pytest.approx(slow.upper, rel=1e-12)
+    assert fast.lower <= exact + 1e-7
+    assert exact <= fast.upper + 1e-9
+    assert BatchChecker.from_world(world).paths_valid(fast.path[None])[0]
+
+
+def _peak_rss_mb() -> float:
+    """Peak resident memory of this process since the last :func:`_reset_peak_rss`, MB."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024.0
+    raise OSError("no VmHWM in /proc/self/status")
+
+
+def _reset_peak_rss() -> bool:
+    try:
+        Path("/proc/self/clear_refs").write_text("5")  # resets VmHWM to the current RSS
+    except OSError:
+        return False
+    return True
+
+
+def test_five_hundred_rectangles_in_bounded_memory() -> None:
+    # A scatter map of ~500 rectangles (touching pairs, rotated ones): the lazy search
+    # expands a fraction of the graph and the process grows by far less than the
+    # (graph nodes x rectangles) doubles of a dense pass (~5e7 here, 400 MB).
+    from compare.bench_optimal import scatter_world
+
+    world = scatter_world(500, seed=3)
+    assert 450 <= len(world.rectangles) <= 600
+    measured = _reset_peak_rss()
+    before = _peak_rss_mb()
+    opt = shortest_path(world)
+    if measured:
+        assert _peak_rss_mb() - before < 150.0
+    assert opt.expanded < 0.5 * opt.nodes
+    assert opt.rel_gap < 1e-4
+    assert opt.lower >= math.dist(world.start, world.goal)
+    assert BatchChecker.from_world(world).paths_valid(opt.path[None])[0]
+    assert verify_path(opt.path, world, tol=0.0).valid
+
+
+def test_wedge_coverage_of_intervals() -> None:
+    from impso_ompl.optimal.visibility import covered
+
+    seg = np.array([0, 0, 1, 1, 2, 3])
+    lo = np.array([-0.2, 0.0, -0.2, 0.05, -0.4, -0.5])
+    hi = np.array([0.05, 0.3, 0.05, 0.3, 1.0, 0.1])
+    half = np.array([0.1, 0.1, 0.5, 0.1, 0.1])
+    # 0: (-0.2, 0.05) and (0.0, 0.3) overlap and cover [-0.1, 0.1]; 1: the open intervals
+    # meet at 0.05 only, which neither covers; 2: one interval, too short; 3: reaches 0.1
+    # but not beyond; 4: no interval.
+    np.testing.assert_array_equal(covered(seg, lo, hi, half), [True, False, False, False, False])

@@ -221,7 +221,8 @@ class Expander:
             owner = nodes.poly[us]
             for u in us[(owner >= 0) & self.goal_polys[np.maximum(owner, 0)]].tolist():
                 # To a loose goal from a polygon containing it: no tangency test at u.
-                found.append((np.array([u]), np.array([GOAL])[self._clear_from(u, [GOAL])]))
+                goal = np.array([GOAL])[self._clear_from(u, [GOAL])]
+                found.append((np.full(goal.size, u), goal))
         owner = np.concatenate([f[0] for f in found])
         target = np.concatenate([f[1] for f in found])
         order = np.argsort(owner, kind="stable")
