@@ -114,7 +114,9 @@ class PolygonSet:
     next_dir: FloatArray  # (M, K, 2) and to the next one
     centers: FloatArray  # (M, 2) bounding circle centres (the rectangles' centres)
     radii: FloatArray  # (M,) bounding circle radii
-    tree: shapely.STRtree  # over the polygons' world bounding boxes
+    box_lo: FloatArray  # (M, 2) the polygons' world bounding boxes (slightly grown)
+    box_hi: FloatArray  # (M, 2)
+    tree: shapely.STRtree  # over those boxes
 
     @classmethod
     def build(
@@ -129,7 +131,8 @@ class PolygonSet:
         radii = np.hypot(reach[:, 0], reach[:, 1]) if len(obs) else np.zeros(0)
         lo, hi = vertices.min(axis=1), vertices.max(axis=1)
         slack = 1e-9 * np.abs(vertices).max(axis=(1, 2))[:, None] if len(obs) else 0.0
-        boxes = shapely.box(*(lo - slack).T, *(hi + slack).T) if len(obs) else np.zeros(0)
+        lo, hi = lo - slack, hi + slack
+        boxes = shapely.box(*lo.T, *hi.T) if len(obs) else np.zeros(0)
         to_next = np.roll(vertices, -1, axis=1) - vertices
         to_next /= np.linalg.norm(to_next, axis=-1, keepdims=True)
         return cls(
@@ -144,6 +147,8 @@ class PolygonSet:
             reach=reach,
             centers=obs.centers,
             radii=radii,
+            box_lo=lo,
+            box_hi=hi,
             tree=shapely.STRtree(boxes),
         )
 
@@ -178,6 +183,29 @@ class PolygonSet:
         ).max(axis=1)
         keep = depth < -self.shrink
         return p[keep].astype(np.int64), m[keep].astype(np.int64)
+
+    def tangent_vertices(self, points: FloatArray, m: IntArray) -> tuple[IntArray, FloatArray]:
+        """The two tangent vertices of polygon ``m[i]`` seen from ``points[i]``, and the
+        point's largest half-plane value (a lower bound of its distance; negative inside).
+
+        The edges facing the point (half-plane value ``> -shrink``: a point on an edge's
+        line faces that edge) form one circular run; its ends are the tangent vertices: the
+        first vertex of the run's first edge and the last vertex of its last edge.
+
+        Args:
+            points: (P, 2).
+            m: (P,) polygon indices.
+
+        Returns:
+            (P, 2) vertex indices (run start, run end) and (P,) the largest value.
+        """
+        hp = self.nx[m] * points[:, 0, None] + self.ny[m] * points[:, 1, None]
+        hp -= self.offsets[m]  # (P, K)
+        front = hp > -self.shrink
+        before = np.roll(front, 1, axis=1)
+        first = np.argmax(front & ~before, axis=1)
+        last = np.argmax(~front & before, axis=1)
+        return np.stack([first, last], axis=1), hp.max(axis=1)
 
     def near_segment(self, a: FloatArray, b: FloatArray, m: IntArray) -> BoolArray:
         """(P,) whether segment ``a[i] -> b[i]`` comes within polygon ``m[i]``'s bounding circle."""

@@ -18,7 +18,14 @@ import shapely
 from numpy.typing import NDArray
 
 from impso_ompl.geometry import Obstacles
-from impso_ompl.optimal.free_space import GOAL, START, components_of, free_space, make_nodes
+from impso_ompl.optimal.free_space import (
+    GOAL,
+    START,
+    Nodes,
+    components_of,
+    free_space,
+    make_nodes,
+)
 from impso_ompl.optimal.polygons import PolygonSet
 from impso_ompl.optimal.visibility import Expander
 
@@ -128,7 +135,10 @@ def _astar(expander: Expander, points: FloatArray) -> tuple[float, IntArray | No
                 chain.append(parent[chain[-1]])
             return gu, np.array(chain[::-1], dtype=np.int64), len(closed), edges
         if u not in cache:
-            batch = _batch(heap, closed, cache, u, expander.nodes)
+            came_from = points[parent[u]] if parent[u] >= 0 else points[u]
+            batch = _batch(
+                heap, closed, cache, u, came_from, expander.nodes, expander.polys.centers
+            )
             cache.update(expander.expand(np.array(batch)))
         ids, lengths = cache.pop(u)
         edges += ids.size
@@ -145,17 +155,27 @@ def _astar(expander: Expander, points: FloatArray) -> tuple[float, IntArray | No
 
 
 def _batch(
-    heap: list[tuple[float, float, int]], closed: set[int], cache: dict, u: int, nodes
+    heap: list[tuple[float, float, int]],
+    closed: set[int],
+    cache: dict[int, tuple[IntArray, FloatArray]],
+    u: int,
+    came_from: FloatArray,
+    nodes: Nodes,
+    centers: FloatArray,
 ) -> list[int]:
-    """``u`` and the next open nodes of ``heap`` without cached neighbours (heap unchanged)."""
+    """The nodes to expand with ``u``: the vertices that follow ``u`` on its polygon in the
+    direction a path arriving from ``came_from`` wraps it (a taut path bends around the
+    polygon on the side it turns to), and the next open nodes of ``heap``; none expanded
+    or cached before. The heap is left as it was."""
     batch, popped = [u], []
     m = int(nodes.poly[u])
-    if m >= 0 and _ARC > 0:
+    if m >= 0:
+        p, c = nodes.points[u], centers[m]
+        d = p - came_from
+        step = 1 if d[0] * (c[1] - p[1]) - d[1] * (c[0] - p[0]) >= 0.0 else -1
         k = nodes.node_of.shape[1]
-        ring = nodes.node_of[m, (nodes.vertex[u] + np.arange(-_ARC, _ARC + 1)) % k]
-        batch += [
-            v for v in ring.tolist() if v >= 0 and v != u and v not in closed and v not in cache
-        ]
+        ring = nodes.node_of[m, (nodes.vertex[u] + step * np.arange(1, _ARC + 1)) % k]
+        batch += [v for v in ring.tolist() if v >= 0 and v not in closed and v not in cache]
     while heap and len(batch) < _BATCH and len(popped) < 4 * _BATCH:
         item = heapq.heappop(heap)
         popped.append(item)

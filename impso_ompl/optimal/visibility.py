@@ -46,9 +46,13 @@ TANGENT_EPS = 1e-7
 _WEDGE_MARGIN = 4.0 * TANGENT_EPS
 #: First gathering radius, in median polygon bounding radii.
 _FIRST_RADIUS = 8.0
+#: Quantile of the previous batch's final radii (covered wedges) that starts the next one.
+_RADIUS_QUANTILE = 0.25
 #: Largest (candidates x gathered polygons) pair count of one wedge tested pairwise; a wedge
 #: with more (the start's, in an open map) tests its segments with the box tree instead.
 _DENSE_PAIRS = 1 << 18
+#: Largest (wedges x polygons) count whose boxes are tested directly instead of by the tree.
+_DENSE_QUERY = 1 << 15
 #: Angular slack of the "outside the polygon's interval" test, radians (rounding).
 _ANGLE_SLACK = 1e-9
 #: Exempt pairs per exact-distance call (bounds the (S, S) temporaries).
@@ -273,14 +277,14 @@ class Expander:
         parts: list[_Views] = []
         seen = np.zeros(0, dtype=np.int64)  # sorted keys wedge * M + polygon
         while active.size:
-            shapes = _wedge_shapes(
+            verts = _wedge_vertices(
                 wedges.apex[active],
                 wedges.axis[active],
                 wedges.half[active],
                 radius[active],
                 inner[active],
             )
-            qi, poly = (x.astype(np.int64) for x in self.polys.tree.query(shapes, "intersects"))
+            qi, poly = self._query(verts)
             key = active[qi] * len(self.polys) + poly
             pos = np.searchsorted(seen, key).clip(max=max(seen.size - 1, 0))
             new = ~(seen[pos] == key) if seen.size else np.ones(key.size, dtype=bool)
@@ -298,22 +302,31 @@ class Expander:
             inner[active] = radius[active]
             radius[active] = np.minimum(2.0 * radius[active], wedges.far[active])
         if cut.any():
-            self.first_radius = max(self.min_radius, float(np.quantile(radius[cut], 0.25)))
+            self.first_radius = max(
+                self.min_radius, float(np.quantile(radius[cut], _RADIUS_QUANTILE))
+            )
         return _Gathered(_concat_views(parts), radius, cut)
+
+    def _query(self, verts: FloatArray) -> tuple[IntArray, IntArray]:
+        """Pairs ``(i, m)``: quadrilateral ``verts[i]`` meets polygon ``m``'s bounding box.
+
+        A few (quadrilaterals x polygons) pairs are tested directly, more with the box tree.
+        """
+        polys = self.polys
+        if verts.shape[0] * len(polys) <= _DENSE_QUERY:
+            qi, poly = np.nonzero(_boxes_meeting(verts, polys.box_lo, polys.box_hi))
+        else:
+            qi, poly = polys.tree.query(_wedge_shapes(verts), "intersects")
+        return qi.astype(np.int64), poly.astype(np.int64)
 
     def _views(self, wedges: _Wedges, w: IntArray, poly: IntArray) -> _Views:
         """The :class:`_Views` of polygons ``poly`` from the apexes of wedges ``w``.
 
-        The edges facing the apex (half-plane value > -shrink) form one run; its ends are the
-        tangent vertices (for an apex on an edge's line, that edge's ends).
+        The tangent vertices come from :meth:`PolygonSet.tangent_vertices`.
         """
         polys = self.polys
         apex = wedges.apex[w]
-        hp = polys.nx[poly] * apex[:, 0, None] + polys.ny[poly] * apex[:, 1, None]
-        hp -= polys.offsets[poly]  # (P, K)
-        front = hp > -polys.shrink  # an apex on an edge's line faces that edge
-        before = np.roll(front, 1, axis=1)
-        tv = np.stack([np.argmax(front & ~before, axis=1), np.argmax(~front & before, axis=1)], 1)
+        tv, near = polys.tangent_vertices(apex, poly)
         rel = polys.vertices[poly[:, None], tv] - apex[:, None, :]  # (P, 2, 2)
         axis = wedges.axis[w][:, None, :]
         psi = np.arctan2(
@@ -326,7 +339,6 @@ class Expander:
         wrap = psi[:, 1] - psi[:, 0] > math.pi  # the interval passes -pi: [hi, lo + 2 pi]
         psi[wrap] = np.stack([psi[wrap, 1], psi[wrap, 0] + 2.0 * math.pi], axis=1)
         dist[wrap], tv[wrap] = dist[wrap, ::-1], tv[wrap, ::-1]
-        near = hp.max(axis=1)
         centre = polys.centers[poly] - apex
         return _Views(
             wedge=w,
@@ -355,7 +367,9 @@ class Expander:
         """(len(wedge_ids),) whether every ray of each wedge enters one of its ``views``'
         polygons (shrunk) within the wedge's radius, so that nothing farther is visible.
 
-        Polygons within ``4 shrink`` of the apex, or exempt (loose ends), are left out.
+        Polygons within ``4 shrink`` of the apex, or exempt (loose ends), are left out. The
+        rays that leave the bounds (grown by the nodes' slack) within the radius count as
+        blocked too: no node lies beyond.
         """
         v = views.take(
             views.outside & ~self.exempt[views.poly] & (views.far <= radius[views.wedge])
@@ -363,10 +377,33 @@ class Expander:
         lo, hi = self._shrunk_interval(v)
         seg = np.searchsorted(wedge_ids, v.wedge)  # wedge_ids is sorted
         full = wedges.half[v.wedge] >= math.pi  # the whole circle: intervals may pass +-pi
-        seg = np.concatenate([seg, seg[full], seg[full]])
+        b_seg, b_lo, b_hi = self._bounds_intervals(wedges, wedge_ids, radius[wedge_ids])
+        seg = np.concatenate([seg, seg[full], seg[full], *[b_seg] * 3])
         lo = np.concatenate([lo, lo[full] - 2.0 * math.pi, lo[full] + 2.0 * math.pi])
         hi = np.concatenate([hi, hi[full] - 2.0 * math.pi, hi[full] + 2.0 * math.pi])
+        lo = np.concatenate([lo, b_lo, b_lo - 2.0 * math.pi, b_lo + 2.0 * math.pi])
+        hi = np.concatenate([hi, b_hi, b_hi - 2.0 * math.pi, b_hi + 2.0 * math.pi])
         return covered(seg, lo, hi, wedges.half[wedge_ids])
+
+    def _bounds_intervals(
+        self, wedges: _Wedges, wedge_ids: IntArray, radius: FloatArray
+    ) -> tuple[IntArray, FloatArray, FloatArray]:
+        """Directions (wedge frame) in which the rays from each apex cross a side of the
+        bounds box within ``radius``: per side at distance ``d < radius``, the open interval
+        of half-width ``acos(d / radius)`` about the side's outward normal."""
+        apex = wedges.apex[wedge_ids]
+        lo, hi = self.corners[0], self.corners[2]
+        dist = np.stack(
+            [hi[0] - apex[:, 0], hi[1] - apex[:, 1], apex[:, 0] - lo[0], apex[:, 1] - lo[1]], 1
+        )
+        normal = np.array([0.0, 0.5, 1.0, -0.5]) * math.pi
+        axis = wedges.axis[wedge_ids]
+        centre = normal[None, :] - np.arctan2(axis[:, 1], axis[:, 0])[:, None]
+        centre = np.mod(centre + math.pi, 2.0 * math.pi) - math.pi
+        half = np.arccos(np.clip(dist / radius[:, None], 0.0, 1.0))
+        row, side = np.nonzero(dist < radius[:, None])
+        c, h = centre[row, side], half[row, side]
+        return row, c - h, c + h
 
     def _candidates(self, wedges: _Wedges, got: _Gathered) -> tuple[IntArray, IntArray]:
         """Candidate neighbours ``(wedge, node)``, unique: the vertices at and next to each
@@ -555,26 +592,43 @@ def _unit(v: FloatArray) -> FloatArray:
     return np.divide(v, n, out=np.zeros_like(v), where=n > 0.0)
 
 
-def _wedge_shapes(
+def _wedge_vertices(
     apex: FloatArray, axis: FloatArray, half: FloatArray, radius: FloatArray, inner: FloatArray
-) -> NDArray[np.object_]:
-    """(W,) polygons containing the part of each wedge within ``radius`` and beyond the
-    triangle of ``inner`` (0: the whole wedge): a triangle or trapezoid, or a square (all of
-    it) when the wedge is wider than a quarter turn."""
-    out = np.empty(apex.shape[0], dtype=object)
-    wide = half >= 0.25 * math.pi
-    lo, hi = apex[wide] - radius[wide, None], apex[wide] + radius[wide, None]
-    out[wide] = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
+) -> FloatArray:
+    """(W, 4, 2) counter-clockwise convex quadrilaterals containing the part of each wedge
+    within ``radius`` and beyond the triangle of ``inner``: a trapezoid, a triangle (its apex
+    repeated) when ``inner`` is 0, or the square of side ``2 radius`` about the apex when
+    the wedge is wider than a quarter turn."""
     c, s = np.cos(half), np.sin(half)
     left = np.stack([c * axis[:, 0] - s * axis[:, 1], s * axis[:, 0] + c * axis[:, 1]], axis=1)
     right = np.stack([c * axis[:, 0] + s * axis[:, 1], -s * axis[:, 0] + c * axis[:, 1]], axis=1)
-    far, near = (radius / c)[:, None], (inner / c)[:, None]
-    tri = ~wide & (inner <= 0.0)
-    p = apex[tri]
-    out[tri] = shapely.polygons(
-        np.stack([p, p + far[tri] * right[tri], p + far[tri] * left[tri]], axis=1)
-    )
-    trap = ~wide & (inner > 0.0)
-    p, r, f, n, lf = apex[trap], right[trap], far[trap], near[trap], left[trap]
-    out[trap] = shapely.polygons(np.stack([p + n * r, p + f * r, p + f * lf, p + n * lf], axis=1))
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        far, near = (radius / c)[:, None], (inner / c)[:, None]
+    p = apex
+    out = np.stack([p + near * right, p + far * right, p + far * left, p + near * left], axis=1)
+    wide = half >= 0.25 * math.pi
+    square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    out[wide] = apex[wide, None, :] + radius[wide, None, None] * square
     return out
+
+
+def _wedge_shapes(vertices: FloatArray) -> NDArray[np.object_]:
+    """(W,) shapely polygons of (W, 4, 2) :func:`_wedge_vertices`."""
+    return shapely.polygons(vertices)
+
+
+def _boxes_meeting(vertices: FloatArray, box_lo: FloatArray, box_hi: FloatArray) -> BoolArray:
+    """(W, M) whether convex quadrilateral ``w`` meets box ``m`` (separating axes: the
+    boxes' axes and the quadrilaterals' edge normals; degenerate edges separate nothing)."""
+    lo, hi = vertices.min(axis=1), vertices.max(axis=1)  # (W, 2)
+    meet = (lo[:, None, 0] <= box_hi[None, :, 0]) & (hi[:, None, 0] >= box_lo[None, :, 0])
+    meet &= (lo[:, None, 1] <= box_hi[None, :, 1]) & (hi[:, None, 1] >= box_lo[None, :, 1])
+    edge = np.roll(vertices, -1, axis=1) - vertices  # (W, 4, 2)
+    normal = np.stack([edge[..., 1], -edge[..., 0]], axis=-1)  # outward (counter-clockwise)
+    offset = np.einsum("wed,wed->we", normal, vertices)  # (W, 4)
+    centre, size = 0.5 * (box_lo + box_hi), 0.5 * (box_hi - box_lo)  # (M, 2)
+    for e in range(4):
+        n = normal[:, e, :]  # (W, 2)
+        low = n @ centre.T - np.abs(n) @ size.T  # (W, M) the box's least projection
+        meet &= low <= offset[:, e, None]
+    return meet
