@@ -24,6 +24,10 @@ BoolArray = NDArray[np.bool_]
 
 #: Elements per block of the pairwise passes (bounds the temporaries' memory).
 BLOCK = 1 << 20
+#: Pairs from which :meth:`PolygonSet.tangent_vertices` searches windows instead of scanning.
+_WINDOW_MIN_PAIRS = 128
+#: Half-width (edges) of that window about each guessed tangent vertex.
+_WINDOW = 3
 
 # Local corner signs counter-clockwise from (+hx, +hy), and the start angle of each arc.
 _CORNER_SIGNS = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
@@ -112,6 +116,7 @@ class PolygonSet:
     reach: FloatArray  # (M, 2) local half-extent of the polygons' bounding boxes
     prev_dir: FloatArray  # (M, K, 2) unit vectors from each vertex to the previous one
     next_dir: FloatArray  # (M, K, 2) and to the next one
+    normal_angles: FloatArray  # (K,) increasing local-frame angles of the edge normals
     centers: FloatArray  # (M, 2) bounding circle centres (the rectangles' centres)
     radii: FloatArray  # (M,) bounding circle radii
     box_lo: FloatArray  # (M, 2) the polygons' world bounding boxes (slightly grown)
@@ -133,6 +138,9 @@ class PolygonSet:
         slack = 1e-9 * np.abs(vertices).max(axis=(1, 2))[:, None] if len(obs) else 0.0
         lo, hi = lo - slack, hi + slack
         boxes = shapely.box(*lo.T, *hi.T) if len(obs) else np.zeros(0)
+        unit = Obstacles(np.zeros((1, 2)), np.ones((1, 2)), np.zeros(1))
+        template, _ = _half_planes(_grown_polygons(unit, vertex_radius, angles))
+        normal_angles = np.unwrap(np.arctan2(template[0, :, 1], template[0, :, 0]))
         to_next = np.roll(vertices, -1, axis=1) - vertices
         to_next /= np.linalg.norm(to_next, axis=-1, keepdims=True)
         return cls(
@@ -145,6 +153,7 @@ class PolygonSet:
             shrink=float(shrink),
             frames=obs,
             reach=reach,
+            normal_angles=normal_angles,
             centers=obs.centers,
             radii=radii,
             box_lo=lo,
@@ -185,20 +194,69 @@ class PolygonSet:
         return p[keep].astype(np.int64), m[keep].astype(np.int64)
 
     def tangent_vertices(self, points: FloatArray, m: IntArray) -> tuple[IntArray, FloatArray]:
-        """The two tangent vertices of polygon ``m[i]`` seen from ``points[i]``, and the
-        point's largest half-plane value (a lower bound of its distance; negative inside).
+        """The two tangent vertices of polygon ``m[i]`` seen from ``points[i]``, and a lower
+        bound of the point's distance to the polygon.
 
         The edges facing the point (half-plane value ``> -shrink``: a point on an edge's
         line faces that edge) form one circular run; its ends are the tangent vertices: the
-        first vertex of the run's first edge and the last vertex of its last edge.
+        first vertex of the run's first edge and the last vertex of its last edge. Many
+        pairs: each end is guessed as the polygon's extreme vertex across the line from the
+        point (twice refined), and the run's unique end searched among the edges about the
+        guess; pairs where that fails, and few pairs, scan every edge.
 
         Args:
             points: (P, 2).
             m: (P,) polygon indices.
 
         Returns:
-            (P, 2) vertex indices (run start, run end) and (P,) the largest value.
+            (P, 2) vertex indices (run start, run end) and (P,) a lower bound of the largest
+            half-plane value (negative inside).
         """
+        if m.size < _WINDOW_MIN_PAIRS:
+            return self._tangent_scan(points, m)
+        tv = np.stack([self._run_end(points, m, -1), self._run_end(points, m, 1)], axis=1)
+        k = self.k
+        window = np.arange(-_WINDOW, _WINDOW)
+        near = np.full(m.size, -np.inf)
+        for side in (0, 1):
+            edges = (tv[:, side, None] + window) % k  # (P, W): edge i's run test below
+            hp = self._values(points, m, edges)
+            face = hp > -self.shrink
+            near = np.maximum(near, hp.max(axis=1))
+            # run start: edge j faces, edge j - 1 not; run end: edge j - 1 faces, j not
+            change = (face[:, 1:] & ~face[:, :-1]) if side == 0 else (~face[:, 1:] & face[:, :-1])
+            found = change.any(axis=1)
+            tv[:, side] = np.where(
+                found, edges[:, 1:][np.arange(m.size), change.argmax(axis=1)], -1
+            )
+        bad = np.nonzero((tv < 0).any(axis=1))[0]
+        if bad.size:
+            tv[bad], near[bad] = self._tangent_scan(points[bad], m[bad])
+        return tv, near
+
+    def _run_end(self, points: FloatArray, m: IntArray, turn: int) -> IntArray:
+        """Guess of a tangent vertex: the polygon's extreme vertex in the direction normal
+        to the line from the point (``turn`` +1: the run end, -1: the run start), refined
+        twice from the guessed vertex."""
+        f = self.frames
+        target = f.centers[m]
+        for _ in range(3):
+            d = points - target
+            normal = np.stack([-turn * d[:, 1], turn * d[:, 0]], axis=1)  # d turned +-90 deg
+            local = np.arctan2(normal[:, 1], normal[:, 0]) - f.rotations[m]
+            a = self.normal_angles
+            j = np.searchsorted(a, np.mod(local - a[0], 2.0 * np.pi) + a[0]) % self.k
+            target = self.vertices[m, j]
+        return j.astype(np.int64)
+
+    def _values(self, points: FloatArray, m: IntArray, edges: IntArray) -> FloatArray:
+        """(P, W) half-plane values of ``points[i]`` for edges ``edges[i]`` of polygon m[i]."""
+        mm = m[:, None]
+        hp = self.nx[mm, edges] * points[:, 0, None] + self.ny[mm, edges] * points[:, 1, None]
+        return hp - self.offsets[mm, edges]
+
+    def _tangent_scan(self, points: FloatArray, m: IntArray) -> tuple[IntArray, FloatArray]:
+        """:meth:`tangent_vertices` by evaluating every edge (the exact largest value)."""
         hp = self.nx[m] * points[:, 0, None] + self.ny[m] * points[:, 1, None]
         hp -= self.offsets[m]  # (P, K)
         front = hp > -self.shrink
