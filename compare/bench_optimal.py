@@ -7,9 +7,10 @@
 Each case runs in its own process (``python -m compare.bench_optimal --child IMPL CASE``)
 under a memory limit (``RLIMIT_AS``) and a timeout, so that an implementation that runs out
 of memory or time loses only its own row. Columns: the rectangles, time (wall, s), peak
-resident memory of the process (``ru_maxrss``, MB, imports included; ``base`` is the
-resident memory after the imports), lower and upper bound, relative gap, graph nodes and
-nodes expanded by A*.
+CPU time of the process over the solve (user + system, s: less sensitive to other jobs on
+the machine than the wall time), peak resident memory of the process (``ru_maxrss``, MB,
+imports included; ``base`` is the resident memory after the imports), lower and upper
+bound, relative gap, graph nodes and nodes expanded by A* (upper problem).
 
 Worlds (every one from one seed, start and goal free and connected):
 
@@ -278,7 +279,9 @@ _RUNNERS: dict[str, Callable[[World, argparse.Namespace], dict[str, Any]]] = {
 def child(impl: str, case: str, args: argparse.Namespace) -> dict[str, Any]:
     """Solve one case with one implementation in this process; the row as a dict."""
     world = make_case(case, args.seed)
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    base = usage.ru_maxrss / 1024.0
+    cpu0 = usage.ru_utime + usage.ru_stime
     t0 = time.perf_counter()
     try:
         row = _RUNNERS[impl](world, args)
@@ -287,7 +290,9 @@ def child(impl: str, case: str, args: argparse.Namespace) -> dict[str, Any]:
     except Exception as exc:
         row = {"error": f"{type(exc).__name__}: {str(exc)[:80]}"}
     row["seconds"] = time.perf_counter() - t0
-    row["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    row["cpu_seconds"] = usage.ru_utime + usage.ru_stime - cpu0
+    row["peak_mb"] = usage.ru_maxrss / 1024.0
     row["base_mb"] = base
     row["rects"] = len(world.rectangles)
     return row
@@ -345,16 +350,17 @@ def format_row(impl: str, case: str, row: dict[str, Any]) -> str:
     lower, upper = row.get("lower"), row.get("upper")
     gap = (upper - lower) / upper if lower is not None and upper else None
     return (
-        f"{head} {row['seconds']:8.2f} | {row['peak_mb']:7.0f} | {row['base_mb']:5.0f} | "
+        f"{head} {row['seconds']:8.2f} | {row['cpu_seconds']:7.2f} | {row['peak_mb']:7.0f} | "
+        f"{row['base_mb']:5.0f} | "
         f"{_fmt(lower, '.6f'):>12s} | {_fmt(upper, '.6f'):>12s} | {_fmt(gap, '.1e'):>7s} | "
         f"{_fmt(row.get('nodes'), 'd'):>7s} | {_fmt(row.get('expanded'), 'd'):>7s} |"
     )
 
 
 HEADER = (
-    "| case           | implementation      | rects  |   time s | peak MB | base  |"
+    "| case           | implementation      | rects  |   time s |   cpu s | peak MB | base  |"
     "        lower |        upper |     gap |   nodes | expanded |\n"
-    "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 )
 
 

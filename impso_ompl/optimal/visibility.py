@@ -310,14 +310,17 @@ class Expander:
     def _query(self, verts: FloatArray) -> tuple[IntArray, IntArray]:
         """Pairs ``(i, m)``: quadrilateral ``verts[i]`` meets polygon ``m``'s bounding box.
 
-        A few (quadrilaterals x polygons) pairs are tested directly, more with the box tree.
+        A few (quadrilaterals x polygons) pairs are tested directly; more: the box tree
+        gives the boxes meeting each quadrilateral's bounding box, then the same test.
         """
         polys = self.polys
         if verts.shape[0] * len(polys) <= _DENSE_QUERY:
             qi, poly = np.nonzero(_boxes_meeting(verts, polys.box_lo, polys.box_hi))
-        else:
-            qi, poly = polys.tree.query(_wedge_shapes(verts), "intersects")
-        return qi.astype(np.int64), poly.astype(np.int64)
+            return qi.astype(np.int64), poly.astype(np.int64)
+        lo, hi = verts.min(axis=1), verts.max(axis=1)
+        qi, poly = (x.astype(np.int64) for x in polys.tree.query(shapely.box(*lo.T, *hi.T)))
+        keep = _boxes_meeting_pairs(verts[qi], polys.box_lo[poly], polys.box_hi[poly])
+        return qi[keep], poly[keep]
 
     def _views(self, wedges: _Wedges, w: IntArray, poly: IntArray) -> _Views:
         """The :class:`_Views` of polygons ``poly`` from the apexes of wedges ``w``.
@@ -612,9 +615,15 @@ def _wedge_vertices(
     return out
 
 
-def _wedge_shapes(vertices: FloatArray) -> NDArray[np.object_]:
-    """(W,) shapely polygons of (W, 4, 2) :func:`_wedge_vertices`."""
-    return shapely.polygons(vertices)
+def _boxes_meeting_pairs(vertices: FloatArray, box_lo: FloatArray, box_hi: FloatArray) -> BoolArray:
+    """(P,) whether convex quadrilateral ``vertices[i]`` (P, 4, 2) meets box ``i`` whose
+    bounding boxes meet (separating axes: the quadrilateral's edge normals)."""
+    edge = np.roll(vertices, -1, axis=1) - vertices
+    normal = np.stack([edge[..., 1], -edge[..., 0]], axis=-1)  # (P, 4, 2) outward
+    offset = np.einsum("ped,ped->pe", normal, vertices)
+    centre, size = 0.5 * (box_lo + box_hi), 0.5 * (box_hi - box_lo)  # (P, 2)
+    low = np.einsum("ped,pd->pe", normal, centre) - np.einsum("ped,pd->pe", np.abs(normal), size)
+    return np.all(low <= offset, axis=1)
 
 
 def _boxes_meeting(vertices: FloatArray, box_lo: FloatArray, box_hi: FloatArray) -> BoolArray:
