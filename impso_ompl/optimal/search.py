@@ -110,39 +110,39 @@ def solve_polygons(
 
 
 def _astar(expander: Expander, points: FloatArray) -> tuple[float, IntArray | None, int, int]:
-    """A* from node 0 to node 1: ``(length, node chain or None, expanded, edges)``.
+    """A* from the start to the goal: ``(length, node chain or None, expanded, edges)``.
 
-    Plain A* (one pop, one expansion); only the neighbour computation is batched: a node
-    without cached neighbours is expanded together with the next uncached open nodes in
-    the queue (:data:`_BATCH` at most), whose turn is near. The nodes expanded are those
-    of plain A*; a few batched ones may never be popped.
+    The search runs over states ``2 * node + side`` (see :meth:`Expander.expand`); the
+    start is state ``2 * START``, and reaching the goal on any side ends the search. Plain
+    A* (one pop, one expansion); only the neighbour computation is batched: a state without
+    cached neighbours is expanded with the states that follow it along its polygon and the
+    next uncached open states of the queue (see :func:`_batch`), whose turn is near; a few
+    of those may never be popped.
     """
     goal = points[GOAL]
-    best = {START: 0.0}
-    parent = {START: -1}
+    first = 2 * START
+    best = {first: 0.0}
+    parent = {first: -1}
     closed: set[int] = set()
     cache: dict[int, tuple[IntArray, FloatArray]] = {}
-    heap = [(float(np.hypot(*(points[START] - goal))), 0.0, START)]
+    heap = [(float(np.hypot(*(points[START] - goal))), 0.0, first)]
     edges = 0
     while heap:
         _, gu, u = heapq.heappop(heap)
         if u in closed:
             continue
         closed.add(u)
-        if u == GOAL:
-            chain = [GOAL]
-            while chain[-1] != START:
+        if u // 2 == GOAL:
+            chain = [u]
+            while parent[chain[-1]] >= 0:
                 chain.append(parent[chain[-1]])
-            return gu, np.array(chain[::-1], dtype=np.int64), len(closed), edges
+            nodes = np.array(chain[::-1], dtype=np.int64) // 2
+            return gu, nodes, len(closed), edges
         if u not in cache:
-            came_from = points[parent[u]] if parent[u] >= 0 else points[u]
-            batch = _batch(
-                heap, closed, cache, u, came_from, expander.nodes, expander.polys.centers
-            )
-            cache.update(expander.expand(np.array(batch)))
+            cache.update(expander.expand(np.array(_batch(heap, closed, cache, u, expander.nodes))))
         ids, lengths = cache.pop(u)
         edges += ids.size
-        heuristic = np.hypot(*(points[ids] - goal).T)
+        heuristic = np.hypot(*(points[ids // 2] - goal).T)
         for v, w, h in zip(ids.tolist(), lengths.tolist(), heuristic.tolist(), strict=True):
             if v in closed:
                 continue
@@ -159,23 +159,26 @@ def _batch(
     closed: set[int],
     cache: dict[int, tuple[IntArray, FloatArray]],
     u: int,
-    came_from: FloatArray,
     nodes: Nodes,
-    centers: FloatArray,
 ) -> list[int]:
-    """The nodes to expand with ``u``: the vertices that follow ``u`` on its polygon in the
-    direction a path arriving from ``came_from`` wraps it (a taut path bends around the
-    polygon on the side it turns to), and the next open nodes of ``heap``; none expanded
-    or cached before. The heap is left as it was."""
+    """The states to expand with state ``u``: the vertices that follow it on its polygon
+    in its wrapping direction (side 0 counter-clockwise: the next vertices, reached on side
+    0; side 1: the previous ones, on side 1), and the next open states of ``heap``; none
+    expanded or cached before. The heap is left as it was."""
     batch, popped = [u], []
-    m = int(nodes.poly[u])
+    node, side = divmod(u, 2)
+    m = int(nodes.poly[node])
     if m >= 0:
-        p, c = nodes.points[u], centers[m]
-        d = p - came_from
-        step = 1 if d[0] * (c[1] - p[1]) - d[1] * (c[0] - p[0]) >= 0.0 else -1
+        step = 1 if side == 0 else -1
         k = nodes.node_of.shape[1]
-        ring = nodes.node_of[m, (nodes.vertex[u] + step * np.arange(1, _ARC + 1)) % k]
-        batch += [v for v in ring.tolist() if v >= 0 and v not in closed and v not in cache]
+        ring = nodes.node_of[m, (nodes.vertex[node] + step * np.arange(1, _ARC + 1)) % k]
+        batch += [
+            s
+            for v in ring.tolist()
+            if v >= 0
+            for s in [2 * v + side]
+            if s not in closed and s not in cache
+        ]
     while heap and len(batch) < _BATCH and len(popped) < 4 * _BATCH:
         item = heapq.heappop(heap)
         popped.append(item)

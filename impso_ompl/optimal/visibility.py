@@ -58,7 +58,7 @@ _ANGLE_SLACK = 1e-9
 #: Exempt pairs per exact-distance call (bounds the (S, S) temporaries).
 _EXACT_BLOCK = 256
 
-Neighbours = dict[int, tuple[IntArray, FloatArray]]
+Neighbours = dict[int, tuple[IntArray, FloatArray]]  # state -> (states, lengths)
 
 
 def tangent(d: FloatArray, prev_dir: FloatArray, next_dir: FloatArray) -> BoolArray:
@@ -113,8 +113,10 @@ def covered(seg: IntArray, lo: FloatArray, hi: FloatArray, half: FloatArray) -> 
 
 @dataclass(frozen=True, eq=False)
 class _Wedges:
-    """A batch of W wedges: owner node, apex, unit axis, half-width (radians), reach."""
+    """A batch of W wedges: owner state and node, apex, unit axis, half-width (radians),
+    reach."""
 
+    state: IntArray  # (W,)
     node: IntArray  # (W,)
     apex: FloatArray  # (W, 2)
     axis: FloatArray  # (W, 2)
@@ -210,58 +212,81 @@ class Expander:
 
     # ----------------------------------------------------------------------- expansion
 
-    def expand(self, us: IntArray) -> Neighbours:
-        """Visible tangent neighbours of the nodes ``us``: node -> ((C,) ids, (C,) lengths)."""
-        us = np.asarray(us, dtype=np.int64)
+    def expand(self, states: IntArray) -> Neighbours:
+        """Visible tangent neighbours of search states: state -> ((C,) states, (C,) lengths).
+
+        A state is ``2 * node + side``: the node reached wrapping its polygon on its left
+        (side 0: the path turns counter-clockwise there) or right (1). A taut path keeps
+        its side through a bend (it arrives and leaves on supporting lines with the polygon
+        on the side it turns to), so a state's neighbours lie in one wedge: the one about
+        ``+axis`` for side 0, ``-axis`` for side 1. The end points have one state (side 0)
+        and the whole circle.
+        """
+        states = np.asarray(states, dtype=np.int64)
         nodes = self.nodes
-        if self.exhaustive:
-            found = [(np.full(c.size, u), c) for u in us.tolist() for c in [self._every(u)]]
+        us = states // 2
+        if self.exhaustive:  # every candidate of both wedges: the pruning is not used
+            found: list[tuple[IntArray, IntArray]] = []
+            for s, u in zip(states.tolist(), us.tolist(), strict=True):
+                cand = self._every(u)
+                found.append((np.full(cand.size, s), cand))
         else:
-            wedges = self._wedges(us)
+            wedges = self._wedges(states)
             got = self._gather(wedges)
             cand_w, cand = self._candidates(wedges, got)
             ok = self._visible(wedges, got, cand_w, cand)
-            found = [(wedges.node[cand_w[ok]], cand[ok])]
+            found = [(wedges.state[cand_w[ok]], cand[ok])]
             owner = nodes.poly[us]
-            for u in us[(owner >= 0) & self.goal_polys[np.maximum(owner, 0)]].tolist():
-                # To a loose goal from a polygon containing it: no tangency test at u.
-                goal = np.array([GOAL])[self._clear_from(u, [GOAL])]
-                found.append((np.full(goal.size, u), goal))
+            for s in states[(owner >= 0) & self.goal_polys[np.maximum(owner, 0)]].tolist():
+                # To a loose goal from a polygon containing it: no tangency test there.
+                goal = np.array([GOAL])[self._clear_from(s // 2, [GOAL])]
+                found.append((np.full(goal.size, s), goal))
         owner = np.concatenate([f[0] for f in found])
         target = np.concatenate([f[1] for f in found])
         order = np.argsort(owner, kind="stable")
         owner, target = owner[order], target[order]
-        lengths = np.hypot(*(nodes.points[target] - nodes.points[owner]).T)
-        cuts = np.searchsorted(owner, us, side="left"), np.searchsorted(owner, us, side="right")
+        lengths = np.hypot(*(nodes.points[target] - nodes.points[owner // 2]).T)
+        target = 2 * target + self._side(owner // 2, target)
+        cuts = np.searchsorted(owner, states, side="left"), np.searchsorted(owner, states, "right")
         return {
-            u: (target[i:j], lengths[i:j])
-            for u, i, j in zip(us.tolist(), *(c.tolist() for c in cuts), strict=True)
+            s: (target[i:j], lengths[i:j])
+            for s, i, j in zip(states.tolist(), *(c.tolist() for c in cuts), strict=True)
         }
 
-    def _wedges(self, us: IntArray) -> _Wedges:
-        """The supporting wedges of nodes ``us``: two per polygon vertex, the circle at an end."""
+    def _side(self, src: IntArray, dst: IntArray) -> IntArray:
+        """(C,) the side on which a segment from node ``src`` reaches node ``dst``: 0 when
+        its direction is within a quarter turn of ``dst``'s wedge axis (the goal: 0)."""
         nodes = self.nodes
-        ends, verts = us[nodes.poly[us] < 0], us[nodes.poly[us] >= 0]
-        p = nodes.points[verts]
-        to_prev, to_next = _unit(nodes.prev_pt[verts] - p), _unit(nodes.next_pt[verts] - p)
+        p = nodes.points[dst]
+        d = p - nodes.points[src]
+        axis = _unit(nodes.next_pt[dst] - p) - _unit(nodes.prev_pt[dst] - p)
+        return (np.einsum("cd,cd->c", d, axis) < 0.0).astype(np.int64)
+
+    def _wedges(self, states: IntArray) -> _Wedges:
+        """The supporting wedge of each state (the whole circle at an end point)."""
+        nodes = self.nodes
+        node = states // 2
+        p = nodes.points[node]
+        to_prev, to_next = _unit(nodes.prev_pt[node] - p), _unit(nodes.next_pt[node] - p)
+        end = nodes.poly[node] < 0
         axis = _unit(to_next - to_prev)  # e_in + e_out, both unit
+        axis[states % 2 == 1] *= -1.0
+        axis[end] = [1.0, 0.0]
         turn = np.arctan2(
             to_prev[:, 1] * to_next[:, 0] - to_prev[:, 0] * to_next[:, 1],
             -np.einsum("wd,wd->w", to_prev, to_next),
         )
-        half = 0.5 * np.abs(turn) + _WEDGE_MARGIN
-        zero = np.zeros((ends.size, 2))
-        node = np.concatenate([ends, verts, verts])
-        apex = nodes.points[node]
-        far = np.hypot(*(self.corners[None] - apex[:, None]).transpose(2, 0, 1)).max(axis=1)
+        half = np.where(end, math.pi, 0.5 * np.abs(turn) + _WEDGE_MARGIN)
+        far = np.hypot(*(self.corners[None] - p[:, None]).transpose(2, 0, 1)).max(axis=1)
         return _Wedges(
+            state=states,
             node=node,
-            apex=apex,
-            axis=np.concatenate([np.tile([1.0, 0.0], (ends.size, 1)), axis, -axis]),
-            half=np.concatenate([np.full(ends.size, math.pi), half, half]),
+            apex=p,
+            axis=axis,
+            half=half,
             far=far,
-            prev_dir=np.concatenate([zero, to_prev, to_prev]),
-            next_dir=np.concatenate([zero, to_next, to_next]),
+            prev_dir=to_prev,
+            next_dir=to_next,
         )
 
     def _gather(self, wedges: _Wedges) -> _Gathered:
