@@ -200,21 +200,35 @@ def make_case(case: str, seed: int) -> World:
 # --------------------------------------------------------------------------- children
 
 
-def _run_new(world: World, _: argparse.Namespace) -> dict[str, Any]:
-    from impso_ompl.optimal import shortest_path
-
-    opt = shortest_path(world)
-    return {"lower": opt.lower, "upper": opt.upper, "nodes": opt.nodes, "expanded": opt.expanded}
-
-
-def _run_baseline(world: World, args: argparse.Namespace) -> dict[str, Any]:
-    spec = importlib.util.spec_from_file_location("baseline_optimal", args.baseline)
+def _load_baseline(path: str) -> Any:
+    """The module at ``path`` (a ``shortest_path`` provider), imported."""
+    spec = importlib.util.spec_from_file_location("baseline_optimal", path)
     if spec is None or spec.loader is None:
-        raise ValueError(f"--baseline: cannot load {args.baseline!r}")
+        raise ValueError(f"--baseline: cannot load {path!r}")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
-    opt = module.shortest_path(world)
-    return {"lower": opt.lower, "upper": opt.upper, "nodes": opt.nodes, "expanded": None}
+    return module
+
+
+def _prepare(impl: str, args: argparse.Namespace) -> Any:
+    """Import what ``impl`` needs (outside the timed part); its ``shortest_path`` or module."""
+    if impl == "baseline":
+        return _load_baseline(args.baseline).shortest_path
+    if impl == "new":
+        return importlib.import_module("impso_ompl.optimal").shortest_path
+    importlib.import_module("impso_ompl.optimal")
+    return importlib.import_module(impl)
+
+
+def _run_optimal(world: World, solve: Any) -> dict[str, Any]:
+    opt = solve(world)
+    return {
+        "lower": opt.lower,
+        "upper": opt.upper,
+        "nodes": opt.nodes,
+        "expanded": getattr(opt, "expanded", None),
+    }
 
 
 def _free_polygon(world: World) -> Any:
@@ -233,14 +247,13 @@ def _free_polygon(world: World) -> Any:
     raise ValueError("start outside the free space")
 
 
-def _run_extremitypathfinder(world: World, _: argparse.Namespace) -> dict[str, Any]:
-    from extremitypathfinder import PolygonEnvironment
-
+def _run_extremitypathfinder(world: World, lib: Any) -> dict[str, Any]:
+    """The library on the lower problem's free space; only its own calls are timed."""
     free = _free_polygon(world)
     boundary = np.asarray(free.exterior.coords)[:-1]  # counter-clockwise
     holes = [np.asarray(r.coords)[:-1] for r in free.interiors]  # clockwise
     t0 = time.perf_counter()
-    env = PolygonEnvironment()
+    env = lib.PolygonEnvironment()
     env.store(boundary.tolist(), [h.tolist() for h in holes], validate=False)
     env.prepare()
     prepared = time.perf_counter() - t0
@@ -250,27 +263,34 @@ def _run_extremitypathfinder(world: World, _: argparse.Namespace) -> dict[str, A
         "upper": None,
         "nodes": len(boundary) + sum(map(len, holes)),
         "expanded": None,
+        "seconds": time.perf_counter() - t0,
         "prepare_s": prepared,
         "path_points": len(path or []),
     }
 
 
-def _run_pyvisgraph(world: World, _: argparse.Namespace) -> dict[str, Any]:
-    import pyvisgraph as vg
-
+def _run_pyvisgraph(world: World, vg: Any) -> dict[str, Any]:
+    """The library on the lower problem's obstacles (no bounds); only its calls are timed."""
     free = _free_polygon(world)
     polys = [[vg.Point(x, y) for x, y in np.asarray(r.coords)[:-1]] for r in free.interiors]
+    t0 = time.perf_counter()
     graph = vg.VisGraph()
     graph.build(polys, workers=1, status=False)
     path = graph.shortest_path(vg.Point(*world.start), vg.Point(*world.goal))
     pts = np.array([[p.x, p.y] for p in path])
     length = float(np.hypot(*np.diff(pts, axis=0).T).sum()) if len(pts) > 1 else math.nan
-    return {"lower": length, "upper": None, "nodes": sum(map(len, polys)), "expanded": None}
+    return {
+        "lower": length,
+        "upper": None,
+        "nodes": sum(map(len, polys)),
+        "expanded": None,
+        "seconds": time.perf_counter() - t0,
+    }
 
 
-_RUNNERS: dict[str, Callable[[World, argparse.Namespace], dict[str, Any]]] = {
-    "new": _run_new,
-    "baseline": _run_baseline,
+_RUNNERS: dict[str, Callable[[World, Any], dict[str, Any]]] = {
+    "new": _run_optimal,
+    "baseline": _run_optimal,
     "extremitypathfinder": _run_extremitypathfinder,
     "pyvisgraph": _run_pyvisgraph,
 }
@@ -279,17 +299,18 @@ _RUNNERS: dict[str, Callable[[World, argparse.Namespace], dict[str, Any]]] = {
 def child(impl: str, case: str, args: argparse.Namespace) -> dict[str, Any]:
     """Solve one case with one implementation in this process; the row as a dict."""
     world = make_case(case, args.seed)
+    tool = _prepare(impl, args)
     usage = resource.getrusage(resource.RUSAGE_SELF)
     base = usage.ru_maxrss / 1024.0
     cpu0 = usage.ru_utime + usage.ru_stime
     t0 = time.perf_counter()
     try:
-        row = _RUNNERS[impl](world, args)
+        row = _RUNNERS[impl](world, tool)
     except MemoryError:
         row = {"error": "MemoryError"}
     except Exception as exc:
         row = {"error": f"{type(exc).__name__}: {str(exc)[:80]}"}
-    row["seconds"] = time.perf_counter() - t0
+    row.setdefault("seconds", time.perf_counter() - t0)
     usage = resource.getrusage(resource.RUSAGE_SELF)
     row["cpu_seconds"] = usage.ru_utime + usage.ru_stime - cpu0
     row["peak_mb"] = usage.ru_maxrss / 1024.0
