@@ -783,7 +783,7 @@ def test_five_hundred_rectangles_in_bounded_memory() -> None:
 
 
 def test_wedge_coverage_of_intervals() -> None:
-    from impso_ompl.optimal.visibility import covered
+    from impso_ompl.optimal.wedges import covered
 
     seg = np.array([0, 0, 1, 1, 2, 3])
     lo = np.array([-0.2, 0.0, -0.2, 0.05, -0.4, -0.5])

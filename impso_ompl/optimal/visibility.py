@@ -1,32 +1,36 @@
-"""The visible tangent neighbours of graph nodes, computed when the search needs them.
+"""The visible tangent neighbours of search states, computed when the search needs them.
 
 A shortest path's segment ending at a polygon vertex lies on a supporting line of that
 polygon there (the vertex's two polygon neighbours are not strictly on opposite sides of the
-line). At a node ``u`` the supporting directions form two opposite *wedges* (between the
-directions of ``u``'s incoming and outgoing edges, and their reverses; an arc vertex's wedges
-are only ``pi/2 / arc_segments`` wide), the whole circle at the start. So a neighbour ``v``
-lies in one of ``u``'s wedges, and the segment ``u -> v`` can only be blocked by a polygon
-meeting that wedge. Per wedge:
+line). At a vertex the supporting directions form two opposite narrow *wedges* (between the
+directions of its incoming and outgoing edges, and their reverses; ``pi/2 / arc_segments``
+wide at an arc vertex), and a taut path keeps the side on which it wraps the vertex, so a
+search state (vertex, side) has its neighbours in one wedge; the start has the whole circle.
+A segment from the apex into the wedge can only be blocked by a polygon meeting the wedge.
+Per wedge (a batch of wedges at once, as numpy arrays of (wedge, polygon) pairs):
 
-1. *Gather*: query the polygons' box tree with the wedge cut at radius ``R`` (``R``
-   doubling from a few polygon sizes) until the wedge is *covered* -- every ray of it enters
-   some polygon (shrunk, as in the blocking test) whose farthest vertex is within ``R``, so
-   nothing farther is visible -- or ``R`` reaches the far corner of the bounds.
-2. *Candidates*: the vertices of the gathered polygons that are nodes, lie in the wedge and
-   within ``R`` (when covered), and pass the tangency test at both ends; and the goal, which
-   needs the test at ``u`` only.
-3. *Visibility*: each candidate segment against the gathered polygons whose bounding circle
-   it meets, by the exact test of :meth:`PolygonSet.blocks`.
+1. *Gather*: the polygons whose box meets the wedge cut at radius ``R`` (``R`` doubling from
+   the radii the previous batch needed), until the wedge is *covered*: every ray of it
+   enters some polygon (shrunk, as in the blocking test) whose farthest point is within
+   ``R``, or leaves the bounds, so nothing farther is visible; or until ``R`` reaches the far
+   corner of the bounds. Each gathered polygon gets its *view*: its two tangent vertices as
+   seen from the apex, the angular interval between them and distance bounds.
+2. *Candidates*: the gathered polygons' tangent vertices (and their polygon neighbours, for
+   collinear ties), the apex's own polygon neighbours and the goal, kept when they are
+   nodes, lie in the wedge (within ``R`` when covered) and pass the tangency test at both
+   ends (the goal: at the apex only).
+3. *Visibility*: each candidate segment against the polygons gathered for its wedge that are
+   nearer than the candidate: clear when its direction is outside a polygon's interval,
+   surely blocked when strictly inside the polygon's shrunk interval with the polygon wholly
+   nearer, otherwise (the polygon it leaves from or ends on, unless strictly supported there,
+   or one it passes beside) the exact test of :meth:`PolygonSet.blocks`.
 
-Every step runs on a batch of wedges at once (numpy arrays of (wedge, polygon) pairs), so
-the search asks for the neighbours of several nodes together. Each expansion touches the
-polygons near its wedges, never all (nodes x polygons).
+Nothing of size (nodes x polygons) is built: a batch touches the polygons near its wedges.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import shapely
@@ -35,13 +39,26 @@ from numpy.typing import NDArray
 from impso_ompl.geometry import Obstacles, segment_distances
 from impso_ompl.optimal.free_space import GOAL, START, Nodes
 from impso_ompl.optimal.polygons import PolygonSet
+from impso_ompl.optimal.wedges import (
+    TANGENT_EPS,
+    Gathered,
+    Views,
+    Wedges,
+    boxes_meeting,
+    boxes_meeting_pairs,
+    concat_views,
+    covered,
+    in_wedge,
+    supports,
+    tangent,
+    unit,
+    wedge_vertices,
+)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
-#: Angular leniency of the tangency test, radians (a lenient filter only adds candidates).
-TANGENT_EPS = 1e-7
 #: Extra half-width of a wedge beyond its supporting directions (> TANGENT_EPS), radians.
 _WEDGE_MARGIN = 4.0 * TANGENT_EPS
 #: First gathering radius, in median polygon bounding radii.
@@ -59,114 +76,6 @@ _ANGLE_SLACK = 1e-9
 _EXACT_BLOCK = 256
 
 Neighbours = dict[int, tuple[IntArray, FloatArray]]  # state -> (states, lengths)
-
-
-def tangent(d: FloatArray, prev_dir: FloatArray, next_dir: FloatArray) -> BoolArray:
-    """Whether the line along ``d`` through a vertex supports the vertex's polygon there.
-
-    ``prev_dir``/``next_dir`` are the unit vectors from the vertex to its polygon
-    neighbours; they must not lie strictly on opposite sides of the line, one within
-    :data:`TANGENT_EPS` radians of it counting as on it. Zero vectors (an end point, which
-    has no polygon) always pass. All arguments broadcast to (..., 2).
-    """
-    a = d[..., 0] * prev_dir[..., 1] - d[..., 1] * prev_dir[..., 0]
-    b = d[..., 0] * next_dir[..., 1] - d[..., 1] * next_dir[..., 0]
-    lenient = TANGENT_EPS * np.hypot(d[..., 0], d[..., 1])
-    return (a * b >= 0.0) | (np.abs(a) <= lenient) | (np.abs(b) <= lenient)
-
-
-def in_wedge(d: FloatArray, axis: FloatArray, half: FloatArray) -> BoolArray:
-    """Whether directions ``d`` (..., 2) lie within ``half`` radians of ``axis`` (..., 2);
-    a half-width of ``pi`` or more is the whole circle."""
-    along = np.einsum("...d,...d->...", d, axis)
-    across = np.abs(axis[..., 0] * d[..., 1] - axis[..., 1] * d[..., 0])
-    slope = np.tan(np.minimum(half, 0.49 * math.pi))
-    return (half >= math.pi) | ((along > 0.0) & (across <= slope * along))
-
-
-def covered(seg: IntArray, lo: FloatArray, hi: FloatArray, half: FloatArray) -> BoolArray:
-    """Per segment ``s``, whether its open intervals ``(lo[i], hi[i])`` (``seg[i] == s``)
-    together cover ``[-half[s], half[s]]``; angles within ``(-4 pi, 4 pi)``.
-
-    Returns:
-        (S,) booleans, ``S = half.size``.
-    """
-    out = np.zeros(half.size, dtype=bool)
-    h = half[seg]
-    keep = (hi > -h) & (lo < h) & (lo < hi)
-    seg, lo, hi, h = seg[keep], lo[keep], hi[keep], h[keep]
-    if seg.size == 0:
-        return out
-    order = np.lexsort((lo, seg))
-    seg, lo, hi, h = seg[order], lo[order], hi[order], h[order]
-    shift = 16.0 * math.pi * seg  # separates the segments in one running maximum
-    reach = np.maximum.accumulate(hi + shift) - shift
-    first = np.concatenate([[True], seg[1:] != seg[:-1]])
-    last = np.concatenate([seg[1:] != seg[:-1], [True]])
-    out[seg[first]] = lo[first] < -h[first]
-    out[seg[last]] &= reach[last] > h[last]
-    prev_reach = np.concatenate([[-np.inf], reach[:-1]])
-    gap = ~first & (lo >= prev_reach) & (prev_reach <= h)
-    out[seg[gap]] = False
-    return out
-
-
-@dataclass(frozen=True, eq=False)
-class _Wedges:
-    """A batch of W wedges: owner state and node, apex, unit axis, half-width (radians),
-    reach."""
-
-    state: IntArray  # (W,)
-    node: IntArray  # (W,)
-    apex: FloatArray  # (W, 2)
-    axis: FloatArray  # (W, 2)
-    half: FloatArray  # (W,)
-    far: FloatArray  # (W,) distance from the apex to the farthest corner of the bounds
-    prev_dir: FloatArray  # (W, 2) unit vectors from the apex node to its polygon neighbours
-    next_dir: FloatArray  # (W, 2) (zero for the start)
-
-
-@dataclass(frozen=True, eq=False)
-class _Views:
-    """How the polygons of P (wedge, polygon) pairs look from their wedge's apex.
-
-    Angles are radians from the wedge's axis; ``lo <= hi < lo + pi`` bound the polygon's
-    angular interval (the directions of its two tangent vertices ``tv``), possibly beyond
-    ``pi``. ``near`` is a lower bound of the distance from the apex to the polygon (its
-    largest half-plane value: negative inside), ``far`` an upper bound of its farthest
-    point's distance; the interval means something only where ``outside``
-    (``near > 4 shrink``).
-    """
-
-    wedge: IntArray  # (P,)
-    poly: IntArray  # (P,)
-    tv: IntArray  # (P, 2) tangent vertex indices, for lo and hi
-    lo: FloatArray  # (P,)
-    hi: FloatArray  # (P,)
-    d_lo: FloatArray  # (P,) distance to the tangent vertex at lo
-    d_hi: FloatArray  # (P,) and at hi
-    near: FloatArray  # (P,)
-    far: FloatArray  # (P,)
-    outside: BoolArray  # (P,)
-
-    def take(self, sel: IntArray | BoolArray) -> _Views:
-        """The views of the selected pairs."""
-        return _Views(*(getattr(self, f)[sel] for f in self.__dataclass_fields__))
-
-
-def _concat_views(parts: list[_Views]) -> _Views:
-    return _Views(
-        *(np.concatenate([getattr(p, f) for p in parts]) for f in _Views.__dataclass_fields__)
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class _Gathered:
-    """The views of every wedge's gathered polygons, and each wedge's radius."""
-
-    views: _Views
-    radius: FloatArray  # (W,)
-    cut: BoolArray  # (W,) covered at ``radius``: nothing farther is visible
 
 
 class Expander:
@@ -259,17 +168,17 @@ class Expander:
         nodes = self.nodes
         p = nodes.points[dst]
         d = p - nodes.points[src]
-        axis = _unit(nodes.next_pt[dst] - p) - _unit(nodes.prev_pt[dst] - p)
+        axis = unit(nodes.next_pt[dst] - p) - unit(nodes.prev_pt[dst] - p)
         return (np.einsum("cd,cd->c", d, axis) < 0.0).astype(np.int64)
 
-    def _wedges(self, states: IntArray) -> _Wedges:
+    def _wedges(self, states: IntArray) -> Wedges:
         """The supporting wedge of each state (the whole circle at an end point)."""
         nodes = self.nodes
         node = states // 2
         p = nodes.points[node]
-        to_prev, to_next = _unit(nodes.prev_pt[node] - p), _unit(nodes.next_pt[node] - p)
+        to_prev, to_next = unit(nodes.prev_pt[node] - p), unit(nodes.next_pt[node] - p)
         end = nodes.poly[node] < 0
-        axis = _unit(to_next - to_prev)  # e_in + e_out, both unit
+        axis = unit(to_next - to_prev)  # e_in + e_out, both unit
         axis[states % 2 == 1] *= -1.0
         axis[end] = [1.0, 0.0]
         turn = np.arctan2(
@@ -278,7 +187,7 @@ class Expander:
         )
         half = np.where(end, math.pi, 0.5 * np.abs(turn) + _WEDGE_MARGIN)
         far = np.hypot(*(self.corners[None] - p[:, None]).transpose(2, 0, 1)).max(axis=1)
-        return _Wedges(
+        return Wedges(
             state=states,
             node=node,
             apex=p,
@@ -289,7 +198,7 @@ class Expander:
             next_dir=to_next,
         )
 
-    def _gather(self, wedges: _Wedges) -> _Gathered:
+    def _gather(self, wedges: Wedges) -> Gathered:
         """Polygons meeting each wedge up to the radius where it is covered (or the bounds).
 
         Each round queries only the part of a wedge beyond the previous radius; the first
@@ -299,10 +208,10 @@ class Expander:
         inner = np.zeros(radius.size)
         cut = np.zeros(radius.size, dtype=bool)
         active = np.arange(radius.size)
-        parts: list[_Views] = []
+        parts: list[Views] = []
         seen = np.zeros(0, dtype=np.int64)  # sorted keys wedge * M + polygon
         while active.size:
-            verts = _wedge_vertices(
+            verts = wedge_vertices(
                 wedges.apex[active],
                 wedges.axis[active],
                 wedges.half[active],
@@ -318,7 +227,7 @@ class Expander:
             done = radius[active] >= wedges.far[active]
             test = active[~done]
             if test.size:
-                views = _concat_views(parts)
+                views = concat_views(parts)
                 views = views.take(np.isin(views.wedge, test))
                 covers = self._covers(wedges, views, test, radius)
                 cut[test[covers]] = True
@@ -330,7 +239,7 @@ class Expander:
             self.first_radius = max(
                 self.min_radius, float(np.quantile(radius[cut], _RADIUS_QUANTILE))
             )
-        return _Gathered(_concat_views(parts), radius, cut)
+        return Gathered(concat_views(parts), radius, cut)
 
     def _query(self, verts: FloatArray) -> tuple[IntArray, IntArray]:
         """Pairs ``(i, m)``: quadrilateral ``verts[i]`` meets polygon ``m``'s bounding box.
@@ -340,15 +249,15 @@ class Expander:
         """
         polys = self.polys
         if verts.shape[0] * len(polys) <= _DENSE_QUERY:
-            qi, poly = np.nonzero(_boxes_meeting(verts, polys.box_lo, polys.box_hi))
+            qi, poly = np.nonzero(boxes_meeting(verts, polys.box_lo, polys.box_hi))
             return qi.astype(np.int64), poly.astype(np.int64)
         lo, hi = verts.min(axis=1), verts.max(axis=1)
         qi, poly = (x.astype(np.int64) for x in polys.tree.query(shapely.box(*lo.T, *hi.T)))
-        keep = _boxes_meeting_pairs(verts[qi], polys.box_lo[poly], polys.box_hi[poly])
+        keep = boxes_meeting_pairs(verts[qi], polys.box_lo[poly], polys.box_hi[poly])
         return qi[keep], poly[keep]
 
-    def _views(self, wedges: _Wedges, w: IntArray, poly: IntArray) -> _Views:
-        """The :class:`_Views` of polygons ``poly`` from the apexes of wedges ``w``.
+    def _views(self, wedges: Wedges, w: IntArray, poly: IntArray) -> Views:
+        """The :class:`Views` of polygons ``poly`` from the apexes of wedges ``w``.
 
         The tangent vertices come from :meth:`PolygonSet.tangent_vertices`.
         """
@@ -368,7 +277,7 @@ class Expander:
         psi[wrap] = np.stack([psi[wrap, 1], psi[wrap, 0] + 2.0 * math.pi], axis=1)
         dist[wrap], tv[wrap] = dist[wrap, ::-1], tv[wrap, ::-1]
         centre = polys.centers[poly] - apex
-        return _Views(
+        return Views(
             wedge=w,
             poly=poly,
             tv=tv,
@@ -381,7 +290,7 @@ class Expander:
             outside=near > 4.0 * polys.shrink,
         )
 
-    def _shrunk_interval(self, v: _Views) -> tuple[FloatArray, FloatArray]:
+    def _shrunk_interval(self, v: Views) -> tuple[FloatArray, FloatArray]:
         """The rays strictly inside ``(lo, hi)`` of a view enter the shrunk polygon: its
         interval narrowed by ``3 shrink / distance`` at each end (and a rounding margin)."""
         margin = 3.0 * self.polys.shrink + 1e-15 * np.maximum(v.d_lo, v.d_hi)
@@ -390,7 +299,7 @@ class Expander:
         )
 
     def _covers(
-        self, wedges: _Wedges, views: _Views, wedge_ids: IntArray, radius: FloatArray
+        self, wedges: Wedges, views: Views, wedge_ids: IntArray, radius: FloatArray
     ) -> BoolArray:
         """(len(wedge_ids),) whether every ray of each wedge enters one of its ``views``'
         polygons (shrunk) within the wedge's radius, so that nothing farther is visible.
@@ -414,7 +323,7 @@ class Expander:
         return covered(seg, lo, hi, wedges.half[wedge_ids])
 
     def _bounds_intervals(
-        self, wedges: _Wedges, wedge_ids: IntArray, radius: FloatArray
+        self, wedges: Wedges, wedge_ids: IntArray, radius: FloatArray
     ) -> tuple[IntArray, FloatArray, FloatArray]:
         """Directions (wedge frame) in which the rays from each apex cross a side of the
         bounds box within ``radius``: per side at distance ``d < radius``, the open interval
@@ -433,7 +342,7 @@ class Expander:
         c, h = centre[row, side], half[row, side]
         return row, c - h, c + h
 
-    def _candidates(self, wedges: _Wedges, got: _Gathered) -> tuple[IntArray, IntArray]:
+    def _candidates(self, wedges: Wedges, got: Gathered) -> tuple[IntArray, IntArray]:
         """Candidate neighbours ``(wedge, node)``, unique: the vertices at and next to each
         gathered polygon's tangent vertices, the apex's polygon neighbours, every vertex of a
         polygon containing a loose start (from the start), and the goal."""
@@ -473,7 +382,7 @@ class Expander:
         return w[keep], c[keep]
 
     def _visible(
-        self, wedges: _Wedges, got: _Gathered, cand_w: IntArray, cand: IntArray
+        self, wedges: Wedges, got: Gathered, cand_w: IntArray, cand: IntArray
     ) -> BoolArray:
         """(C,) whether each candidate segment (wedge apex -> node) is unblocked.
 
@@ -522,8 +431,8 @@ class Expander:
         # A polygon the segment strictly supports at its end (vertex) is not entered.
         nodes = self.nodes
         ends = wedges.node[cw]
-        maybe &= ~((p.poly == nodes.poly[ends][seg]) & _supports(d, a, ends, nodes)[seg])
-        maybe &= ~((p.poly == nodes.poly[cc][seg]) & _supports(d, b, cc, nodes)[seg])
+        maybe &= ~((p.poly == nodes.poly[ends][seg]) & supports(d, a, ends, nodes)[seg])
+        maybe &= ~((p.poly == nodes.poly[cc][seg]) & supports(d, b, cc, nodes)[seg])
         blocked = np.zeros(idx.size, dtype=bool)
         blocked[seg[sure]] = True
         test = np.nonzero(maybe & ~sure & ~blocked[seg])[0]
@@ -539,7 +448,7 @@ class Expander:
         nodes = self.nodes
         p = nodes.points[u]
         d = nodes.points - p
-        to_prev, to_next = _unit(nodes.prev_pt - nodes.points), _unit(nodes.next_pt - nodes.points)
+        to_prev, to_next = unit(nodes.prev_pt - nodes.points), unit(nodes.next_pt - nodes.points)
         ok = tangent(d, to_prev[u], to_next[u])
         at_v = tangent(d, to_prev, to_next)
         if u == START:
@@ -603,66 +512,3 @@ class Expander:
             dist = np.diagonal(segment_distances(a[s], b[s], sub))
             out.append(s[dist < radius])
         return np.concatenate(out)
-
-
-def _supports(d: FloatArray, p: FloatArray, ids: IntArray, nodes: Nodes) -> BoolArray:
-    """(C,) whether the lines through nodes ``ids`` (at ``p``) along ``d`` have both polygon
-    neighbours of the node on one side (strictly: no leniency), i.e. support its polygon."""
-    pu, nu = nodes.prev_pt[ids] - p, nodes.next_pt[ids] - p
-    a = d[:, 0] * pu[:, 1] - d[:, 1] * pu[:, 0]
-    b = d[:, 0] * nu[:, 1] - d[:, 1] * nu[:, 0]
-    return a * b >= 0.0
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    """Rows of ``v`` (..., 2) scaled to unit length (zero rows stay zero)."""
-    n = np.hypot(v[..., 0], v[..., 1])[..., None]
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 0.0)
-
-
-def _wedge_vertices(
-    apex: FloatArray, axis: FloatArray, half: FloatArray, radius: FloatArray, inner: FloatArray
-) -> FloatArray:
-    """(W, 4, 2) counter-clockwise convex quadrilaterals containing the part of each wedge
-    within ``radius`` and beyond the triangle of ``inner``: a trapezoid, a triangle (its apex
-    repeated) when ``inner`` is 0, or the square of side ``2 radius`` about the apex when
-    the wedge is wider than a quarter turn."""
-    c, s = np.cos(half), np.sin(half)
-    left = np.stack([c * axis[:, 0] - s * axis[:, 1], s * axis[:, 0] + c * axis[:, 1]], axis=1)
-    right = np.stack([c * axis[:, 0] + s * axis[:, 1], -s * axis[:, 0] + c * axis[:, 1]], axis=1)
-    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        far, near = (radius / c)[:, None], (inner / c)[:, None]
-    p = apex
-    out = np.stack([p + near * right, p + far * right, p + far * left, p + near * left], axis=1)
-    wide = half >= 0.25 * math.pi
-    square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    out[wide] = apex[wide, None, :] + radius[wide, None, None] * square
-    return out
-
-
-def _boxes_meeting_pairs(vertices: FloatArray, box_lo: FloatArray, box_hi: FloatArray) -> BoolArray:
-    """(P,) whether convex quadrilateral ``vertices[i]`` (P, 4, 2) meets box ``i`` whose
-    bounding boxes meet (separating axes: the quadrilateral's edge normals)."""
-    edge = np.roll(vertices, -1, axis=1) - vertices
-    normal = np.stack([edge[..., 1], -edge[..., 0]], axis=-1)  # (P, 4, 2) outward
-    offset = np.einsum("ped,ped->pe", normal, vertices)
-    centre, size = 0.5 * (box_lo + box_hi), 0.5 * (box_hi - box_lo)  # (P, 2)
-    low = np.einsum("ped,pd->pe", normal, centre) - np.einsum("ped,pd->pe", np.abs(normal), size)
-    return np.all(low <= offset, axis=1)
-
-
-def _boxes_meeting(vertices: FloatArray, box_lo: FloatArray, box_hi: FloatArray) -> BoolArray:
-    """(W, M) whether convex quadrilateral ``w`` meets box ``m`` (separating axes: the
-    boxes' axes and the quadrilaterals' edge normals; degenerate edges separate nothing)."""
-    lo, hi = vertices.min(axis=1), vertices.max(axis=1)  # (W, 2)
-    meet = (lo[:, None, 0] <= box_hi[None, :, 0]) & (hi[:, None, 0] >= box_lo[None, :, 0])
-    meet &= (lo[:, None, 1] <= box_hi[None, :, 1]) & (hi[:, None, 1] >= box_lo[None, :, 1])
-    edge = np.roll(vertices, -1, axis=1) - vertices  # (W, 4, 2)
-    normal = np.stack([edge[..., 1], -edge[..., 0]], axis=-1)  # outward (counter-clockwise)
-    offset = np.einsum("wed,wed->we", normal, vertices)  # (W, 4)
-    centre, size = 0.5 * (box_lo + box_hi), 0.5 * (box_hi - box_lo)  # (M, 2)
-    for e in range(4):
-        n = normal[:, e, :]  # (W, 2)
-        low = n @ centre.T - np.abs(n) @ size.T  # (W, M) the box's least projection
-        meet &= low <= offset[:, e, None]
-    return meet
