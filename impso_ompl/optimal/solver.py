@@ -116,15 +116,9 @@ def shortest_path(
             f"world {name!r}: the goal {tuple(goal.tolist())} cannot be reached from the start "
             f"{tuple(start.tolist())} by a disc of radius {radius:g}"
         )
-    best: tuple[float, Solution] | None = None
-    for margin in (offset, 0.0):
-        if best is not None and best[1].length - lower.length <= _RETRY_GAP * best[1].length:
-            break  # tight enough: no passage of width ~2 r is needed
-        rho = radius + margin
-        upper_set = PolygonSet.build(obs, "circumscribed", rho, chords(rho), tol)
-        found = solve_polygons(upper_set, start, goal, bounds, 0.0, (obs, radius), exhaustive)
-        if found.found and (best is None or found.length < best[1].length):
-            best = (margin, found)
+    best = _solve_upper(
+        obs, radius, start, goal, bounds, (offset, tol), lower.length, chords, exhaustive
+    )
     if best is None:
         raise NoPathError(
             f"world {name!r}: every path found for a disc of radius {radius:g} passes a "
@@ -158,6 +152,33 @@ def shortest_path(
         world_name=name,
         expanded=upper.expanded,
     )
+
+
+def _solve_upper(
+    obs: Obstacles,
+    radius: float,
+    start: FloatArray,
+    goal: FloatArray,
+    bounds: FloatArray,
+    offset_tol: tuple[float, float],
+    lower: float,
+    chords: Any,
+    exhaustive: bool,
+) -> tuple[float, Solution] | None:
+    """The upper problem with the safety margin, and again without it when no path keeps
+    the margin or the gap to ``lower`` exceeds :data:`_RETRY_GAP`: ``(margin, solution)``
+    of the shorter, or None."""
+    offset, tol = offset_tol
+    best: tuple[float, Solution] | None = None
+    for margin in (offset, 0.0):
+        if best is not None and best[1].length - lower <= _RETRY_GAP * best[1].length:
+            break  # tight enough: no passage of width ~2 r is needed
+        rho = radius + margin
+        upper_set = PolygonSet.build(obs, "circumscribed", rho, chords(rho), tol)
+        found = solve_polygons(upper_set, start, goal, bounds, 0.0, (obs, radius), exhaustive)
+        if found.found and (best is None or found.length < best[1].length):
+            best = (margin, found)
+    return best
 
 
 def _clearance(path: FloatArray, obs: Obstacles, radius: float) -> float:
