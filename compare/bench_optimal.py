@@ -157,11 +157,11 @@ def _runs(grid: np.ndarray) -> list[tuple[int, int, int]]:
 def grid_world(n: int, seed: int = 0, radius: float = 0.25) -> World:
     """Row runs of a random occupancy grid, about ``n`` rectangles (module docstring)."""
     side = max(8, round(math.sqrt(n) * 2.2))
-    for _ in range(3):  # adjust the side so that the runs number about n
+    for attempt in range(3):  # adjust the side so that the runs number about n
         rng = np.random.default_rng(seed)
         grid = _occupancy(rng, side)
         runs = _runs(grid)
-        if abs(len(runs) - n) <= 0.1 * n:
+        if abs(len(runs) - n) <= 0.1 * n or attempt == 2:
             break
         side = max(8, round(side * math.sqrt(n / max(1, len(runs)))))
     free = ~grid

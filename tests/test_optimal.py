@@ -793,3 +793,77 @@ def test_wedge_coverage_of_intervals() -> None:
     # meet at 0.05 only, which neither covers; 2: one interval, too short; 3: reaches 0.1
     # but not beyond; 4: no interval.
     np.testing.assert_array_equal(covered(seg, lo, hi, half), [True, False, False, False, False])
+
+
+@pytest.mark.parametrize("kind", ["inscribed", "circumscribed"])
+@pytest.mark.parametrize("arc_segments", [1, 4, 32])
+def test_tangent_vertices_guessed_equal_scanned(kind: str, arc_segments: int) -> None:
+    # The windowed search about guessed tangent vertices (used for many pairs) agrees with
+    # the scan of every edge wherever the point is outside the polygon, even just outside.
+    from impso_ompl.geometry import Obstacles
+    from impso_ompl.optimal.polygons import PolygonSet
+
+    rng = np.random.default_rng(7)
+    m = 40
+    obs = Obstacles(rng.uniform(0, 20, (m, 2)), rng.uniform(0.01, 3, (m, 2)), rng.uniform(-3, 3, m))
+    polys = PolygonSet.build(obs, kind, 0.5, arc_segments, 1e-10)
+    n = 4000
+    which = rng.integers(0, m, n)
+    points = rng.uniform(-5.0, 25.0, (n, 2))
+    near = polys.vertices[which[:1000], rng.integers(0, polys.k, 1000)]
+    points[:1000] = near + rng.normal(0.0, 1e-6, (1000, 2))
+    fast, low = polys.tangent_vertices(points, which)
+    slow, exact = polys._tangent_scan(points, which)
+    outside = exact > 4e-10
+    assert outside.sum() > 2000
+    np.testing.assert_array_equal(fast[outside], slow[outside])
+    assert np.all(low <= exact + 1e-12)
+
+
+def test_wedge_query_direct_equals_box_tree() -> None:
+    # The direct separating-axis test of wedge quadrilaterals against the polygons' boxes
+    # (small problems) and the envelope tree plus the same test (large ones) both equal
+    # shapely's exact intersection of the quadrilaterals with the boxes.
+    import shapely
+
+    from impso_ompl.geometry import Obstacles
+    from impso_ompl.optimal.polygons import PolygonSet
+    from impso_ompl.optimal.wedges import boxes_meeting, boxes_meeting_pairs, wedge_vertices
+
+    rng = np.random.default_rng(3)
+    m, w = 300, 200
+    obs = Obstacles(rng.uniform(0, 100, (m, 2)), rng.uniform(0.1, 5, (m, 2)), rng.uniform(-3, 3, m))
+    polys = PolygonSet.build(obs, "inscribed", 0.5, 8, 1e-9)
+    angle = rng.uniform(-np.pi, np.pi, w)
+    axis = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    half = np.where(rng.random(w) < 0.2, np.pi, rng.uniform(1e-6, 0.7, w))
+    radius = rng.uniform(1.0, 60.0, w)
+    inner = np.where(rng.random(w) < 0.5, 0.0, radius * rng.uniform(0.0, 0.9, w))
+    quads = wedge_vertices(rng.uniform(0, 100, (w, 2)), axis, half, radius, inner)
+    truth = set(zip(*polys.tree.query(shapely.polygons(quads), "intersects"), strict=True))
+    direct = set(zip(*np.nonzero(boxes_meeting(quads, polys.box_lo, polys.box_hi)), strict=True))
+    lo, hi = quads.min(axis=1), quads.max(axis=1)
+    qi, mi = polys.tree.query(shapely.box(*lo.T, *hi.T))
+    keep = boxes_meeting_pairs(quads[qi], polys.box_lo[mi], polys.box_hi[mi])
+    tree = set(zip(qi[keep], mi[keep], strict=True))
+    assert len(truth) > 1000
+    assert direct == truth
+    assert tree == truth
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_grid_map_of_touching_row_runs(seed: int) -> None:
+    # A grid-like map (row runs of occupied cells: rectangles touching along whole sides):
+    # the union removes the seams, the bracket is tight and the wedge search equals the
+    # exhaustive one.
+    from compare.bench_optimal import grid_world
+
+    world = grid_world(60, seed=seed)
+    fast = shortest_path(world, arc_segments=4)
+    slow = shortest_path(world, arc_segments=4, exhaustive=True)
+    assert fast.lower == pytest.approx(slow.lower, rel=1e-12)
+    assert fast.upper == pytest.approx(slow.upper, rel=1e-12)
+    full = 2 + len(world.rectangles) * 4 * 5  # every vertex of every inscribed polygon
+    assert fast.nodes < 0.5 * full
+    assert fast.rel_gap < 1e-3
+    assert BatchChecker.from_world(world).paths_valid(fast.path[None])[0]
