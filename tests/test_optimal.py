@@ -867,3 +867,17 @@ def test_grid_map_of_touching_row_runs(seed: int) -> None:
     assert fast.nodes < 0.5 * full
     assert fast.rel_gap < 1e-3
     assert BatchChecker.from_world(world).paths_valid(fast.path[None])[0]
+
+
+@pytest.mark.parametrize("goal", [(5.0, 3.0), (5.0, -3.0), (0.0, 5.0), (0.0, -5.0), (5.0, 0.0)])
+def test_loose_start_leaves_either_way_round(goal: tuple[float, float]) -> None:
+    # The start touches the box's left side (inside its circumscribed polygon): the upper
+    # path leaves it upwards or downwards, whichever way round the goal lies, and brackets
+    # the independent exact tangent graph with a tight gap.
+    world = make_world([((0.0, 0.0), (2.0, 2.0), 0.0)], (-1.0 - R, 0.0), goal)
+    exact = exact_optimum(world, arc_step=0.002)
+    opt = solve_and_bracket(world, exact, fcl_from=1)
+    slow = shortest_path(world, arc_segments=8, exhaustive=True)
+    fast = shortest_path(world, arc_segments=8)
+    assert fast.upper == pytest.approx(slow.upper, rel=1e-12)
+    assert opt.upper == pytest.approx(exact, rel=1e-4)

@@ -152,10 +152,16 @@ class Expander:
                 found.append((np.full(goal.size, s), goal))
         owner = np.concatenate([f[0] for f in found])
         target = np.concatenate([f[1] for f in found])
+        # From a loose start into a vertex of a polygon containing it the segment is not
+        # tangent there: the path may go on around that polygon either way (both sides).
+        into = (owner // 2 == START) & (nodes.poly[target] >= 0)
+        into &= self.start_polys[np.maximum(nodes.poly[target], 0)]
+        side = self._side(owner // 2, target)
+        owner = np.concatenate([owner, owner[into]])
+        target = np.concatenate([2 * target + side, 2 * target[into] + 1 - side[into]])
         order = np.argsort(owner, kind="stable")
         owner, target = owner[order], target[order]
-        lengths = np.hypot(*(nodes.points[target] - nodes.points[owner // 2]).T)
-        target = 2 * target + self._side(owner // 2, target)
+        lengths = np.hypot(*(nodes.points[target // 2] - nodes.points[owner // 2]).T)
         cuts = np.searchsorted(owner, states, side="left"), np.searchsorted(owner, states, "right")
         return {
             s: (target[i:j], lengths[i:j])
