@@ -87,9 +87,9 @@ lower problem is connected, :class:`NoPathError` explains it). Arcs of radius be
 ``1e-6 * L`` get a single chord (error below ~1e-7 L per corner; it keeps tiny chords out of
 the numerics).
 
-Cost (``python -m compare.bench_optimal``, table in ``docs/results.md``): the project's
-terrains (12-30 rectangles) take 0.04-0.3 s; maps of 2,000 rectangles a few seconds and
-under 300 MB; 10,000 rectangles about a minute and under 1 GB.
+Cost (``python -m compare.bench_optimal``, table in ``docs/results.md``, 2-core machine):
+the project's terrains (12-30 rectangles) take 0.05-0.25 s; maps of 2,000 rectangles 5-6 s
+and 140-160 MB; 10,000 rectangles 13-70 s and under 700 MB.
 """
 
 from __future__ import annotations
