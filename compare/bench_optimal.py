@@ -4,13 +4,16 @@
         [--impl new,baseline,extremitypathfinder,pyvisgraph] [--baseline FILE]
         [--timeout 600] [--mem-limit-gb 8] [--python PATH] [--seed 0]
 
+About 3 minutes for the default (``new``) on 2 cores; the table is in ``docs/results.md``.
+
 Each case runs in its own process (``python -m compare.bench_optimal --child IMPL CASE``)
 under a memory limit (``RLIMIT_AS``) and a timeout, so that an implementation that runs out
-of memory or time loses only its own row. Columns: the rectangles, time (wall, s), peak
-CPU time of the process over the solve (user + system, s: less sensitive to other jobs on
-the machine than the wall time), peak resident memory of the process (``ru_maxrss``, MB,
+of memory or time loses only its own row. Columns: the rectangles, time (wall, s), CPU time
+of the process over the solve (user + system, s: less sensitive to other jobs on the
+machine than the wall time), peak resident memory of the process (``ru_maxrss``, MB,
 imports included; ``base`` is the resident memory after the imports), lower and upper
-bound, relative gap, graph nodes and nodes expanded by A* (upper problem).
+bound, relative gap, graph nodes and search states expanded by A* (upper problem). The
+imports happen before the timed solve (for the libraries, so does building their input).
 
 Worlds (every one from one seed, start and goal free and connected):
 

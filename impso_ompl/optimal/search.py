@@ -1,10 +1,11 @@
 """Shortest path of one polygon problem: free space, nodes, and a lazy A* over visibility.
 
 A* from the start with the Euclidean distance to the goal as heuristic (admissible and
-consistent, so a node's first pop is final and the search stops when the goal is popped);
-a node's visible tangent neighbours are computed only when it is expanded
-(:class:`~impso_ompl.optimal.visibility.Expander`). Memory grows with what the search
-touches: the problem's arrays (vertices, nodes) are O(M K), the search's O(touched nodes).
+consistent, so a state's first pop is final and the search stops when the goal is popped),
+over states (vertex, wrapping side); a state's visible tangent neighbours are computed only
+when it is expanded (:class:`~impso_ompl.optimal.visibility.Expander`). Memory grows with
+what the search touches: the problem's arrays (vertices, nodes) are O(M K), the search's
+O(touched states).
 """
 
 from __future__ import annotations
@@ -32,8 +33,9 @@ from impso_ompl.optimal.visibility import Expander
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-#: Most nodes whose neighbours are computed together (see ``_astar``).
+#: States taken from the queue's front into one batch of neighbour computations, at most.
 _BATCH = 48
+#: Vertices that follow an expanded state along its polygon taken into its batch.
 _ARC = 33
 
 
@@ -46,7 +48,7 @@ class Solution:
         path: (L, 2) the path, start to goal (empty if unreachable).
         nodes: graph nodes (start and goal included).
         edges: visible edges found by the expansions.
-        expanded: nodes expanded by A*.
+        expanded: search states expanded by A*.
         separated: the start and goal lie in different components of the free space (the
             search was skipped).
     """
