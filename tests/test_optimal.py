@@ -473,6 +473,25 @@ def test_default_gap_and_exhaustive_agreement() -> None:
     assert_valid_upper(world, fast)
 
 
+def random_case(rects: list, radius: float) -> tuple[World, float] | None:
+    """The 20 x 20 world of ``rects`` from (1, 1) to (19, 19) and its exact optimum; None
+    (after checking that :func:`shortest_path` refuses it) when there is no path. A draw
+    whose start or goal collides is discarded (hypothesis ``assume``)."""
+    try:
+        world = make_world(
+            rects, (1.0, 1.0), (19.0, 19.0), bounds=(0.0, 0.0, 20.0, 20.0), radius=radius
+        )
+    except WorldError:
+        assume(False)
+        return None
+    exact = exact_optimum(world)
+    if exact == math.inf:
+        with pytest.raises(NoPathError):
+            shortest_path(world, arc_segments=8)
+        return None
+    return world, exact
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     boxes=st.lists(
@@ -489,23 +508,10 @@ def test_default_gap_and_exhaustive_agreement() -> None:
     radius=st.floats(0.2, 1.2),
 )
 def test_random_worlds_bracket_the_exact_tangent_graph(boxes, radius) -> None:
-    try:
-        world = make_world(
-            [((x, y), (w, h), a) for x, y, w, h, a in boxes],
-            (1.0, 1.0),
-            (19.0, 19.0),
-            bounds=(0.0, 0.0, 20.0, 20.0),
-            radius=radius,
-            name="random",
-        )
-    except WorldError:
-        assume(False)
+    case = random_case([((x, y), (w, h), a) for x, y, w, h, a in boxes], radius)
+    if case is None:
         return
-    exact = exact_optimum(world)
-    if exact == math.inf:
-        with pytest.raises(NoPathError):
-            shortest_path(world, arc_segments=8)
-        return
+    world, exact = case
     opt = shortest_path(world, arc_segments=8)
     assert opt.lower <= exact + 1e-7
     assert exact <= opt.upper + 1e-9
@@ -723,16 +729,10 @@ def test_random_worlds_match_exhaustive_and_bracket_exact(boxes) -> None:
         shift = {"touching": w, "overlapping": 0.6 * w, "gap-2r": w + 2.0 * R}[mode]
         c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
         rects.append(((x + shift * c, y + shift * s), (w, h), a))
-    try:
-        world = make_world(rects, (1.0, 1.0), (19.0, 19.0), bounds=(0.0, 0.0, 20.0, 20.0))
-    except WorldError:
-        assume(False)
+    case = random_case(rects, R)
+    if case is None:
         return
-    exact = exact_optimum(world)
-    if exact == math.inf:
-        with pytest.raises(NoPathError):
-            shortest_path(world, arc_segments=8)
-        return
+    world, exact = case
     fast = shortest_path(world, arc_segments=8)
     slow = shortest_path(world, arc_segments=8, exhaustive=True)
     assert fast.lower == pytest.approx(slow.lower, rel=1e-12)
