@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from impso_ompl.geometry import Obstacles, segment_distances
 from impso_ompl.optimal.free_space import GOAL, START, Nodes
-from impso_ompl.optimal.polygons import PolygonSet
+from impso_ompl.optimal.polygons import BLOCK, PolygonSet
 from impso_ompl.optimal.wedges import (
     TANGENT_EPS,
     Gathered,
@@ -409,7 +409,23 @@ class Expander:
             sel = np.nonzero(cand_w == w)[0]
             ok[sel] = self._clear_from(int(wedges.node[w]), cand[sel])
         idx = np.nonzero(dense)[0]
-        cw, cc = cand_w[idx], cand[idx]
+        # Chunks of candidates with at most about BLOCK (candidate, polygon) pairs each.
+        chunk = np.cumsum(count[cand_w[idx]]) // BLOCK
+        for part in np.split(idx, np.nonzero(np.diff(chunk))[0] + 1) if idx.size else []:
+            ok[part] = self._visible_pairs(wedges, v, first, count, cand_w[part], cand[part])
+        return ok
+
+    def _visible_pairs(
+        self,
+        wedges: Wedges,
+        v: Views,
+        first: IntArray,
+        count: IntArray,
+        cw: IntArray,
+        cc: IntArray,
+    ) -> BoolArray:
+        """:meth:`_visible` for candidates ``(cw, cc)`` against every view of their wedge
+        (``v`` sorted by wedge; wedge ``w``'s views at ``first[w]``, ``count[w]`` of them)."""
         a, b = wedges.apex[cw], self.nodes.points[cc]
         d = b - a
         dist = np.hypot(d[:, 0], d[:, 1])
@@ -418,7 +434,7 @@ class Expander:
             np.einsum("cd,cd->c", wedges.axis[cw], d),
         )
         counts = count[cw]
-        seg = np.repeat(np.arange(idx.size), counts)
+        seg = np.repeat(np.arange(cc.size), counts)
         pair = first[cw][seg] + np.arange(seg.size) - np.repeat(np.cumsum(counts) - counts, counts)
         p = v.take(pair)
         ang = psi[seg]
@@ -439,12 +455,11 @@ class Expander:
         ends = wedges.node[cw]
         maybe &= ~((p.poly == nodes.poly[ends][seg]) & supports(d, a, ends, nodes)[seg])
         maybe &= ~((p.poly == nodes.poly[cc][seg]) & supports(d, b, cc, nodes)[seg])
-        blocked = np.zeros(idx.size, dtype=bool)
+        blocked = np.zeros(cc.size, dtype=bool)
         blocked[seg[sure]] = True
         test = np.nonzero(maybe & ~sure & ~blocked[seg])[0]
         blocked |= self._blocked(a, b, seg[test], p.poly[test], from_start[test], cc)
-        ok[idx] = ~blocked
-        return ok
+        return ~blocked
 
     # ----------------------------------------------------------------------- box tree
 
