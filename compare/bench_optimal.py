@@ -414,6 +414,8 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     for impl in [args.child[0]] if args.child else args.impl.split(","):
         if impl not in IMPLS:
             parser.error(f"--impl: expected some of {', '.join(IMPLS)}, got {impl!r}")
+        if impl == "baseline" and not Path(args.baseline).is_file():
+            parser.error(f"--baseline: 'baseline' needs an optimal.py file, got {args.baseline!r}")
     return args
 
 
