@@ -1,4 +1,4 @@
-"""OMPL benchmark logs and databases: merge logs, build the SQLite database, read it back.
+"""OMPL benchmark databases: build the SQLite database from logs, read it back.
 
 Only the database builder imports OMPL (``ompl.tools.readBenchmarkLog``); reading needs nothing
 but :mod:`sqlite3` and numpy, so figures can be made on a machine without OMPL.
@@ -17,7 +17,6 @@ import dataclasses
 import io
 import json
 import math
-import re
 import sqlite3
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -36,7 +35,6 @@ __all__ = [
     "ExperimentResults",
     "PlannerResults",
     "build_database",
-    "merge_logs",
     "planner_label",
     "read_results",
     "read_sidecar",
@@ -105,85 +103,7 @@ def planner_label(db_name: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# Logs.
-
-_PLANNERS_LINE = re.compile(r"^(\d+) planners$")
-_TOTAL_LINE = re.compile(r"^(\S+) seconds spent to collect the data$")
-
-
-@dataclasses.dataclass(frozen=True)
-class _Log:
-    header: list[str]  # lines before "<k> planners"
-    blocks: list[list[str]]  # one per planner, each ending with "."
-
-    @property
-    def experiment(self) -> str:
-        return self.header[1].removeprefix("Experiment ")
-
-
-def _parse_log(path: Path) -> _Log:
-    lines = path.read_text(encoding="utf-8").splitlines()
-    if (
-        len(lines) < 2
-        or not lines[0].startswith("OMPL version")
-        or not lines[1].startswith("Experiment ")
-    ):
-        raise ValueError(f"{path}: not an OMPL benchmark log (first lines {lines[:2]!r})")
-    closes = [i for i, line in enumerate(lines) if line == "|>>>"]
-    if len(closes) < 2:
-        raise ValueError(f"{path}: truncated OMPL benchmark log (no setup/CPU sections)")
-    for k in range(closes[1] + 1, len(lines)):
-        match = _PLANNERS_LINE.match(lines[k])
-        if match:
-            break
-    else:
-        raise ValueError(f"{path}: truncated OMPL benchmark log (no '<k> planners' line)")
-    blocks: list[list[str]] = []
-    current: list[str] = []
-    for line in lines[k + 1 :]:
-        current.append(line)
-        if line == ".":
-            blocks.append(current)
-            current = []
-    if len(blocks) != int(match.group(1)) or current:
-        raise ValueError(
-            f"{path}: expected {match.group(1)} planner blocks, found {len(blocks)} complete"
-        )
-    return _Log(header=lines[:k], blocks=blocks)
-
-
-def merge_logs(logs: Sequence[str | Path], out: str | Path) -> Path:
-    """Merge OMPL logs of one experiment (parts with different planners) into one log.
-
-    The header (properties, host, setup, seed, limits) is the first log's; the time spent is
-    the sum over the logs; the planner blocks follow in the order of ``logs``.
-
-    Raises:
-        ValueError: no logs, a log that is not a complete OMPL log, or logs of different
-            experiments (the message names the files).
-    """
-    if not logs:
-        raise ValueError("merge_logs: no logs given")
-    parsed = [_parse_log(Path(p)) for p in logs]
-    name = parsed[0].experiment
-    for path, log in zip(logs, parsed, strict=True):
-        if log.experiment != name:
-            raise ValueError(f"merge_logs: {path} is experiment {log.experiment!r}, not {name!r}")
-    total = 0.0
-    for path, log in zip(logs, parsed, strict=True):
-        found = [m for m in map(_TOTAL_LINE.match, log.header) if m]
-        if len(found) != 1:
-            raise ValueError(f"{path}: no '... seconds spent to collect the data' line")
-        total += float(found[0].group(1))
-    header = [
-        f"{total!r} seconds spent to collect the data" if _TOTAL_LINE.match(line) else line
-        for line in parsed[0].header
-    ]
-    blocks = [block for log in parsed for block in log.blocks]
-    lines = [*header, f"{len(blocks)} planners", *(line for block in blocks for line in block)]
-    target = Path(out)
-    target.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return target
+# The database.
 
 
 def build_database(db: str | Path, logs: Sequence[str | Path]) -> Path:

@@ -1,22 +1,23 @@
-"""One ``ompl.tools.Benchmark`` experiment: a world, a list of planners, the same smoother for all.
+"""One ``ompl.tools.Benchmark`` experiment: a world, some planners, the same smoother for all.
 
 :func:`run_world` builds the problem (:func:`impso_ompl.problem.make_setup`), adds the planners,
 runs OMPL's benchmark and writes OMPL's log. Around each run it
 
-* before the run (pre-run event): gives IMPSO its seed for this run,
-  :func:`impso_seed` ``(--seed, run index)``, so runs differ and the sweep is reproducible;
-* after the run (post-run event): copies the solution (``ss.getSolutionPath()`` is borrowed),
-  applies the smoother to every planner's exact solution alike, measures the raw and smoothed
-  paths (:func:`impso_ompl.metrics.path_metrics`, the optimality gap against
-  :func:`impso_ompl.optimal.shortest_path`) and, for IMPSO, keeps its convergence history.
+* before the run (pre-run event): gives IMPSO its seed, :func:`impso_seed` ``(--seed, run
+  index)``, so runs differ, the sweep is reproducible and run i is paired across planners;
+* after the run (post-run event): measures the exact solution with
+  :func:`impso_ompl.measure.measure_solution` (the smoother applied to every planner alike,
+  raw and smoothed metrics, the gap to the world's optimum) and keeps IMPSO's history.
 
-The post-run event only receives a copy of OMPL's run record, so the measurements are added to
-``getRecordedExperimentData()`` after the benchmark and before the log is saved: the run
-columns of :data:`compare.benchdb.EXTRA_RUN_COLUMNS` on every run (empty when the run found no
-exact solution) and IMPSO's history as OMPL progress rows
-(:data:`compare.benchdb.IMPSO_PROGRESS_COLUMNS`). Events never raise (an exception escaping
-into OMPL would abort the whole benchmark): a failed measurement leaves that run's columns
-empty and is reported through ``on_message``.
+The post-run event receives a copy of OMPL's run record, so the measurements are written into
+``getRecordedExperimentData()`` after the benchmark: the run columns of
+:data:`compare.benchdb.EXTRA_RUN_COLUMNS` (empty without an exact solution) and IMPSO's
+history as OMPL progress rows (:data:`compare.benchdb.IMPSO_PROGRESS_COLUMNS`). Events never
+raise (an exception escaping into OMPL would abort the whole benchmark): a failed measurement
+leaves that run's columns empty and is reported as a problem.
+
+:func:`benchmark_part` is the part function of :mod:`compare.sweep`: one block of runs in a
+worker, returned as text (the log, OMPL's messages) and data (best paths, problems).
 """
 
 from __future__ import annotations
@@ -26,30 +27,33 @@ import math
 import os
 import sys
 import tempfile
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from compare.benchdb import EXPERIMENT_PARAMETERS, EXTRA_RUN_COLUMNS, IMPSO_PROGRESS_COLUMNS
-from compare.planners import PlannerSpec
-
-FloatArray = NDArray[np.float64]
+from compare.benchdb import (
+    EXPERIMENT_PARAMETERS,
+    EXTRA_RUN_COLUMNS,
+    IMPSO_PROGRESS_COLUMNS,
+    column_name,
+)
+from compare.planners import PlannerSpec, parse_planner_list
 
 __all__ = [
     "BenchSettings",
+    "PartResult",
     "WorldInfo",
-    "WorldOutcome",
+    "benchmark_part",
+    "experiment_properties",
     "impso_seed",
     "run_world",
     "world_info",
 ]
 
-#: Smoothers accepted by the benchmark (``impso_ompl.smoothing.METHODS``).
-SMOOTHERS = ("none", "hypocycloid", "pathsimplifier", "both")
+#: Log name of each measured column (``raw_length`` -> ``"raw length REAL"``).
+_LOG_NAMES = {column_name(log): log for log in EXTRA_RUN_COLUMNS}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,8 +63,8 @@ class BenchSettings:
     Attributes:
         runs: runs per planner (>= 1).
         time_limit: seconds per run (> 0).
-        seed: seed of the sweep (OMPL's RNG and IMPSO's per-run seeds).
-        smoother: one of :data:`SMOOTHERS`, applied to every planner's solution.
+        seed: seed of the sweep (OMPL's RNG per part, IMPSO's per-run seeds).
+        smoother: one of ``impso_ompl.smoothing.METHODS``, applied to every planner's solution.
         memory_mb: OMPL's memory limit per run, MB.
     """
 
@@ -71,6 +75,8 @@ class BenchSettings:
     memory_mb: float = 4096.0
 
     def __post_init__(self) -> None:
+        from impso_ompl.smoothing import METHODS
+
         if isinstance(self.runs, bool) or not isinstance(self.runs, int) or self.runs < 1:
             raise ValueError(f"runs: must be an integer >= 1, got {self.runs!r}")
         if not (isinstance(self.time_limit, (int, float)) and math.isfinite(self.time_limit)):
@@ -79,9 +85,9 @@ class BenchSettings:
             raise ValueError(f"time_limit: must be > 0 seconds, got {self.time_limit!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 1:
             raise ValueError(f"seed: must be an integer >= 1 (OMPL ignores 0), got {self.seed!r}")
-        if self.smoother not in SMOOTHERS:
+        if self.smoother not in METHODS:
             raise ValueError(
-                f"smoother: must be one of {', '.join(SMOOTHERS)}, got {self.smoother!r}"
+                f"smoother: must be one of {', '.join(METHODS)}, got {self.smoother!r}"
             )
 
 
@@ -90,11 +96,12 @@ class WorldInfo:
     """What an experiment records about its world (computed once per world).
 
     Attributes:
-        file: absolute path of the world file.
-        name: the world's name (the experiment's name).
+        file: absolute path of the world file (as the client sees it).
+        name: the experiment's name (the world's, or e.g. ``terrain1-N40``).
         obstacles: number of rectangles.
         robot_radius: world units.
-        optimal_lower, optimal_upper: bracket of the shortest path length, world units.
+        optimal_lower, optimal_upper: bracket of the shortest path length, world units (NaN
+            when unknown).
     """
 
     file: str
@@ -104,19 +111,27 @@ class WorldInfo:
     optimal_lower: float
     optimal_upper: float
 
+    @property
+    def lower(self) -> float:
+        """The optimum's lower bound (so that a ``WorldInfo`` serves as an optimum)."""
+        return self.optimal_lower
 
-@dataclasses.dataclass
-class WorldOutcome:
-    """What :func:`run_world` returns besides the log.
+
+@dataclasses.dataclass(frozen=True)
+class PartResult:
+    """What :func:`benchmark_part` returns.
 
     Attributes:
-        planners: database names (``geometric_<name>``) in benchmark order.
-        best: planner database name -> best run (``run``, ``smoothed_length``, ``raw`` and
-            ``smoothed`` (L, 2) arrays): the shortest collision-free smoothed exact solution.
+        log: the OMPL benchmark log (text).
+        console: OMPL's messages during the runs ("" when there were none).
+        best: planner database name (``geometric_<name>``) -> best run (``run``,
+            ``smoothed_length``, ``raw`` and ``smoothed`` (L, 2) arrays): the shortest
+            collision-free smoothed exact solution.
         problems: human-readable problems met (planner errors, failed measurements).
     """
 
-    planners: list[str]
+    log: str
+    console: str
     best: dict[str, dict[str, Any]]
     problems: list[str]
 
@@ -139,27 +154,32 @@ def world_info(path: str | Path) -> tuple[Any, WorldInfo]:
     except NoPathError:
         raise
     except Exception as exc:  # the optimum is one metric among many: warn, go on without it
-        print(
-            f"warning: {file}: no optimum ({type(exc).__name__}: {exc}); gaps left empty",
-            file=sys.stderr,
-        )
+        text = f"warning: {file}: no optimum ({type(exc).__name__}: {exc}); gaps left empty"
+        print(text, file=sys.stderr)
         lower = upper = math.nan
-    info = WorldInfo(
-        file=str(file),
-        name=world.name,
-        obstacles=len(world.rectangles),
-        robot_radius=float(world.robot_radius),
-        optimal_lower=lower,
-        optimal_upper=upper,
-    )
-    return world, info
+    radius = float(world.robot_radius)
+    return world, WorldInfo(str(file), world.name, len(world.rectangles), radius, lower, upper)
 
 
-class _Optimum(NamedTuple):
-    """The bracket of :class:`impso_ompl.optimal.OptimalPath` that ``gap_percent`` reads."""
-
-    lower: float
-    upper: float
+def experiment_properties(info: WorldInfo, settings: BenchSettings) -> dict[str, str]:
+    """The experiment parameters of the log (:data:`compare.benchdb.EXPERIMENT_PARAMETERS`):
+    ``"name TYPE"`` -> value text. An unknown optimum is left out (OMPL's reader would store
+    ``nan`` as text in a REAL column, which Planner Arena's parameter filter cannot compare)."""
+    values = {
+        "world_name": info.name,
+        "world_file": info.file,
+        "obstacles": str(info.obstacles),
+        "robot_radius": repr(info.robot_radius),
+        "optimal_lower": repr(info.optimal_lower),
+        "optimal_upper": repr(info.optimal_upper),
+        "smoother": settings.smoother,
+        "bench_seed": str(settings.seed),
+    }
+    return {
+        f"{name} {sql_type}": values[name]
+        for name, (sql_type, _meaning) in EXPERIMENT_PARAMETERS.items()
+        if values[name] != "nan"
+    }
 
 
 def impso_seed(seed: int, run: int) -> int:
@@ -170,9 +190,13 @@ def impso_seed(seed: int, run: int) -> int:
     return int(state[0] >> 1) or 1
 
 
-def _real(value: float) -> str:
-    value = float(value)
-    return repr(value) if math.isfinite(value) else ""
+def _text(value: float | int | bool) -> str:
+    """A run property's text: booleans 1/0, integers, floats by repr; "" for NaN/inf."""
+    if isinstance(value, (bool, np.bool_)):
+        return "1" if value else "0"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    return repr(float(value)) if math.isfinite(value) else ""
 
 
 def _history_series(history: Mapping[str, Any]) -> list[dict[str, str]]:
@@ -186,12 +210,9 @@ def _history_series(history: Mapping[str, Any]) -> list[dict[str, str]]:
     for t in range(count):
         point = {}
         for log, values in arrays.items():
-            if t >= len(values) or not math.isfinite(values[t]):
-                point[log] = ""
-            elif log.endswith(" INTEGER"):
-                point[log] = str(round(values[t]))
-            else:
-                point[log] = repr(float(values[t]))
+            finite = t < len(values) and math.isfinite(values[t])
+            value = round(values[t]) if log.endswith(" INTEGER") and finite else values[t]
+            point[log] = _text(value) if finite else ""
         points.append(point)
     return points
 
@@ -207,16 +228,12 @@ class _Recorder:
         settings: BenchSettings,
         planners: Sequence[Any],
         specs: Sequence[PlannerSpec],
-        on_run: Callable[[str, int], None] | None,
-        on_message: Callable[[str], None] | None,
+        first_run: int,
     ) -> None:
         from ompl import base as ob
 
-        self.ss = ss
-        self.si = ss.getSpaceInformation()
-        self.world = world
-        self.info = info
-        self.settings = settings
+        self.ss, self.si, self.world, self.info = ss, ss.getSpaceInformation(), world, info
+        self.settings, self.first_run = settings, first_run
         self.planners = list(planners)  # keeps the Python planners alive while OMPL holds them
         self.specs = list(specs)
         self.index = {p.getName(): i for i, p in enumerate(planners)}
@@ -227,130 +244,84 @@ class _Recorder:
         self.crashes = [0] * len(planners)
         self.first_error: list[str | None] = [None] * len(planners)
         self._crash = str(ob.PlannerStatus.CRASH.value)  # "status ENUM" value of a crash
-        self.console: str | None = None
-        self.on_run = on_run
-        self.on_message = on_message
 
-    def _say(self, text: str) -> None:
-        self.problems.append(text)
-        if self.on_message is not None:
-            self.on_message(text)
-
-    # -- events (never raise) -----------------------------------------------------------------
+    def _run(self, i: int) -> int:
+        return self.first_run + len(self.columns[i])
 
     def pre_run(self, planner: Any) -> None:
         try:
             i = self.index[planner.getName()]
-            run = len(self.columns[i])
             if self.specs[i].is_impso:
-                self.planners[i].setSeed(impso_seed(self.settings.seed, run))
+                self.planners[i].setSeed(impso_seed(self.settings.seed, self._run(i)))
         except Exception as exc:
-            self._say(f"{self.info.name}: pre-run event failed: {type(exc).__name__}: {exc}")
+            self.problems.append(f"{self.info.name}: pre-run event failed: {exc!r}")
 
     def post_run(self, planner: Any, run_properties: Any) -> None:
         try:
             self._post_run(planner, run_properties)
         except Exception as exc:  # an exception escaping into OMPL aborts the benchmark
-            self._say(f"{self.info.name}: post-run event failed: {type(exc).__name__}: {exc}")
+            self.problems.append(f"{self.info.name}: post-run event failed: {exc!r}")
 
     def _post_run(self, planner: Any, run_properties: Any) -> None:
         i = self.index[planner.getName()]  # names are unique (checked in run_world)
-        run = len(self.columns[i])
+        run = self._run(i)
         try:
             columns, series = self._measure(i, run)
         except Exception as exc:
             columns, series = {}, []
-            self._say(
-                f"{self.info.name}: {planner.getName()} run {run}: measuring failed: "
-                f"{type(exc).__name__}: {exc}"
+            self.problems.append(
+                f"{self.info.name}: {planner.getName()} run {run}: measuring failed: {exc!r}"
             )
-        try:
-            if "status ENUM" in run_properties and run_properties["status ENUM"] == self._crash:
-                self.crashes[i] += 1
-        except Exception:  # the run record is OMPL's copy; reading it must not stop the run
-            pass
-        full = dict.fromkeys(EXTRA_RUN_COLUMNS, "")
-        full.update(columns)
-        self.columns[i].append(full)
+        if "status ENUM" in run_properties and run_properties["status ENUM"] == self._crash:
+            self.crashes[i] += 1
+        self.columns[i].append({**dict.fromkeys(EXTRA_RUN_COLUMNS, ""), **columns})
         self.series[i].append(series)
         error = getattr(self.planners[i], "last_error", None)
         if error:
             self.first_error[i] = self.first_error[i] or error
             self.planners[i].last_error = None
-        if self.on_run is not None:
-            try:
-                self.on_run(planner.getName(), run)
-            except Exception as exc:  # a progress display must not stop the benchmark
-                self._say(f"progress display failed: {type(exc).__name__}: {exc}")
-
-    # -- measurements -------------------------------------------------------------------------
 
     def _measure(self, i: int, run: int) -> tuple[dict[str, str], list[dict[str, str]]]:
-        from ompl import geometric as og
-
-        from impso_ompl.metrics import path_metrics
-        from impso_ompl.optimal import gap_percent
-        from impso_ompl.problem import path_to_array
-        from impso_ompl.smoothing import smooth
+        from impso_ompl.measure import measure_solution
 
         columns: dict[str, str] = {}
         series: list[dict[str, str]] = []
         planner = self.planners[i]
         if self.specs[i].is_impso:
             columns["planner seed INTEGER"] = str(impso_seed(self.settings.seed, run))
-            history = getattr(planner, "history", None)
-            if history:
-                series = _history_series(history)
+            if getattr(planner, "history", None):
+                series = _history_series(planner.history)
                 iteration = planner.convergence_iteration()
                 if iteration is not None:
                     columns["convergence iteration INTEGER"] = str(int(iteration))
         if not self.ss.haveExactSolutionPath():
             return columns, series
-        raw = og.PathGeometric(self.ss.getSolutionPath())
-        start = time.perf_counter()
-        smoothed = smooth(raw, self.settings.smoother, si=self.si, world=self.world)
-        seconds = time.perf_counter() - start
-        m_raw = path_metrics(raw, self.world)
-        m_smooth = path_metrics(smoothed, self.world)
-        optimum = _Optimum(self.info.optimal_lower, self.info.optimal_upper)
-        columns.update(
-            {
-                "raw length REAL": _real(m_raw["length"]),
-                "smoothed length REAL": _real(m_smooth["length"]),
-                "turning angle sum REAL": _real(m_smooth["turning_angle_sum"]),
-                "turning angle max REAL": _real(m_smooth["turning_angle_max"]),
-                "raw turning angle sum REAL": _real(m_raw["turning_angle_sum"]),
-                "raw turning angle max REAL": _real(m_raw["turning_angle_max"]),
-                "optimality gap percent REAL": _real(gap_percent(m_smooth["length"], optimum)),
-                "min clearance REAL": _real(m_smooth["clearance_min"]),
-                "smoothing time REAL": _real(seconds),
-                "smoothed vertices INTEGER": str(int(m_smooth["n_vertices"])),
-                "smoothed collision free BOOLEAN": "1" if m_smooth["collision_free"] else "0",
-            }
+        m = measure_solution(
+            self.ss.getSolutionPath(),
+            world=self.world,
+            si=self.si,
+            smoother=self.settings.smoother,
+            optimum=self.info,
         )
+        columns.update({_LOG_NAMES[name]: _text(v) for name, v in m.columns().items()})
         best = self.best.get(i)
-        if m_smooth["collision_free"] and (
-            best is None or m_smooth["length"] < best["smoothed_length"]
-        ):
+        if m.metrics["collision_free"] and (best is None or m.length < best["smoothed_length"]):
             self.best[i] = {
                 "run": run,
-                "smoothed_length": float(m_smooth["length"]),
-                "raw": path_to_array(raw),
-                "smoothed": path_to_array(smoothed),
+                "smoothed_length": m.length,
+                "raw": m.raw,
+                "smoothed": m.smoothed,
             }
         return columns, series
-
-    # -- after the benchmark ------------------------------------------------------------------
 
     def finish(self) -> None:
         """Report planners whose runs ended with OMPL's CRASH status."""
         for i, count in enumerate(self.crashes):
             if count:
                 first = f" (first error: {self.first_error[i]})" if self.first_error[i] else ""
-                where = f"; OMPL's messages: {self.console}" if self.console else ""
-                self._say(
+                self.problems.append(
                     f"{self.info.name}: {self.planners[i].getName()}: {count} of "
-                    f"{len(self.columns[i])} runs ended with status CRASH{first}{where}"
+                    f"{len(self.columns[i])} runs ended with status CRASH{first}"
                 )
 
     def write_back(self, bench: Any) -> None:
@@ -360,7 +331,7 @@ class _Recorder:
         for i, pe in enumerate(planners):
             runs = pe.runs
             if len(runs) != len(self.columns[i]):
-                self._say(
+                self.problems.append(
                     f"{self.info.name}: {pe.name}: OMPL recorded {len(runs)} runs, the events "
                     f"saw {len(self.columns[i])}; extra columns left out"
                 )
@@ -376,26 +347,17 @@ class _Recorder:
         exp.planners = planners
 
 
-def _benchmark_with_console(bench: Any, request: Any, console: Path) -> None:
-    """``bench.benchmark(request)`` with OMPL's console file (written to the working directory
-    under a name of OMPL's choosing) moved to ``console``."""
-    console.parent.mkdir(parents=True, exist_ok=True)
-    workdir = Path(tempfile.mkdtemp(prefix=console.name + ".", dir=console.parent))
+def _benchmark_in(bench: Any, request: Any, workdir: Path) -> str:
+    """``bench.benchmark(request)`` run in ``workdir`` (OMPL writes its console file to the
+    working directory under a name of its choosing); returns OMPL's messages."""
     previous = Path.cwd()
     os.chdir(workdir)
     try:
         bench.benchmark(request)
     finally:
         os.chdir(previous)
-    produced = sorted(workdir.glob("*.console"))
-    text = "".join(f.read_text(encoding="utf-8", errors="replace") for f in produced)
-    for f in produced:
-        f.unlink()
-    workdir.rmdir()
-    if text.strip():
-        console.write_text(text, encoding="utf-8")
-    else:
-        console.unlink(missing_ok=True)
+    files = sorted(workdir.glob("*.console"))
+    return "".join(f.read_text(encoding="utf-8", errors="replace") for f in files)
 
 
 def run_world(
@@ -405,17 +367,15 @@ def run_world(
     settings: BenchSettings,
     log_path: str | Path,
     *,
-    console_path: str | Path | None = None,
-    on_run: Callable[[str, int], None] | None = None,
-    on_message: Callable[[str], None] | None = None,
-) -> WorldOutcome:
-    """Benchmark ``specs`` on ``world`` and write OMPL's log to ``log_path``.
+    first_run: int = 0,
+    runs: int | None = None,
+    console: bool = False,
+) -> tuple[list[str], dict[str, dict[str, Any]], str]:
+    """Benchmark ``specs`` on ``world`` (``runs`` runs each, default ``settings.runs``; their
+    indices start at ``first_run``) and write OMPL's log to ``log_path``.
 
-    ``ompl.util.RNG.setSeed(settings.seed)`` must have been called by the caller before anything
-    created an OMPL RNG. ``on_run(planner name, run index)`` is called after every run,
-    ``on_message(text)`` for every problem met. OMPL silences its console while it benchmarks;
-    with ``console_path`` its messages of the runs (at the current log level) are kept in that
-    file instead (removed when empty).
+    OMPL's RNG must have been seeded by the caller (:func:`compare.executor.call_part`).
+    Returns (problems, best runs by planner database name, OMPL's messages when ``console``).
 
     Raises:
         ValueError: two planners with the same name.
@@ -425,60 +385,60 @@ def run_world(
     from impso_ompl.problem import make_setup
 
     ss = make_setup(world)
-    si = ss.getSpaceInformation()
-    planners = [spec.create(si) for spec in specs]
+    planners = [spec.create(ss.getSpaceInformation()) for spec in specs]
     names = [p.getName() for p in planners]
     for k, name in enumerate(names):
         if name in names[:k]:
+            first = specs[names.index(name)].text
             raise ValueError(
-                f"{info.name}: planners {specs[names.index(name)].text!r} and "
-                f"{specs[k].text!r} have the same name {name!r}"
+                f"{info.name}: planners {first!r} and {specs[k].text!r} have the same name {name!r}"
             )
     bench = ot.Benchmark(ss, info.name)
     for planner in planners:
         bench.addPlanner(planner)
-    values = {
-        "world_name": info.name,
-        "world_file": info.file,
-        "obstacles": str(info.obstacles),
-        "robot_radius": repr(info.robot_radius),
-        "optimal_lower": repr(info.optimal_lower),  # "nan" when unknown (never empty: OMPL's
-        "optimal_upper": repr(info.optimal_upper),  # log reader needs a value after " = ")
-        "smoother": settings.smoother,
-        "bench_seed": str(settings.seed),
-    }
-    for name, (sql_type, _meaning) in EXPERIMENT_PARAMETERS.items():
-        bench.addExperimentParameter(name, sql_type, values[name])
-    recorder = _Recorder(ss, world, info, settings, planners, specs, on_run, on_message)
-    recorder.console = None if console_path is None else str(console_path)
+    for name, value in experiment_properties(info, settings).items():
+        bench.addExperimentParameter(*name.split(" "), value)
+    recorder = _Recorder(ss, world, info, settings, planners, specs, first_run)
     bench.setPreRunEvent(recorder.pre_run)
     bench.setPostRunEvent(recorder.post_run)
     request = ot.Request()
-    request.maxTime = float(settings.time_limit)
-    request.maxMem = float(settings.memory_mb)
-    request.runCount = int(settings.runs)
-    request.displayProgress = False
-    request.saveConsoleOutput = console_path is not None
-    request.simplify = False
-    if console_path is None:
-        bench.benchmark(request)
-    else:
-        _benchmark_with_console(bench, request, Path(console_path))
+    request.maxTime, request.maxMem = float(settings.time_limit), float(settings.memory_mb)
+    request.runCount = int(settings.runs if runs is None else runs)
+    request.displayProgress = request.simplify = False
+    request.saveConsoleOutput = console
+    with tempfile.TemporaryDirectory(prefix="impso-bench-") as workdir:
+        messages = _benchmark_in(bench, request, Path(workdir))
     recorder.finish()
     recorder.write_back(bench)
-    log = Path(log_path)
-    log.parent.mkdir(parents=True, exist_ok=True)
-    if not bench.saveResultsToFile(str(log)):
-        raise OSError(f"{log}: OMPL could not write the benchmark log")
-    outcome = WorldOutcome(
-        planners=[f"geometric_{name}" for name in names],
-        best={f"geometric_{names[i]}": entry for i, entry in recorder.best.items()},
-        problems=recorder.problems,
-    )
+    if not bench.saveResultsToFile(str(log_path)):
+        raise OSError(f"{log_path}: OMPL could not write the benchmark log")
+    best = {f"geometric_{names[i]}": entry for i, entry in recorder.best.items()}
     # Drop the C++ objects in dependency order (the benchmark refers to the setup) and break
     # the Benchmark -> event -> recorder references before the interpreter exits.
+    bench.setPreRunEvent(lambda _p: None)
+    bench.setPostRunEvent(lambda _p, _r: None)
     del bench
     recorder.ss = recorder.si = None
     recorder.planners = []
-    del planners, si, ss
-    return outcome
+    del planners, ss
+    return recorder.problems, best, messages
+
+
+def benchmark_part(
+    world: Any,
+    info: WorldInfo,
+    planners: Sequence[str],
+    settings: BenchSettings,
+    first_run: int,
+    runs: int,
+) -> PartResult:
+    """The part function of a benchmark sweep: runs ``first_run .. first_run + runs - 1`` of
+    ``planners`` (planner texts) on ``world``; everything returned as text and data, so that
+    the part may run on another machine."""
+    specs = parse_planner_list(list(planners))
+    with tempfile.TemporaryDirectory(prefix="impso-part-") as tmp:
+        log = Path(tmp) / "part.log"
+        problems, best, console = run_world(
+            world, info, specs, settings, log, first_run=first_run, runs=runs, console=True
+        )
+        return PartResult(log.read_text(encoding="utf-8"), console, best, problems)

@@ -18,9 +18,9 @@ Python planners (IMPSO, the test planners) are wrapped so that an exception esca
 ``ompl.tools.Benchmark`` (a Python exception is no ``std::runtime_error``; see
 ``OMPL_NOTES.md``). The last such error is kept on the planner as ``last_error``.
 
-Setting the environment variable :data:`TEST_PLANNERS_ENV` to ``1`` registers two planners that
-exist only to test the benchmark machinery: ``TestRaise`` (``solve`` raises) and
-``TestSegfault`` (``solve`` kills its process with SIGSEGV).
+Setting the environment variable :data:`TEST_PLANNERS_ENV` to ``1`` registers three planners
+that exist only to test the benchmark machinery: ``TestRaise`` (``solve`` raises),
+``TestSegfault`` (``solve`` kills its process with SIGSEGV) and ``TestExit`` (``os._exit``).
 """
 
 from __future__ import annotations
@@ -91,6 +91,12 @@ class PlannerSpec:
         """A new planner on ``si``. Python planners come wrapped (see the module docstring)."""
         return _factories()[self.base](si, dict(self.params))
 
+    @property
+    def db_name(self) -> str:
+        """The planner's name in a benchmark database (``geometric_IMPSO[N=80]``)."""
+        planner = self.create(ob.SpaceInformation(ob.RealVectorStateSpace(2)))
+        return f"geometric_{planner.getName()}"
+
 
 # ---------------------------------------------------------------------------------------------
 # Registry.
@@ -151,7 +157,7 @@ class _TestSegfault(ob.Planner):
     """Test-only planner: ``solve`` kills its own process with SIGSEGV."""
 
     def __init__(self, si: ob.SpaceInformation) -> None:
-        super().__init__(si, "TestSegfault")
+        super().__init__(si, type(self).__name__.lstrip("_"))
 
     def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
         os.kill(os.getpid(), signal.SIGSEGV)
@@ -159,6 +165,13 @@ class _TestSegfault(ob.Planner):
 
     def clear(self) -> None:
         ob.Planner.clear(self)
+
+
+class _TestExit(_TestSegfault):
+    """Test-only planner: ``solve`` ends its own process with ``os._exit(70)``."""
+
+    def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
+        os._exit(70)
 
 
 Factory = Callable[[ob.SpaceInformation, dict[str, Any]], ob.Planner]
@@ -174,7 +187,7 @@ def _factories() -> dict[str, Factory]:
         table[name] = functools.partial(_plain_factory, getattr(og, name))
     table["IMPSO"] = _impso_factory
     if os.environ.get(TEST_PLANNERS_ENV) == "1":
-        for cls in (_TestRaise, _TestSegfault):
+        for cls in (_TestRaise, _TestSegfault, _TestExit):
             table[cls.__name__.lstrip("_")] = functools.partial(_plain_factory, _guarded(cls))
     return table
 

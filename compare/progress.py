@@ -28,11 +28,19 @@ class ProgressBar:
         stream: where to draw (stderr by default).
         enabled: False draws nothing (messages are still printed).
         width: characters of the bar.
+        unit: what is counted (``runs``, ``solves``).
     """
 
     def __init__(
-        self, total: int, *, stream: TextIO | None = None, enabled: bool = True, width: int = 24
+        self,
+        total: int,
+        *,
+        stream: TextIO | None = None,
+        enabled: bool = True,
+        width: int = 24,
+        unit: str = "runs",
     ) -> None:
+        self.unit = unit
         self.total = max(1, int(total))
         self.done = 0
         self.stream = stream if stream is not None else sys.stderr
@@ -74,8 +82,8 @@ class ProgressBar:
         eta_text = _clock(eta) if fraction > 0 else "?"
         bar = "#" * filled + "." * (self.width - filled)
         return (
-            f"[{bar}] {self.done}/{self.total} runs {100 * fraction:3.0f}%  "
-            f"elapsed {_clock(elapsed)}  eta {eta_text}  {self.note}"
+            f"[{bar}] {self.done}/{self.total} {self.unit} {100 * fraction:3.0f}%  "
+            f"elapsed {_clock(elapsed)}  eta {eta_text}  {self.note[:60]}"
         ).rstrip()
 
     def _draw(self, force: bool = False) -> None:

@@ -1,6 +1,6 @@
 """Stress run: many IMPSO solves on random worlds, every exact solution re-verified.
 
-    python -m compare.stress --solves 10000 --seed 0 --jobs 2
+    python -m compare.stress --solves 10000 --seed 0 [--jobs J] [--scheduler ADDRESS]
 
 Worlds cycle through :data:`SPECS` (kinds ``clutter``, ``corridor``, ``maze-like`` at several
 sizes and densities, from :func:`impso_ompl.world_gen.random_world`) after the four terrain
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import multiprocessing
 import statistics
 import sys
 import time
@@ -29,6 +28,8 @@ from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
+
+from compare import executor
 
 ROOT = Path(__file__).resolve().parents[1]
 TERRAINS = tuple(ROOT / "worlds" / f"terrain{i}.toml" for i in range(1, 5))
@@ -149,16 +150,17 @@ def _world_of(task: WorldTask) -> Any:
 
 
 def run_world(task: WorldTask) -> list[SolveRecord]:
-    """Generate the world of ``task``, compute its optimum once, and solve it ``task.solves``
-    times with fresh IMPSO planners (``ss.clear()`` between solves)."""
+    """The part function: generate the world of ``task``, compute its optimum once, and solve
+    it ``task.solves`` times with fresh IMPSO planners (``ss.clear()`` between solves); each
+    exact solution is measured unsmoothed (:func:`impso_ompl.measure.measure_solution`, which
+    runs the independent verifier) and checked by OMPL's ``PathGeometric.check()``."""
     from ompl import base as ob
-    from ompl import geometric as og
     from ompl import util as ou
 
-    from impso_ompl.optimal import NoPathError, gap_percent, shortest_path
+    from impso_ompl.measure import measure_solution
+    from impso_ompl.optimal import NoPathError, shortest_path
     from impso_ompl.planner import IMPSO
-    from impso_ompl.problem import make_setup, path_to_array
-    from impso_ompl.verify import verify_path
+    from impso_ompl.problem import make_setup
 
     ou.setLogLevel(ou.LOG_ERROR)
     world = _world_of(task)
@@ -166,83 +168,78 @@ def run_world(task: WorldTask) -> list[SolveRecord]:
         optimum = shortest_path(world)
     except NoPathError:
         optimum = None
-    kind = task.kind
     size = float(world.bounds[2] - world.bounds[0])
-    n_obs = len(world.rectangles)
     ss = make_setup(world)
     si = ss.getSpaceInformation()
     records: list[SolveRecord] = []
     for j in range(task.solves):
         pseed = task.first_planner_seed + j
+        record = partial(SolveRecord, world.name, task.kind, size, len(world.rectangles), pseed)
         ss.clear()
-        planner = IMPSO(si, seed=pseed, **dict(task.params))
-        ss.setPlanner(planner)
-        record = partial(SolveRecord, world.name, kind, size, n_obs, pseed)
+        ss.setPlanner(IMPSO(si, seed=pseed, **dict(task.params)))
         try:
             status = ss.solve(task.time_limit)
         except Exception as exc:  # a solve that raises is a failure worth reporting
-            nan = math.nan
-            error = f"{type(exc).__name__}: {exc}"
-            records.append(record("EXCEPTION", False, False, nan, nan, nan, True, True, nan, error))
+            records.append(_failed(record, "EXCEPTION", f"{type(exc).__name__}: {exc}"))
             continue
-        seconds = float(ss.getLastPlanComputationTime())
         code = status.getStatus()
         exact = bool(ss.haveExactSolutionPath())
-        approx = code == ob.PlannerStatus.APPROXIMATE_SOLUTION
-        length, gap, verify_ok, ompl_ok, clearance = math.nan, math.nan, True, True, math.nan
+        length = gap = clearance = math.nan
+        verify_ok = ompl_ok = True
         if exact:
-            path = og.PathGeometric(ss.getSolutionPath())
-            xy = path_to_array(path)
-            verdict = verify_path(xy, world)
-            verify_ok, clearance = verdict.valid, verdict.min_clearance
+            path = ss.getSolutionPath()
+            m = measure_solution(path, world=world, si=si, smoother="none", optimum=optimum)
+            length, gap = m.raw_length, m.raw_gap_percent
+            verify_ok, clearance = m.verified, m.verdict.min_clearance
             ompl_ok = bool(path.check())
-            length = float(path.length())
-            if optimum is not None:
-                gap = gap_percent(length, optimum)
-            del path
         crashed = "planner returned CRASH" if code == ob.PlannerStatus.CRASH else ""
-        records.append(
-            record(
-                status.asString(),
-                exact,
-                bool(approx),
-                length,
-                gap,
-                seconds,
-                verify_ok,
-                ompl_ok,
-                clearance,
-                crashed,
-            )
-        )
+        approximate = code == ob.PlannerStatus.APPROXIMATE_SOLUTION
+        seconds = float(ss.getLastPlanComputationTime())
+        outcome = (status.asString(), exact, bool(approximate), length, gap, seconds)
+        records.append(record(*outcome, verify_ok, ompl_ok, clearance, crashed))
     ss.clear()
     del ss, si
     return records
 
 
+def _failed(record: partial[SolveRecord], status: str, error: str) -> SolveRecord:
+    nan = math.nan
+    return record(status, False, False, nan, nan, nan, True, True, nan, error)
+
+
 def run_stress(
-    tasks: Sequence[WorldTask], jobs: int = 1, progress: bool = False
+    tasks: Sequence[WorldTask],
+    jobs: int = 0,
+    scheduler: str | None = None,
+    progress: bool = False,
+    seed: int = 0,
 ) -> list[SolveRecord]:
-    """Run every task, in ``jobs`` worker processes when ``jobs > 1``."""
+    """Run every task as a part on :class:`compare.executor.Executor` (``jobs`` workers of an
+    embedded cluster, ``scheduler`` an existing one, ``jobs == 0`` this process; ``seed`` seeds
+    OMPL per part). A part that fails or whose worker dies counts as failed solves with the
+    error."""
+    from compare.progress import ProgressBar
+
+    parts = [executor.Part(f"world {t.index}", run_world, (t,), t.solves) for t in tasks]
+    bar = ProgressBar(sum(t.solves for t in tasks), enabled=progress, unit="solves")
+    with executor.Executor(jobs, scheduler) as ex:
+        outcomes = ex.run(parts, seed, lambda o: bar.advance(o.part.weight, note=o.part.key))
+    bar.close()
     records: list[SolveRecord] = []
-    done, total, t0 = 0, sum(t.solves for t in tasks), time.perf_counter()
-
-    def note(batch: list[SolveRecord]) -> None:
-        nonlocal done
-        records.extend(batch)
-        done += len(batch)
-        if progress:
-            rate = done / max(time.perf_counter() - t0, 1e-9)
-            print(f"  {done}/{total} solves, {rate:.1f}/s", file=sys.stderr, flush=True)
-
-    if jobs <= 1:
-        for task in tasks:
-            note(run_world(task))
-    else:
-        ctx = multiprocessing.get_context("spawn")  # no OMPL state is forked
-        with ctx.Pool(jobs, maxtasksperchild=50) as pool:
-            for batch in pool.imap_unordered(run_world, tasks, chunksize=1):
-                note(batch)
+    for task, outcome in zip(tasks, outcomes, strict=True):
+        if outcome.ok:
+            records.extend(outcome.value)
+            continue
+        status = "CRASH" if outcome.crashed else "EXCEPTION"
+        try:
+            name = _world_of(task).name
+        except Exception:
+            name = f"world {task.index}"
+        for j in range(task.solves):
+            record = partial(SolveRecord, name, task.kind, task.size, task.n_obstacles)
+            records.append(
+                _failed(partial(record, task.first_planner_seed + j), status, outcome.error)
+            )
     return records
 
 
@@ -342,12 +339,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--solves", type=int, default=10_000)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument("--per-world", type=int, default=10, help="solves per world")
     parser.add_argument("--time", type=float, default=10.0, help="time limit per solve, seconds")
     parser.add_argument("--no-terrains", action="store_true", help="random worlds only")
     parser.add_argument("--csv", type=Path, default=None, help="write one row per solve")
-    parser.add_argument("--progress", action="store_true", help="progress lines on stderr")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    executor.add_arguments(parser)
     parser.add_argument(
         "--param",
         action="append",
@@ -370,12 +367,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     except (UsageError, ValueError) as exc:
         parser.error(str(exc))
+    if args.jobs < 0:
+        parser.error(f"--jobs: must be >= 0, got {args.jobs}")
+    where = executor.Executor(args.jobs, args.scheduler).where
     print(
         f"IMPSO parameters: {params or 'defaults'}; {len(tasks)} worlds, "
-        f"{args.per_world} solves each, time limit {args.time:g} s, jobs {args.jobs}"
+        f"{args.per_world} solves each, time limit {args.time:g} s; parts run in {where}"
     )
     t0 = time.perf_counter()
-    records = run_stress(tasks, jobs=args.jobs, progress=args.progress)
+    records = run_stress(tasks, args.jobs, args.scheduler, not args.no_progress, args.seed)
     wall = time.perf_counter() - t0
     print(report(records, wall))
     if args.csv is not None:

@@ -18,7 +18,6 @@ import argparse
 import json
 import math
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -288,17 +287,14 @@ def run_plan(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
     _check_plot_target(args.plot)
     world = _load(args.world)
 
-    from ompl import geometric as og
     from ompl import util as ou
 
     ou.setLogLevel(ou.LOG_WARN)
     if args.seed is not None:
         ou.RNG.setSeed(args.seed)  # before any planner or sampler exists (OMPL_NOTES)
 
-    from impso_ompl.metrics import path_metrics
-    from impso_ompl.problem import make_setup, path_to_array
-    from impso_ompl.smoothing import smooth
-    from impso_ompl.verify import verify_path
+    from impso_ompl.measure import measure_solution
+    from impso_ompl.problem import make_setup
 
     ss = make_setup(world)
     si = ss.getSpaceInformation()
@@ -326,29 +322,25 @@ def run_plan(args: argparse.Namespace) -> tuple[int, dict[str, Any]]:
         "plot": None,
     }
     if ss.haveSolutionPath():
-        raw = og.PathGeometric(ss.getSolutionPath())  # copy: the stored one is borrowed
-        t0 = time.perf_counter()
-        final = raw if args.smoother == "none" else smooth(raw, args.smoother, si=si, world=world)
-        report["time"]["smooth"] = time.perf_counter() - t0
-        xy = path_to_array(final)
-        verdict = verify_path(xy, world)
+        m = measure_solution(ss.getSolutionPath(), world=world, si=si, smoother=args.smoother)
+        xy = m.smoothed
+        report["time"]["smooth"] = m.smoothing_time
         report.update(
-            raw_length=float(raw.length()),
-            length=float(final.length()),
-            metrics=path_metrics(final, world),
-            verified=verdict.valid,
-            min_clearance=verdict.min_clearance,
+            raw_length=m.raw_length,
+            length=m.length,
+            metrics=m.metrics,
+            verified=m.verified,
+            min_clearance=m.verdict.min_clearance,
             path=xy,
         )
         if args.plot is not None:
             label = "IMPSO" if args.smoother == "none" else f"IMPSO + {args.smoother}"
-            paths = {"IMPSO (raw)": path_to_array(raw), label: xy}
+            paths = {"IMPSO (raw)": m.raw, label: xy}
             if args.smoother == "none":
                 paths = {label: xy}
             from impso_ompl.plotting import plot_world_paths
 
             report["plot"] = str(plot_world_paths(world, paths, args.plot))
-        del raw, final
     optimum, why = _optimum(world)
     report["optimum"] = _optimum_report(optimum, why)
     report["time"]["optimum"] = None if optimum is None else optimum.seconds

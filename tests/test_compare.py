@@ -1,7 +1,9 @@
 """compare.bench / compare.plot: OMPL's benchmark database with the project's extra columns.
 
 The benchmark runs as a subprocess (as users run it) on a small two-rectangle world with two
-runs per planner and short time limits; the database is read back with sqlite3 alone.
+runs per planner and short time limits, on real Dask components: an embedded ``LocalCluster``
+(``--jobs 2``), this process (``--jobs 0``), and a ``dask scheduler`` with two ``dask worker``
+processes started here (``--scheduler``); the database is read back with sqlite3 alone.
 """
 
 from __future__ import annotations
@@ -10,16 +12,22 @@ import io
 import itertools
 import math
 import os
+import signal
+import socket
 import sqlite3
 import subprocess
 import sys
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from compare.benchdb import EXPERIMENT_PARAMETERS, EXTRA_RUN_COLUMNS, column_name, merge_logs
-from compare.experiment import impso_seed
+from compare.benchdb import EXPERIMENT_PARAMETERS, EXTRA_RUN_COLUMNS, column_name, read_sidecar
+from compare.executor import SCHEDULER_ENV
+from compare.experiment import BenchSettings, WorldInfo, experiment_properties, impso_seed
+from compare.ompl_log import merge_logs
 from compare.planners import TEST_PLANNERS_ENV, PlannerSpecError, parse_planner_list
 from compare.plot import _quantiles, step_matrix
 from compare.progress import ProgressBar
@@ -63,11 +71,16 @@ WORLD = World(
 )
 
 
-def _bench(out: Path, world: Path, *args: str) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, **{TEST_PLANNERS_ENV: "1"})
+def _bench(
+    out: Path, world: Path, *args: str, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
+    """``python -m compare.bench`` as users run it (no timeout: the results take what they take
+    on a loaded machine)."""
+    base = {k: v for k, v in os.environ.items() if k != SCHEDULER_ENV}
+    env = {**base, TEST_PLANNERS_ENV: "1", **(env or {})}
     cmd = [sys.executable, "-m", "compare.bench", str(world), "--runs", str(RUNS)]
     cmd += ["--time", "0.25", "--seed", str(SEED), "--out", str(out), "--no-progress", *args]
-    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
 
 
 def _rows(db: Path, sql: str, *params: object) -> list[sqlite3.Row]:
@@ -94,9 +107,9 @@ def world_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def bench(world_file: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
-    """The default isolated mode (one process per planner), without figures."""
-    out = tmp_path_factory.mktemp("bench1")
-    proc = _bench(out, world_file, "--planners", PLANNERS, "--jobs", "1", "--no-plot")
+    """An embedded LocalCluster of two workers, without figures."""
+    out = tmp_path_factory.mktemp("bench2")
+    proc = _bench(out, world_file, "--planners", PLANNERS, "--jobs", "2", "--no-plot")
     assert proc.returncode == 0, proc.stderr
     return out / "benchmark.db", proc.stdout + proc.stderr
 
@@ -214,43 +227,136 @@ def test_failing_planner_is_recorded_as_crashed_runs(bench: tuple[Path, str]) ->
         assert r["smoothed_length"] is None and r["optimality_gap_percent"] is None
     assert "TestRaise" in output and "CRASH" in output and "fails on purpose" in output
     assert "leaked" not in output  # nanobind's exit noise
-    assert not list((db.parent / "parts").glob("*.err"))  # parts printed nothing to stderr
+    assert "distributed." not in output and "INFO" not in output  # Dask's chatter stays off
 
 
 # -- modes ----------------------------------------------------------------------------------
 
+#: Planners whose results do not depend on the machine's speed: IMPSO (seeded per run, its
+#: iterations well within the time limit) and RRT (stops at its first solution).
+DETERMINISTIC = ("geometric_IMPSO[N=10,it=15]", "geometric_RRT")
 
-def test_jobs_modes_give_the_same_rows(
+
+def _deterministic_rows(db: Path) -> list[tuple[object, ...]]:
+    return [
+        (r["planner"], r["raw_length"], r["smoothed_length"], r["planner_seed"], r["status"])
+        for r in _runs(db)
+        if r["planner"] in DETERMINISTIC
+    ]
+
+
+def test_jobs_0_gives_the_cluster_rows(
     bench: tuple[Path, str], world_file: Path, tmp_path: Path
 ) -> None:
-    db1, _ = bench
-    proc = _bench(tmp_path / "j2", world_file, "--planners", PLANNERS, "--jobs", "2", "--no-plot")
-    assert proc.returncode == 0, proc.stderr
-    db2 = tmp_path / "j2" / "benchmark.db"
-    proc = _bench(tmp_path / "j0", world_file, "--planners", PLANNERS, "--jobs", "0", "--no-plot")
+    db2, _ = bench
+    proc = _bench(tmp_path, world_file, "--planners", PLANNERS, "--jobs", "0", "--no-plot")
     assert proc.returncode == 0, proc.stderr
     assert "leaked" not in proc.stderr  # nanobind's exit noise: objects dropped before exit
-    db0 = tmp_path / "j0" / "benchmark.db"
-    runs1, runs2, runs0 = _runs(db1), _runs(db2), _runs(db0)
-    assert len(runs1) == len(runs2) == len(runs0) == len(DB_PLANNERS) * RUNS
-    # Isolated parts are seeded alike whatever --jobs: IMPSO (seeded per run, iteration
-    # budget within the time limit) and RRT (stops at its first solution) repeat exactly.
-    for planner in ("geometric_IMPSO[N=10,it=15]", "geometric_RRT"):
-        one = [r["raw_length"] for r in runs1 if r["planner"] == planner]
-        two = [r["raw_length"] for r in runs2 if r["planner"] == planner]
-        assert one == two, planner
+    db0 = tmp_path / "benchmark.db"
+    assert len(_runs(db0)) == len(_runs(db2)) == len(DB_PLANNERS) * RUNS
+    assert len(_deterministic_rows(db0)) == 2 * RUNS
+    assert _deterministic_rows(db0) == _deterministic_rows(db2)
+    best0, best2 = read_sidecar(db0)["tiny"], read_sidecar(db2)["tiny"]
+    for name in DETERMINISTIC:  # the best paths too
+        np.testing.assert_array_equal(best0[name]["smoothed"], best2[name]["smoothed"])
 
 
-def test_segfaulting_part_loses_only_its_runs(world_file: Path, tmp_path: Path) -> None:
-    proc = _bench(
-        tmp_path, world_file, "--planners", "RRT,TestSegfault", "--jobs", "2", "--no-plot"
-    )
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """``dask scheduler`` and two ``dask worker`` processes on free ports, stopped at the end
+    (even when a test fails)."""
+    from distributed import Client
+
+    dask = Path(sys.executable).with_name("dask")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    env = {**os.environ, TEST_PLANNERS_ENV: "1"}
+    logs = tmp_path_factory.mktemp("dask")
+    port = address.rsplit(":")[-1]
+    commands = [[str(dask), "scheduler", "--host", "127.0.0.1", "--port", port, "--no-dashboard"]]
+    worker = [str(dask), "worker", address, "--nthreads", "1", "--no-dashboard", "--name"]
+    commands += [[*worker, f"w{k}"] for k in (1, 2)]
+    procs = []
+    try:
+        for k, command in enumerate(commands):
+            log = (logs / f"{k}.log").open("w")
+            procs.append(
+                subprocess.Popen(
+                    command, cwd=ROOT, env=env, stdout=log, stderr=log, start_new_session=True
+                )
+            )
+            if k == 0:
+                time.sleep(0.5)
+        with Client(address, timeout=120) as client:
+            client.wait_for_workers(2, timeout=120)
+        yield address
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGTERM)
+        for proc in procs:
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
+def test_external_cluster_gives_the_same_rows(
+    bench: tuple[Path, str], world_file: Path, dask_cluster: str, tmp_path: Path
+) -> None:
+    from distributed import Client
+
+    db2, _ = bench
+    for how, args, env in (
+        ("option", ["--scheduler", dask_cluster], {}),
+        ("environment", [], {SCHEDULER_ENV: dask_cluster}),
+    ):
+        out = tmp_path / how
+        proc = _bench(out, world_file, "--planners", PLANNERS, "--no-plot", *args, env=env)
+        assert proc.returncode == 0, proc.stderr
+        assert f"the parts ran in the Dask cluster at {dask_cluster}" in proc.stdout, how
+        db = out / "benchmark.db"
+        assert len(_runs(db)) == len(DB_PLANNERS) * RUNS
+        assert _deterministic_rows(db) == _deterministic_rows(db2), how
+    with Client(dask_cluster) as client:  # the parts did run there
+        ran = client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.task_prefixes)
+    assert "call_part" in ran
+
+
+def test_a_part_that_kills_its_worker_is_recorded_as_crashed(
+    world_file: Path, tmp_path: Path
+) -> None:
+    planners = "RRT,TestSegfault,TestExit"
+    proc = _bench(tmp_path, world_file, "--planners", planners, "--jobs", "2", "--no-plot")
     assert proc.returncode == 1
-    assert "TestSegfault" in proc.stderr and "SIGSEGV" in proc.stderr
-    assert "FAILED: 1 part" in proc.stderr
-    counts = {r["planner"] for r in _runs(tmp_path / "benchmark.db")}
-    assert counts == {"geometric_RRT"}
-    assert len(_runs(tmp_path / "benchmark.db")) == RUNS
+    assert "FAILED: 2 part(s)" in proc.stderr
+    for needle in ("TestSegfault", "SIGSEGV", "TestExit", "exited with status 70", "2 attempts"):
+        assert needle in proc.stderr, needle
+    assert "distributed." not in proc.stderr  # Dask's own log lines stay off the terminal
+    runs = _runs(tmp_path / "benchmark.db")
+    (crash,) = _rows(
+        tmp_path / "benchmark.db", "SELECT value FROM enums WHERE description = 'Crash'"
+    )
+    by_planner = {
+        name: [r for r in runs if r["planner"] == name] for name in {r["planner"] for r in runs}
+    }
+    assert sorted(by_planner) == ["geometric_RRT", "geometric_TestExit", "geometric_TestSegfault"]
+    assert [r["solved"] for r in by_planner["geometric_RRT"]] == [1] * RUNS
+    for name in ("geometric_TestExit", "geometric_TestSegfault"):
+        assert [(r["status"], r["solved"]) for r in by_planner[name]] == [
+            (crash["value"], 0)
+        ] * RUNS
+    (setup,) = _rows(tmp_path / "benchmark.db", "SELECT setup FROM experiments")
+    assert (
+        "Planner RRT specs:" in setup["setup"]
+        and "Planner geometric_TestExit crashed" in setup["setup"]
+    )
 
 
 def test_bad_planner_and_world_exit_2(
@@ -340,15 +446,58 @@ def test_step_matrix_and_quantiles_by_hand() -> None:
     np.testing.assert_array_equal(q[:, 1], [2.0, 4.0, np.nan])
 
 
-def test_merge_logs_rejects_other_experiments(bench: tuple[Path, str], tmp_path: Path) -> None:
+def test_merge_logs_joins_blocks_and_rejects_other_experiments(bench: tuple[Path, str]) -> None:
     db, _ = bench
-    log = db.parent / "tiny.log"
-    other = tmp_path / "other.log"
-    other.write_text(log.read_text().replace("Experiment tiny", "Experiment other", 1))
+    text = (db.parent / "tiny.log").read_text()
     with pytest.raises(ValueError, match="other"):
-        merge_logs([log, other], tmp_path / "merged.log")
-    merged = merge_logs([log, log], tmp_path / "twice.log").read_text()
-    assert f"{2 * len(DB_PLANNERS)} planners" in merged.splitlines()
+        merge_logs([text, text.replace("Experiment tiny", "Experiment other", 1)])
+    merged = merge_logs([text, text], seed=3).splitlines()
+    # the blocks of one planner become one entry with the runs of both
+    assert f"{len(DB_PLANNERS)} planners" in merged and f"{2 * RUNS} runs per planner" in merged
+    assert merged.count(f"{2 * RUNS} runs") >= len(DB_PLANNERS) and "3 is the random seed" in merged
+    assert merge_logs([text]) == text  # one log merges into itself
+
+
+def test_setup_text_describes_every_planner(bench: tuple[Path, str]) -> None:
+    db, _ = bench
+    (exp,) = _rows(db, "SELECT setup FROM experiments")
+    for name in DB_PLANNERS:
+        assert f"Planner {name.removeprefix('geometric_')} specs:" in exp["setup"], name
+
+
+def test_ompl_statistics_script_builds_the_same_database(
+    bench: tuple[Path, str], tmp_path: Path
+) -> None:
+    db, _ = bench
+    script = Path(sys.executable).with_name("ompl_benchmark_statistics")
+    other = tmp_path / "other.db"
+    command = [str(script), "-d", str(other), str(db.parent / "tiny.log")]
+    subprocess.run(command, check=True, capture_output=True)
+    assert other.read_bytes() == db.read_bytes()
+
+
+def test_unknown_optimum_is_left_out_not_written_as_nan(
+    bench: tuple[Path, str], tmp_path: Path
+) -> None:
+    from compare.benchdb import build_database
+
+    info = WorldInfo("/x.toml", "x", 2, 0.25, math.nan, math.nan)
+    settings = BenchSettings(1, 1.0, 1)
+    props = experiment_properties(info, settings)
+    assert not any(name.startswith("optimal_") for name in props) and "nan" not in props.values()
+    db, _ = bench
+    text = (db.parent / "tiny.log").read_text()
+    lines = [line for line in text.splitlines() if not line.startswith("optimal_")]
+    lines = [line.replace("8 experiment properties", "6 experiment properties") for line in lines]
+    unknown = tmp_path / "unknown.log"
+    unknown.write_text("\n".join(lines).replace("Experiment tiny", "Experiment unknown", 1) + "\n")
+    both = build_database(tmp_path / "both.db", [db.parent / "tiny.log", unknown])
+    # Planner Arena's parameter filter needs one storage class per parameter column
+    for name in EXPERIMENT_PARAMETERS:
+        kinds = {r[0] for r in _rows(both, f"SELECT DISTINCT typeof({name}) FROM experiments")}
+        assert len(kinds - {"null"}) == 1, (name, kinds)
+    types = [r[0] for r in _rows(both, "SELECT typeof(optimal_lower) FROM experiments ORDER BY id")]
+    assert types == ["real", "null"]
 
 
 def test_progress_bar_without_terminal_prints_each_tenth() -> None:

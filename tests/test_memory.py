@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: figure, yet fails if each solve kept a planner, its swarm history or its roadmap.
 MAX_GROWTH_MB = 5.0
 
-SMALL = ["--param", "swarm_size=5", "--param", "iterations=5", "--param", "roadmap_samples=30"]
+SMALL = ["--param", "swarm_size=5", "--param", "iterations=5"]
 
 
 def run(args: list[str], timeout: float = 180.0) -> subprocess.CompletedProcess[str]:
@@ -70,8 +70,19 @@ def test_rss_growth_over_200_solves_and_planners_freed() -> None:
 def test_scripts_exit_without_nanobind_leaks(tmp_path: Path) -> None:
     terrain = str(ROOT / "worlds" / "terrain2.toml")
     commands = [
-        # the stress script, both the in-process and the worker-pool path
-        ["-m", "compare.stress", "--solves", "2", "--per-world", "2", "--no-terrains", *SMALL],
+        # the stress script, in this process and on an embedded Dask cluster
+        [
+            "-m",
+            "compare.stress",
+            "--solves",
+            "2",
+            "--per-world",
+            "2",
+            "--no-terrains",
+            "--jobs",
+            "0",
+            *SMALL,
+        ],
         [
             "-m",
             "compare.stress",

@@ -307,7 +307,7 @@ def test_small_stress_run_has_no_collisions() -> None:
 
     tasks = make_tasks(200, 0, 20, 5.0, terrains=False, specs=SMALL_SPECS, params=SMALL_PARAMS)
     assert len(tasks) == 10 and {t.kind for t in tasks} == {"clutter", "corridor", "maze-like"}
-    records = run_stress(tasks, jobs=1)
+    records = run_stress(tasks, jobs=0)
     total = summarize(records)
     assert total.solves == 200 and total.worlds == 10
     assert len({r.planner_seed for r in records}) == 200  # every solve its own seed

@@ -1,0 +1,228 @@
+"""The one ``main()`` of the experiment scripts (:mod:`compare.paper`, :mod:`compare.ablation`).
+
+A script describes itself with a :class:`Spec` (name, defaults, quick-mode values, its own
+options and their checks) and a ``run(study) -> markdown`` function; :func:`main` does the
+rest: the common options (``--runs --iterations --out --seed --jobs --scheduler --quick
+--terrains --impso-time``) and their checks (a bad value exits 2 naming the option), the
+terrains and their optima, one :class:`compare.executor.Executor` for every sweep of the study,
+and the outputs: ``<name>.md`` (also printed), ``<name>.db``, ``logs/``, ``runs.csv``. The exit
+status is 1 when a part failed (its runs are recorded as crashed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from compare import executor
+from compare.experiment import BenchSettings, WorldInfo
+from compare.report import csv_rows, load_average, machine_line, read_groups, write_runs_csv
+from compare.sweep import Experiment, Sweep, run_experiments
+
+__all__ = ["IMPSO_CAP", "QUICK_IMPSO_CAP", "SMOOTHER", "Spec", "Study", "impso_name", "main"]
+
+WORLDS = Path(__file__).resolve().parents[1] / "worlds"
+#: Time limit of an IMPSO run, seconds (``--impso-time``). IMPSO stops after its iterations
+#: once it has a feasible path; until then it keeps searching, like OMPL's planners.
+IMPSO_CAP = 10.0
+QUICK_IMPSO_CAP = 1.0
+#: The hypocycloid smoother of the paper (section 3.2.3), applied to every planner alike.
+SMOOTHER = "hypocycloid"
+
+
+def _no_options(parser: argparse.ArgumentParser) -> None:
+    """No options of the script's own."""
+
+
+def _no_check(args: argparse.Namespace) -> str | None:
+    """Nothing of the script's own to check."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec:
+    """What an experiment script declares.
+
+    Attributes:
+        name: ``python -m compare.<name>``; output stem (``<name>.md``, ``<name>.db``).
+        title: the report's title.
+        description: the ``--help`` text.
+        defaults, quick: ``runs``, ``iterations`` and the script's own numeric options,
+            normally and with ``--quick``.
+        options: adds the script's own options to the parser.
+        check: the script's own option checks: an error message naming the option, or None.
+    """
+
+    name: str
+    title: str
+    description: str
+    defaults: Mapping[str, int]
+    quick: Mapping[str, int]
+    options: Callable[[argparse.ArgumentParser], None] = _no_options
+    check: Callable[[argparse.Namespace], str | None] = _no_check
+
+
+@dataclasses.dataclass
+class Study:
+    """One run of an experiment script: its options, terrains, executor and logs."""
+
+    spec: Spec
+    args: argparse.Namespace
+    argv: Sequence[str] | None
+    terrains: list[int]
+    infos: dict[int, tuple[Any, WorldInfo]] = dataclasses.field(default_factory=dict)
+    executor: Any = None
+    failures: list[str] = dataclasses.field(default_factory=list)
+    logs: list[Path] = dataclasses.field(default_factory=list)
+    started: float = dataclasses.field(default_factory=time.monotonic)
+    load_before: str = dataclasses.field(default_factory=load_average)
+
+    def value(self, name: str) -> Any:
+        """Option ``name``: the command line's, else the default (the quick one with
+        ``--quick``)."""
+        given = getattr(self.args, name, None)
+        defaults = self.spec.quick if self.args.quick else self.spec.defaults
+        return given if given is not None else defaults[name]
+
+    @property
+    def out(self) -> Path:
+        return Path(self.args.out)
+
+    @property
+    def runs(self) -> int:
+        return int(self.value("runs"))
+
+    @property
+    def iterations(self) -> int:
+        return int(self.value("iterations"))
+
+    @property
+    def impso_time(self) -> float:
+        """Time limit of an IMPSO run, seconds."""
+        if self.args.impso_time is not None:
+            return float(self.args.impso_time)
+        return QUICK_IMPSO_CAP if self.args.quick else IMPSO_CAP
+
+    def settings(self, time_limit: float) -> BenchSettings:
+        return BenchSettings(self.runs, time_limit, self.args.seed, SMOOTHER)
+
+    def sweep(self, experiments: Sequence[Experiment]) -> Sweep:
+        """Run ``experiments`` on the study's executor; their logs go to ``logs/``."""
+        result = run_experiments(self.executor, experiments, self.out / "logs")
+        self.failures += result.failures
+        self.logs += result.logs
+        return result
+
+    def database(self) -> dict[str, dict[str, Any]]:
+        """Build ``<name>.db`` of every log so far; return its per-run arrays
+        (:func:`compare.report.read_groups`)."""
+        from compare.benchdb import build_database
+
+        return read_groups(build_database(self.out / f"{self.spec.name}.db", self.logs))
+
+    def write_csv(self, data: Mapping[str, Any], extra: Mapping[str, Mapping[str, Any]]) -> None:
+        """``runs.csv``: one row per run of ``data`` (``extra`` columns per experiment)."""
+        write_runs_csv(self.out / "runs.csv", csv_rows(data, extra))
+
+    def header(self) -> list[str]:
+        """The report's first lines: title, command, machine, date and wall time."""
+        args = " ".join(sys.argv[1:] if self.argv is None else self.argv)
+        now = datetime.datetime.now(datetime.timezone.utc)
+        seconds = time.monotonic() - self.started
+        return [
+            f"# {self.spec.title} (`compare.{self.spec.name}`)",
+            "",
+            f"Command: `{f'python -m compare.{self.spec.name} {args}'.strip()}`  ",
+            machine_line(self.load_before),
+            f"Date: {now:%Y-%m-%d %H:%M} UTC; wall time {seconds:.0f} s; parts ran in "
+            f"{self.executor.where}.  ",
+        ]
+
+
+def impso_name(params: Mapping[str, Any]) -> str:
+    """The database name of IMPSO with ``params`` (``geometric_IMPSO[N=80]``)."""
+    from compare.planners import PlannerSpec
+
+    return PlannerSpec("IMPSO", "IMPSO", dict(params)).db_name
+
+
+def build_parser(spec: Spec) -> argparse.ArgumentParser:
+    """The common options and the script's own."""
+    parser = argparse.ArgumentParser(
+        prog=f"python -m compare.{spec.name}", description=spec.description
+    )
+    d, q = spec.defaults, spec.quick
+    runs = f"runs per configuration (default {d['runs']}; quick {q['runs']})"
+    parser.add_argument("--runs", type=int, help=runs)
+    its = f"IMPSO iterations (default {d['iterations']}; quick {q['iterations']})"
+    parser.add_argument("--iterations", type=int, help=its)
+    parser.add_argument("--out", type=Path, default=Path(f"results/{spec.name}"), metavar="DIR")
+    parser.add_argument("--quick", action="store_true", help="the quick values (for tests)")
+    parser.add_argument("--seed", type=int, default=1, help="seed (default 1)")
+    parser.add_argument("--terrains", default="1,2,3,4", help="terrains (default 1,2,3,4)")
+    cap = f"time limit of an IMPSO run (default {IMPSO_CAP:g}; quick {QUICK_IMPSO_CAP:g})"
+    parser.add_argument("--impso-time", type=float, metavar="SECONDS", help=cap)
+    executor.add_arguments(parser)
+    spec.options(parser)
+    return parser
+
+
+def _terrains(text: str) -> list[int] | None:
+    try:
+        terrains = sorted({int(t) for t in text.split(",") if t.strip()})
+    except ValueError:
+        return None
+    return terrains if terrains and all(t in (1, 2, 3, 4) for t in terrains) else None
+
+
+def _check(study: Study) -> str | None:
+    """The first problem with the common options (naming the option), or None."""
+    args = study.args
+    if study.iterations < 1:
+        return f"--iterations: must be >= 1, got {study.iterations}"
+    if args.jobs < 0:
+        return f"--jobs: must be >= 0, got {args.jobs}"
+    if not (math.isfinite(study.impso_time) and study.impso_time > 0):
+        return f"--impso-time: must be a positive number of seconds, got {study.impso_time}"
+    try:
+        study.settings(study.impso_time)
+    except ValueError as exc:
+        return f"--{exc}"
+    return study.spec.check(args)
+
+
+def main(spec: Spec, run: Callable[[Study], str], argv: Sequence[str] | None = None) -> int:
+    """Parse, check, run ``run(study)`` on one executor, write and print its report."""
+    from compare.experiment import world_info
+
+    parser = build_parser(spec)
+    args = parser.parse_args(argv)
+    terrains = _terrains(args.terrains)
+    if terrains is None:
+        parser.error(
+            f"--terrains: expected numbers 1..4 separated by commas, got {args.terrains!r}"
+        )
+    study = Study(spec, args, argv, terrains)
+    problem = _check(study)
+    if problem:
+        parser.error(problem)
+    study.infos = {k: world_info(WORLDS / f"terrain{k}.toml") for k in terrains}
+    with executor.Executor(args.jobs, args.scheduler) as ex:
+        study.executor = ex
+        text = run(study)
+    if study.failures:
+        text += "\n## Failed parts\n\n" + "".join(f"- {t}\n" for t in study.failures)
+    report = study.out / f"{spec.name}.md"
+    report.write_text(text, encoding="utf-8")
+    print(text)
+    print(f"wrote {report}, {report.with_suffix('.db')}, {study.out / 'runs.csv'}", file=sys.stderr)
+    if study.failures:
+        print(f"FAILED: {len(study.failures)} part(s)", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,173 @@
+"""Benchmark sweeps on the executor: experiments -> parts -> one OMPL log per experiment.
+
+An :class:`Experiment` is one ``ompl.tools.Benchmark`` experiment of a sweep: a world under a
+name, planner texts (:mod:`compare.planners`) and :class:`compare.experiment.BenchSettings`.
+:func:`run_experiments` cuts each into parts (one planner x one block of at most ``block``
+runs; the part function is :func:`compare.experiment.benchmark_part`), runs them on a
+:class:`compare.executor.Executor`, and merges each experiment's parts into one OMPL log
+(:func:`compare.ompl_log.merge_logs`). A part whose worker died is recorded as crashed runs
+(:func:`compare.ompl_log.crash_log`), so the database always has every run of the sweep.
+:meth:`Sweep.database` builds OMPL's database and the best-path sidecar.
+
+Used by :mod:`compare.bench`, :mod:`compare.paper` and :mod:`compare.ablation`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from compare.benchdb import build_database, write_sidecar
+from compare.executor import Executor, Outcome, Part
+from compare.experiment import BenchSettings, PartResult, WorldInfo, benchmark_part
+from compare.experiment import experiment_properties as properties_of
+from compare.ompl_log import crash_log, merge_logs
+from compare.planners import parse_planner
+from compare.progress import ProgressBar
+
+__all__ = ["DEFAULT_BLOCK", "Experiment", "Sweep", "file_safe", "run_experiments"]
+
+#: Runs per part (a planner's runs are split into blocks of at most this many).
+DEFAULT_BLOCK = 5
+
+
+def file_safe(text: str) -> str:
+    """``text`` as a file name (runs of other characters become ``_``)."""
+    return re.sub(r"[^A-Za-z0-9_.=+-]+", "_", text).strip("_") or "x"
+
+
+@dataclasses.dataclass(frozen=True)
+class Experiment:
+    """One OMPL experiment of a sweep.
+
+    Attributes:
+        world: the :class:`impso_ompl.world.World` (shipped to the workers).
+        info: its name in the database (``info.name``), file and optimum.
+        planners: planner texts (``"RRT"``, ``"IMPSO:N=80"``).
+        settings: runs, time limit, seed, smoother.
+        tag: added to the log's name (``<name>__<tag>.log``) when one name has several logs.
+    """
+
+    world: Any
+    info: WorldInfo
+    planners: tuple[str, ...]
+    settings: BenchSettings
+    tag: str = ""
+
+    @property
+    def log_name(self) -> str:
+        return file_safe(self.info.name + (f"__{self.tag}" if self.tag else "")) + ".log"
+
+
+@dataclasses.dataclass
+class Sweep:
+    """What :func:`run_experiments` produced.
+
+    Attributes:
+        logs: the merged OMPL log of each experiment, in experiment order.
+        best: experiment name -> planner database name -> best run (see ``PartResult``).
+        problems: problems the parts reported (planner errors, failed measurements).
+        failures: parts that failed or crashed (their runs are recorded as crashed).
+    """
+
+    logs: list[Path] = dataclasses.field(default_factory=list)
+    best: dict[str, dict[str, dict[str, Any]]] = dataclasses.field(default_factory=dict)
+    problems: list[str] = dataclasses.field(default_factory=list)
+    failures: list[str] = dataclasses.field(default_factory=list)
+
+    def database(self, db: Path) -> Path:
+        """Build OMPL's database of :attr:`logs` at ``db`` and the best-path sidecar."""
+        build_database(db, self.logs)
+        write_sidecar(db, self.best)
+        return db
+
+
+def _parts(experiments: Sequence[Experiment], block: int) -> list[tuple[int, Part]]:
+    parts = []
+    for e, exp in enumerate(experiments):
+        for planner in exp.planners:
+            for first in range(0, exp.settings.runs, block):
+                runs = min(block, exp.settings.runs - first)
+                key = f"{exp.info.name}/{planner}/runs {first}-{first + runs - 1}"
+                args = (exp.world, exp.info, (planner,), exp.settings, first, runs)
+                parts.append((e, Part(key, benchmark_part, args, weight=runs)))
+    return parts
+
+
+def _crashed(exp: Experiment, part: Part, reason: str) -> str:
+    planner, runs = part.args[2][0], part.args[5]
+    return crash_log(
+        exp.info.name,
+        properties_of(exp.info, exp.settings),
+        parse_planner(planner).db_name,
+        runs,
+        time_limit=exp.settings.time_limit,
+        memory_mb=exp.settings.memory_mb,
+        seed=exp.settings.seed,
+        reason=reason,
+    )
+
+
+def _keep_best(sweep: Sweep, name: str, best: dict[str, dict[str, Any]]) -> None:
+    mine = sweep.best.setdefault(name, {})
+    for planner, entry in best.items():
+        if planner not in mine or entry["smoothed_length"] < mine[planner]["smoothed_length"]:
+            mine[planner] = entry
+
+
+def run_experiments(
+    executor: Executor,
+    experiments: Sequence[Experiment],
+    logs_dir: Path,
+    *,
+    block: int = DEFAULT_BLOCK,
+    progress: bool = True,
+) -> Sweep:
+    """Run every experiment's parts on ``executor``; write each merged log (and OMPL's
+    messages, ``.console``, when there were any) to ``logs_dir``. A progress bar on stderr
+    counts runs as parts finish (``progress``); failed parts are said as they end."""
+    if block < 1:
+        raise ValueError(f"block: must be >= 1, got {block}")
+    numbered = _parts(experiments, block)
+    total = sum(part.weight for _e, part in numbered)
+    bar = ProgressBar(total, enabled=progress)
+    sweep = Sweep()
+
+    def done(outcome: Outcome) -> None:
+        bar.advance(outcome.part.weight, note=outcome.part.key)
+        if not outcome.ok:
+            text = f"part {outcome.part.key}: {outcome.error}; its runs are recorded as crashed"
+            sweep.failures.append(text)
+            bar.message("error: " + text)
+
+    seeds = {exp.settings.seed for exp in experiments}
+    if len(seeds) > 1:
+        raise ValueError(f"run_experiments: one seed per sweep, got {sorted(seeds)}")
+    seed = seeds.pop() if seeds else 1
+    outcomes = executor.run([part for _e, part in numbered], seed=seed, on_done=done)
+    bar.close()
+    logs_dir.mkdir(parents=True, exist_ok=True)
+    for e, exp in enumerate(experiments):
+        texts, console = [], []
+        for (pe, part), outcome in zip(numbered, outcomes, strict=True):
+            if pe != e:
+                continue
+            if outcome.ok:
+                result: PartResult = outcome.value
+                texts.append(result.log)
+                console.append(result.console)
+                sweep.problems.extend(result.problems)
+                _keep_best(sweep, exp.info.name, result.best)
+            else:
+                texts.append(_crashed(exp, part, outcome.error))
+        if not texts:
+            continue
+        log = logs_dir / exp.log_name
+        log.write_text(merge_logs(texts, seed=exp.settings.seed, origin=str(log)), encoding="utf-8")
+        if "".join(console).strip():
+            log.with_suffix(".console").write_text("".join(console), encoding="utf-8")
+        sweep.logs.append(log)
+    return sweep
