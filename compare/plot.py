@@ -29,7 +29,7 @@ import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import ParamSpec
+from typing import Any, ParamSpec
 
 import matplotlib
 import numpy as np
@@ -445,6 +445,102 @@ def _save(fig: Figure, stem: Path, formats: Sequence[str], dpi: int, tight: bool
     return written
 
 
+def _smoothing_figures(exp: ExperimentResults, colors: Mapping[str, str], title: Any) -> list:
+    """Length, gap and turning-angle figures (databases with the benchmark's columns)."""
+    smoother = exp.parameters.get("smoother") or "smoother"
+
+    def exact(column: str, scale: float = 1.0) -> list[FloatArray]:
+        return [scale * p.column(column)[p.success] for p in exp.planners]
+
+    labels, deg = [p.label for p in exp.planners], 180.0 / math.pi
+    length = paired_boxplot_figure(
+        labels,
+        [(exact("raw_length"), exact("smoothed_length"), "path length (m)")],
+        colors,
+        title(f"path length, raw and after {smoother}"),
+        reference=(exp.optimal_lower, "optimum (lower bound)"),
+    )
+    gap = boxplot_figure(
+        labels,
+        exact("optimality_gap_percent"),
+        colors,
+        "optimality gap (%)",
+        title(f"gap of the {smoother} path to the optimum"),
+    )
+    panels = [
+        (exact(f"raw_turning_angle_{k}", deg), exact(f"turning_angle_{k}", deg), f"{what} (deg)")
+        for k, what in (("sum", "sum of turning angles"), ("max", "largest turning angle"))
+    ]
+    turning = paired_boxplot_figure(
+        labels, panels, colors, title(f"turning angles, raw and after {smoother}")
+    )
+    return [("length", length), ("gap", gap), ("turning", turning)]
+
+
+def _convergence(exp: ExperimentResults, colors: Mapping[str, str], title: Any) -> list:
+    """The convergence figure, if any planner reported progress."""
+    by_iteration = {
+        p.label: r
+        for p in exp.planners
+        if p.label.startswith("IMPSO") and (r := _progress_runs(p, "iterations"))
+    }
+    by_time = {p.label: r for p in exp.planners if (r := _progress_runs(p, "time"))}
+    if not (by_iteration or by_time):
+        return []
+    finals = {
+        p.label: _final_point(p, by_iteration[p.label], p.success)
+        for p in exp.planners
+        if p.label in by_iteration
+    }
+    fig = convergence_figure(
+        by_iteration,
+        by_time,
+        colors,
+        title("convergence"),
+        optimum=exp.optimal_lower,
+        finals=finals,
+    )
+    return [("convergence", fig)]
+
+
+def _experiment_figures(
+    exp: ExperimentResults, db: Path, colors: Mapping[str, str]
+) -> list[tuple[str, Figure]]:
+    """Every figure of one experiment, with its kind."""
+    labels = [p.label for p in exp.planners]
+    runs = int(max((p.run_count for p in exp.planners), default=0))
+    limit = float(exp.parameters.get("timelimit") or math.nan)
+    sub = f"{runs} runs per planner, {limit:g} s per run"
+
+    def title(what: str) -> str:
+        return f"{exp.name}: {what}\n{sub}"
+
+    time_fig = boxplot_figure(
+        labels,
+        [p.column("time") for p in exp.planners],
+        colors,
+        "planning time (s)",
+        title("planning time"),
+        reference=(limit, "time limit"),
+    )
+    solved = [int(p.success.sum()) for p in exp.planners]
+    counts = [p.run_count for p in exp.planners]
+    figures = [
+        ("time", time_fig),
+        ("success", success_figure(labels, solved, counts, colors, title("success rate"))),
+    ]
+    if any("smoothed_length" in p.runs for p in exp.planners):
+        figures += _smoothing_figures(exp, colors, title)
+    figures += _convergence(exp, colors, title)
+    best = {p.label: (p.best["raw"], p.best["smoothed"]) for p in exp.planners if p.best}
+    world = _world_of(exp, db) if best else None
+    if world is not None:
+        smoother = exp.parameters.get("smoother") or "smoother"
+        text = f"{exp.name}: best {smoother} path of each planner (raw faint)"
+        figures.append(("paths", paths_figure(world, best, colors, text)))
+    return figures
+
+
 def plot_database(
     db: str | Path,
     out_dir: str | Path | None = None,
@@ -469,154 +565,7 @@ def plot_database(
     written: list[Path] = []
     for exp in experiments:
         stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in exp.name)
-        labels = [p.label for p in exp.planners]
-        solved = [p.success for p in exp.planners]
-        runs = int(max((p.run_count for p in exp.planners), default=0))
-        limit = float(exp.parameters.get("timelimit") or math.nan)
-        smoother = exp.parameters.get("smoother") or "smoother"
-        lower = exp.optimal_lower
-        sub = f"{runs} runs per planner, {limit:g} s per run"
-
-        def title(what: str, _name: str = exp.name, _sub: str = sub) -> str:
-            return f"{_name}: {what}\n{_sub}"
-
-        def exact(p: PlannerResults, column: str, ok: NDArray[np.bool_]) -> FloatArray:
-            return p.column(column)[ok]
-
-        figures: list[tuple[str, Figure]] = [
-            (
-                "time",
-                boxplot_figure(
-                    labels,
-                    [p.column("time") for p in exp.planners],
-                    colors,
-                    "planning time (s)",
-                    title("planning time"),
-                    reference=(limit, "time limit"),
-                ),
-            ),
-            (
-                "success",
-                success_figure(
-                    labels,
-                    [int(s.sum()) for s in solved],
-                    [p.run_count for p in exp.planners],
-                    colors,
-                    title("success rate"),
-                ),
-            ),
-        ]
-        if any("smoothed_length" in p.runs for p in exp.planners):
-            figures += [
-                (
-                    "length",
-                    paired_boxplot_figure(
-                        labels,
-                        [
-                            (
-                                [
-                                    exact(p, "raw_length", s)
-                                    for p, s in zip(exp.planners, solved, strict=True)
-                                ],
-                                [
-                                    exact(p, "smoothed_length", s)
-                                    for p, s in zip(exp.planners, solved, strict=True)
-                                ],
-                                "path length (m)",
-                            )
-                        ],
-                        colors,
-                        title(f"path length, raw and after {smoother}"),
-                        reference=(lower, "optimum (lower bound)"),
-                    ),
-                ),
-                (
-                    "gap",
-                    boxplot_figure(
-                        labels,
-                        [
-                            exact(p, "optimality_gap_percent", s)
-                            for p, s in zip(exp.planners, solved, strict=True)
-                        ],
-                        colors,
-                        "optimality gap (%)",
-                        title(f"gap of the {smoother} path to the optimum"),
-                    ),
-                ),
-                (
-                    "turning",
-                    paired_boxplot_figure(
-                        labels,
-                        [
-                            (
-                                [
-                                    np.degrees(exact(p, "raw_turning_angle_sum", s))
-                                    for p, s in zip(exp.planners, solved, strict=True)
-                                ],
-                                [
-                                    np.degrees(exact(p, "turning_angle_sum", s))
-                                    for p, s in zip(exp.planners, solved, strict=True)
-                                ],
-                                "sum of turning angles (deg)",
-                            ),
-                            (
-                                [
-                                    np.degrees(exact(p, "raw_turning_angle_max", s))
-                                    for p, s in zip(exp.planners, solved, strict=True)
-                                ],
-                                [
-                                    np.degrees(exact(p, "turning_angle_max", s))
-                                    for p, s in zip(exp.planners, solved, strict=True)
-                                ],
-                                "largest turning angle (deg)",
-                            ),
-                        ],
-                        colors,
-                        title(f"turning angles, raw and after {smoother}"),
-                    ),
-                ),
-            ]
-        by_iteration = {
-            p.label: r
-            for p in exp.planners
-            if p.label.startswith("IMPSO") and (r := _progress_runs(p, "iterations"))
-        }
-        by_time = {p.label: r for p in exp.planners if (r := _progress_runs(p, "time"))}
-        finals = {
-            p.label: _final_point(p, by_iteration[p.label], ok)
-            for p, ok in zip(exp.planners, solved, strict=True)
-            if p.label in by_iteration
-        }
-        if by_iteration or by_time:
-            figures.append(
-                (
-                    "convergence",
-                    convergence_figure(
-                        by_iteration,
-                        by_time,
-                        colors,
-                        title("convergence"),
-                        optimum=lower,
-                        finals=finals,
-                    ),
-                )
-            )
-        best = {p.label: (p.best["raw"], p.best["smoothed"]) for p in exp.planners if p.best}
-        if best:
-            world = _world_of(exp, db)
-            if world is not None:
-                figures.append(
-                    (
-                        "paths",
-                        paths_figure(
-                            world,
-                            best,
-                            colors,
-                            f"{exp.name}: best {smoother} path of each planner (raw faint)",
-                        ),
-                    )
-                )
-        for kind, fig in figures:
+        for kind, fig in _experiment_figures(exp, db, colors):
             written += _save(fig, out / f"{stem}_{kind}", formats, dpi, tight=kind == "paths")
     return written
 

@@ -9,22 +9,22 @@ median wall time per solve (collision checks included) and median convergence it
 
 Random-world seeds: ``--seed-base`` (default 5000) is the hold-out set; the defaults were
 chosen on seeds 1000.. and checked on the hold-out only (``docs/algorithm.md``). Seeds
-9000.. are a second hold-out, never used for tuning (the persistence check below).
+9000.. are a second hold-out, never used for tuning (the last example below).
 
 ``--time-limit S`` gives every solve a stop condition (``should_stop``: wall-clock deadline
-S seconds after the solve began), as the OMPL adapter's ``ptc`` does: the search then
-persists (``IMPSOParams.persist``) until a path is feasible or the limit, and a failed solve
-costs the whole limit. ``roadmap_only`` is the initialisation and the final refinement
-without a single iteration (``initialise()`` + ``finish()``).
+S seconds after the solve began), as the OMPL adapter's ``ptc`` does: a search without a
+feasible path then goes on until the limit, and a failed solve costs the whole limit.
+``roadmap_only`` is the initialisation and the final refinement without a single iteration
+(``initialise()`` + ``finish()``).
 
 Examples::
 
     python -m compare.tune_swarm                      # defaults + standard alternatives
-    python -m compare.tune_swarm --runs 10 --only default clerc
+    python -m compare.tune_swarm --runs 10 --only default paper_eta
     python -m compare.tune_swarm --alt "k16:waypoints=16" --alt "n160:swarm_size=160"
-    # persistence on unseen maps: 30 hold-out worlds, 5 s limit, before / after
+    # unseen maps: 30 hold-out worlds, 5 s limit
     python -m compare.tune_swarm --no-terrains --random 10 --seed-base 9000 --runs 3 \
-        --time-limit 5 --only no_persist default
+        --time-limit 5 --only default paper
 """
 
 from __future__ import annotations
@@ -56,29 +56,20 @@ ALTERNATIVES: dict[str, dict[str, Any]] = {
     "no_vrs": {"vrs": False},
     "no_neighbourhood": {"neighbourhood": False},
     "standard_pso": {"vrs": False, "neighbourhood": False},
-    "paper_init": {"init": "uniform", "init_oversample": 1},
+    "paper_init": {"init": "uniform"},
     "no_roadmap": {"init_roadmap": 0.0},
     "gbest": {"topology": "gbest"},
-    "no_oversample": {"init_oversample": 1},
     "no_refine": {"refine": False},
-    "inside_violation": {"violation": "inside"},
-    "no_ring_adapt": {"ring_adapt": False},
     "swarm_only": {"init_roadmap": 0.0, "refine": False},
     "paper": {
         "eta1": 1.5,
         "eta2": 1.5,
         "topology": "gbest",
         "init": "uniform",
-        "init_oversample": 1,
         "init_roadmap": 0.0,
         "refine": False,
-        "violation": "inside",
-        "ring_adapt": False,
-        "waypoints_auto": False,
     },
     "roadmap_only": {},  # no iterations: see INIT_ONLY
-    "rings_diagonal": {"ring_unit": "diagonal"},
-    "no_persist": {"persist": False},
 }
 #: Alternatives run as initialisation + final refinement only (no swarm iteration).
 INIT_ONLY = frozenset({"roadmap_only"})
@@ -150,7 +141,7 @@ def solve_once(
         def should_stop() -> bool:
             return time.perf_counter() >= deadline
 
-    objective = PathObjective.from_world(world, violation=params.violation)
+    objective = PathObjective.from_world(world)
     b = np.asarray(world.bounds, dtype=np.float64)
     opt = SwarmOptimizer(
         objective, world.start, world.goal, b[:2], b[2:], params, np.random.default_rng(seed)

@@ -385,7 +385,7 @@ def test_ablation_tables_have_every_variant_and_plausible_numbers(outputs, optim
                 assert final <= raw + 1e-2
                 assert re.fullmatch(r"\S+ \[\S+, \S+\]", row[col["final length"]])
             conv = number(row[col["conv. it."]])
-            # persist (an addition) may run more iterations while nothing is feasible
+            # IMPSO keeps iterating while nothing is feasible (up to the time limit)
             assert conv is not None and conv >= 0 and conv == int(conv)
         # "-hypocycloid" is the full IMPSO's runs before smoothing.
         full, unsmoothed = by_key["IMPSO"], by_key["IMPSO -hypocycloid"]
