@@ -1,23 +1,18 @@
 """One ``ompl.tools.Benchmark`` experiment: a world, some planners, the same smoother for all.
 
-:func:`run_world` builds the problem (:func:`impso_ompl.problem.make_setup`), adds the planners,
-runs OMPL's benchmark and writes OMPL's log. Around each run it
+:func:`run_world` builds the problem (:func:`impso_ompl.problem.make_setup`), adds the planners
+and runs OMPL's benchmark. Before each run it gives IMPSO its seed, :func:`impso_seed` ``(--seed,
+run index)`` (run i is paired across planners); after each run it measures the exact solution
+with :func:`impso_ompl.measure.measure_solution` (the smoother applied to every planner alike)
+and keeps IMPSO's history. OMPL hands the post-run event a copy of its run record, so the
+measurements are written into ``getRecordedExperimentData()`` after the benchmark, as the run
+columns of :data:`compare.benchdb.EXTRA_RUN_COLUMNS` (empty without an exact solution) and
+progress rows (:data:`compare.benchdb.IMPSO_PROGRESS_COLUMNS`). The events never raise (that
+would abort the whole benchmark): a failed measurement leaves its columns empty and becomes a
+problem of the outcome.
 
-* before the run (pre-run event): gives IMPSO its seed, :func:`impso_seed` ``(--seed, run
-  index)``, so runs differ, the sweep is reproducible and run i is paired across planners;
-* after the run (post-run event): measures the exact solution with
-  :func:`impso_ompl.measure.measure_solution` (the smoother applied to every planner alike,
-  raw and smoothed metrics, the gap to the world's optimum) and keeps IMPSO's history.
-
-The post-run event receives a copy of OMPL's run record, so the measurements are written into
-``getRecordedExperimentData()`` after the benchmark: the run columns of
-:data:`compare.benchdb.EXTRA_RUN_COLUMNS` (empty without an exact solution) and IMPSO's
-history as OMPL progress rows (:data:`compare.benchdb.IMPSO_PROGRESS_COLUMNS`). Events never
-raise (an exception escaping into OMPL would abort the whole benchmark): a failed measurement
-leaves that run's columns empty and is reported as a problem.
-
-:func:`benchmark_part` is the part function of :mod:`compare.sweep`: one block of runs in a
-worker, returned as text (the log, OMPL's messages) and data (best paths, problems).
+:func:`benchmark_part` is the part function of :mod:`compare.sweep`: a block of runs returned as
+text and data, so that it may run on another machine.
 """
 
 from __future__ import annotations
@@ -33,13 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from compare.benchdb import (
-    EXPERIMENT_PARAMETERS,
-    EXTRA_RUN_COLUMNS,
-    IMPSO_PROGRESS_COLUMNS,
-    column_name,
-)
-from compare.planners import PlannerSpec, parse_planner_list
+from compare import benchdb
+from compare.planners import STAND_IN, PlannerSpec, parse_planner_list
 
 __all__ = [
     "BenchSettings",
@@ -53,17 +43,22 @@ __all__ = [
 ]
 
 #: Log name of each measured column (``raw_length`` -> ``"raw length REAL"``).
-_LOG_NAMES = {column_name(log): log for log in EXTRA_RUN_COLUMNS}
+_LOG_NAMES = {benchdb.column_name(log): log for log in benchdb.EXTRA_RUN_COLUMNS}
+
+
+def _integer(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 @dataclasses.dataclass(frozen=True)
 class BenchSettings:
-    """Settings shared by every experiment of a sweep.
+    """Settings shared by every experiment of a sweep (a bad value raises ``ValueError``
+    naming the field).
 
     Attributes:
         runs: runs per planner (>= 1).
         time_limit: seconds per run (> 0).
-        seed: seed of the sweep (OMPL's RNG per part, IMPSO's per-run seeds).
+        seed: seed of the sweep (>= 1: OMPL's RNG per part, IMPSO's per-run seeds).
         smoother: one of ``impso_ompl.smoothing.METHODS``, applied to every planner's solution.
         memory_mb: OMPL's memory limit per run, MB.
     """
@@ -77,18 +72,17 @@ class BenchSettings:
     def __post_init__(self) -> None:
         from impso_ompl.smoothing import METHODS
 
-        if isinstance(self.runs, bool) or not isinstance(self.runs, int) or self.runs < 1:
-            raise ValueError(f"runs: must be an integer >= 1, got {self.runs!r}")
-        if not (isinstance(self.time_limit, (int, float)) and math.isfinite(self.time_limit)):
-            raise ValueError(f"time_limit: must be a finite number, got {self.time_limit!r}")
-        if self.time_limit <= 0:
-            raise ValueError(f"time_limit: must be > 0 seconds, got {self.time_limit!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 1:
-            raise ValueError(f"seed: must be an integer >= 1 (OMPL ignores 0), got {self.seed!r}")
-        if self.smoother not in METHODS:
-            raise ValueError(
-                f"smoother: must be one of {', '.join(METHODS)}, got {self.smoother!r}"
-            )
+        limit = self.time_limit
+        time_ok = isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0
+        checks = (
+            ("runs", _integer(self.runs) and self.runs >= 1, "an integer >= 1"),
+            ("time_limit", time_ok, "a finite number of seconds > 0"),
+            ("seed", _integer(self.seed) and self.seed >= 1, "an integer >= 1 (OMPL ignores 0)"),
+            ("smoother", self.smoother in METHODS, f"one of {', '.join(METHODS)}"),
+        )
+        for name, ok, what in checks:
+            if not ok:
+                raise ValueError(f"{name}: must be {what}, got {getattr(self, name)!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,7 +107,7 @@ class WorldInfo:
 
     @property
     def lower(self) -> float:
-        """The optimum's lower bound (so that a ``WorldInfo`` serves as an optimum)."""
+        """The optimum's lower bound (a ``WorldInfo`` serves as the optimum of a gap)."""
         return self.optimal_lower
 
 
@@ -177,7 +171,7 @@ def experiment_properties(info: WorldInfo, settings: BenchSettings) -> dict[str,
     }
     return {
         f"{name} {sql_type}": values[name]
-        for name, (sql_type, _meaning) in EXPERIMENT_PARAMETERS.items()
+        for name, (sql_type, _meaning) in benchdb.EXPERIMENT_PARAMETERS.items()
         if values[name] != "nan"
     }
 
@@ -203,11 +197,10 @@ def _history_series(history: Mapping[str, Any]) -> list[dict[str, str]]:
     """IMPSO's history dict of (T,) arrays as OMPL progress points (all keys on every point)."""
     arrays = {
         log: np.asarray(history.get(key, ()), dtype=np.float64).ravel()
-        for log, key in IMPSO_PROGRESS_COLUMNS.items()
+        for log, key in benchdb.IMPSO_PROGRESS_COLUMNS.items()
     }
-    count = max((len(a) for a in arrays.values()), default=0)
     points = []
-    for t in range(count):
+    for t in range(max((len(a) for a in arrays.values()), default=0)):
         point = {}
         for log, values in arrays.items():
             finite = t < len(values) and math.isfinite(values[t])
@@ -217,69 +210,56 @@ def _history_series(history: Mapping[str, Any]) -> list[dict[str, str]]:
     return points
 
 
+@dataclasses.dataclass
 class _Recorder:
     """The pre-/post-run events of one benchmark and what they measure."""
 
-    def __init__(
-        self,
-        ss: Any,
-        world: Any,
-        info: WorldInfo,
-        settings: BenchSettings,
-        planners: Sequence[Any],
-        specs: Sequence[PlannerSpec],
-        first_run: int,
-    ) -> None:
-        from ompl import base as ob
+    ss: Any
+    world: Any
+    info: WorldInfo
+    settings: BenchSettings
+    planners: list[Any]  # keeps the Python planners alive while OMPL holds them
+    specs: list[PlannerSpec]
+    first_run: int
+    columns: list[list[dict[str, str]]] = dataclasses.field(default_factory=list)
+    series: list[list[list[dict[str, str]]]] = dataclasses.field(default_factory=list)
+    best: dict[int, dict[str, Any]] = dataclasses.field(default_factory=dict)
+    problems: list[str] = dataclasses.field(default_factory=list)
+    errors: dict[int, str] = dataclasses.field(default_factory=dict)
 
-        self.ss, self.si, self.world, self.info = ss, ss.getSpaceInformation(), world, info
-        self.settings, self.first_run = settings, first_run
-        self.planners = list(planners)  # keeps the Python planners alive while OMPL holds them
-        self.specs = list(specs)
-        self.index = {p.getName(): i for i, p in enumerate(planners)}
-        self.columns: list[list[dict[str, str]]] = [[] for _ in planners]
-        self.series: list[list[list[dict[str, str]]]] = [[] for _ in planners]
-        self.best: dict[int, dict[str, Any]] = {}
-        self.problems: list[str] = []
-        self.crashes = [0] * len(planners)
-        self.first_error: list[str | None] = [None] * len(planners)
-        self._crash = str(ob.PlannerStatus.CRASH.value)  # "status ENUM" value of a crash
-
-    def _run(self, i: int) -> int:
-        return self.first_run + len(self.columns[i])
+    def __post_init__(self) -> None:
+        self.index = {p.getName(): i for i, p in enumerate(self.planners)}
+        self.columns = [[] for _ in self.planners]
+        self.series = [[] for _ in self.planners]
 
     def pre_run(self, planner: Any) -> None:
         try:
             i = self.index[planner.getName()]
             if self.specs[i].is_impso:
-                self.planners[i].setSeed(impso_seed(self.settings.seed, self._run(i)))
+                run = self.first_run + len(self.columns[i])
+                self.planners[i].setSeed(impso_seed(self.settings.seed, run))
         except Exception as exc:
             self.problems.append(f"{self.info.name}: pre-run event failed: {exc!r}")
 
-    def post_run(self, planner: Any, run_properties: Any) -> None:
+    def post_run(self, planner: Any, _run_properties: Any) -> None:
         try:
-            self._post_run(planner, run_properties)
+            i = self.index[planner.getName()]  # names are unique (checked in run_world)
+            run = self.first_run + len(self.columns[i])
+            try:
+                columns, series = self._measure(i, run)
+            except Exception as exc:
+                columns, series = {}, []
+                self.problems.append(
+                    f"{self.info.name}: {planner.getName()} run {run}: measuring failed: {exc!r}"
+                )
+            self.columns[i].append({**dict.fromkeys(benchdb.EXTRA_RUN_COLUMNS, ""), **columns})
+            self.series[i].append(series)
+            error = getattr(self.planners[i], "last_error", None)
+            if error:
+                self.errors.setdefault(i, error)
+                self.planners[i].last_error = None
         except Exception as exc:  # an exception escaping into OMPL aborts the benchmark
             self.problems.append(f"{self.info.name}: post-run event failed: {exc!r}")
-
-    def _post_run(self, planner: Any, run_properties: Any) -> None:
-        i = self.index[planner.getName()]  # names are unique (checked in run_world)
-        run = self._run(i)
-        try:
-            columns, series = self._measure(i, run)
-        except Exception as exc:
-            columns, series = {}, []
-            self.problems.append(
-                f"{self.info.name}: {planner.getName()} run {run}: measuring failed: {exc!r}"
-            )
-        if "status ENUM" in run_properties and run_properties["status ENUM"] == self._crash:
-            self.crashes[i] += 1
-        self.columns[i].append({**dict.fromkeys(EXTRA_RUN_COLUMNS, ""), **columns})
-        self.series[i].append(series)
-        error = getattr(self.planners[i], "last_error", None)
-        if error:
-            self.first_error[i] = self.first_error[i] or error
-            self.planners[i].last_error = None
 
     def _measure(self, i: int, run: int) -> tuple[dict[str, str], list[dict[str, str]]]:
         from impso_ompl.measure import measure_solution
@@ -299,65 +279,50 @@ class _Recorder:
         m = measure_solution(
             self.ss.getSolutionPath(),
             world=self.world,
-            si=self.si,
+            si=self.ss.getSpaceInformation(),
             smoother=self.settings.smoother,
             optimum=self.info,
         )
         columns.update({_LOG_NAMES[name]: _text(v) for name, v in m.columns().items()})
         best = self.best.get(i)
         if m.metrics["collision_free"] and (best is None or m.length < best["smoothed_length"]):
-            self.best[i] = {
-                "run": run,
-                "smoothed_length": m.length,
-                "raw": m.raw,
-                "smoothed": m.smoothed,
-            }
+            self.best[i] = {"run": run, "smoothed_length": m.length, "raw": m.raw}
+            self.best[i]["smoothed"] = m.smoothed
         return columns, series
 
-    def finish(self) -> None:
-        """Report planners whose runs ended with OMPL's CRASH status."""
-        for i, count in enumerate(self.crashes):
-            if count:
-                first = f" (first error: {self.first_error[i]})" if self.first_error[i] else ""
-                self.problems.append(
-                    f"{self.info.name}: {self.planners[i].getName()}: {count} of "
-                    f"{len(self.columns[i])} runs ended with status CRASH{first}"
-                )
-
     def write_back(self, bench: Any) -> None:
-        """Add the measured columns and IMPSO's progress to OMPL's recorded experiment."""
+        """Add the measured columns and IMPSO's progress to OMPL's recorded experiment; report
+        planners whose runs ended with OMPL's CRASH status."""
+        from ompl import base as ob
+
+        crash = str(ob.PlannerStatus.CRASH.value)
         exp = bench.getRecordedExperimentData()
         planners = exp.planners
         for i, pe in enumerate(planners):
             runs = pe.runs
+            crashes = sum("status ENUM" in r and r["status ENUM"] == crash for r in runs)
+            if crashes:
+                first = f" (first error: {self.errors[i]})" if i in self.errors else ""
+                self.problems.append(
+                    f"{self.info.name}: {pe.name.removeprefix('geometric_')}: {crashes} of "
+                    f"{len(runs)} runs ended with status CRASH{first}"
+                )
             if len(runs) != len(self.columns[i]):
                 self.problems.append(
                     f"{self.info.name}: {pe.name}: OMPL recorded {len(runs)} runs, the events "
                     f"saw {len(self.columns[i])}; extra columns left out"
                 )
                 continue
+            stand_in = self.specs[i].base == STAND_IN  # its runs took no time: leave it empty
             for properties, columns in zip(runs, self.columns[i], strict=True):
-                for name, value in columns.items():
+                for name, value in {**columns, **({"time REAL": ""} if stand_in else {})}.items():
                     properties[name] = value
             pe.runs = runs
             if self.specs[i].is_impso and any(self.series[i]):
-                pe.progressPropertyNames = sorted(IMPSO_PROGRESS_COLUMNS)
+                pe.progressPropertyNames = sorted(benchdb.IMPSO_PROGRESS_COLUMNS)
                 pe.runsProgressData = self.series[i]
             planners[i] = pe
         exp.planners = planners
-
-
-def _benchmark_in(bench: Any, request: Any, workdir: Path) -> str:
-    """``bench.benchmark(request)`` run in ``workdir`` (OMPL writes its console file to the
-    working directory under a name of its choosing); returns OMPL's messages."""
-    previous = Path.cwd()
-    os.chdir(workdir)
-    try:
-        bench.benchmark(request)
-    finally:
-        os.chdir(previous)
-    files = sorted(workdir.glob("*.console"))
-    return "".join(f.read_text(encoding="utf-8", errors="replace") for f in files)
 
 
 def run_world(
@@ -369,13 +334,11 @@ def run_world(
     *,
     first_run: int = 0,
     runs: int | None = None,
-    console: bool = False,
 ) -> tuple[list[str], dict[str, dict[str, Any]], str]:
-    """Benchmark ``specs`` on ``world`` (``runs`` runs each, default ``settings.runs``; their
-    indices start at ``first_run``) and write OMPL's log to ``log_path``.
-
-    OMPL's RNG must have been seeded by the caller (:func:`compare.executor.call_part`).
-    Returns (problems, best runs by planner database name, OMPL's messages when ``console``).
+    """Benchmark ``specs`` on ``world`` (``runs`` runs each, default ``settings.runs``, numbered
+    from ``first_run``) and write OMPL's log to ``log_path``; OMPL's RNG is seeded by the caller
+    (:func:`compare.executor.call_part`). Returns (problems, best runs by planner database name,
+    OMPL's messages during the runs).
 
     Raises:
         ValueError: two planners with the same name.
@@ -398,30 +361,35 @@ def run_world(
         bench.addPlanner(planner)
     for name, value in experiment_properties(info, settings).items():
         bench.addExperimentParameter(*name.split(" "), value)
-    recorder = _Recorder(ss, world, info, settings, planners, specs, first_run)
+    recorder = _Recorder(ss, world, info, settings, planners, list(specs), first_run)
     bench.setPreRunEvent(recorder.pre_run)
     bench.setPostRunEvent(recorder.post_run)
     request = ot.Request()
     request.maxTime, request.maxMem = float(settings.time_limit), float(settings.memory_mb)
     request.runCount = int(settings.runs if runs is None else runs)
     request.displayProgress = request.simplify = False
-    request.saveConsoleOutput = console
+    request.saveConsoleOutput = True  # OMPL's messages, written to the working directory
     with tempfile.TemporaryDirectory(prefix="impso-bench-") as workdir:
-        messages = _benchmark_in(bench, request, Path(workdir))
-    recorder.finish()
+        previous = Path.cwd()
+        os.chdir(workdir)
+        try:
+            bench.benchmark(request)
+        finally:
+            os.chdir(previous)
+        consoles = sorted(Path(workdir).glob("*.console"))
+        console = "".join(f.read_text(encoding="utf-8", errors="replace") for f in consoles)
     recorder.write_back(bench)
     if not bench.saveResultsToFile(str(log_path)):
         raise OSError(f"{log_path}: OMPL could not write the benchmark log")
     best = {f"geometric_{names[i]}": entry for i, entry in recorder.best.items()}
-    # Drop the C++ objects in dependency order (the benchmark refers to the setup) and break
-    # the Benchmark -> event -> recorder references before the interpreter exits.
+    # Break the Benchmark -> event -> recorder cycle and drop the C++ objects in dependency
+    # order (the benchmark refers to the setup) before the interpreter exits.
     bench.setPreRunEvent(lambda _p: None)
     bench.setPostRunEvent(lambda _p, _r: None)
     del bench
-    recorder.ss = recorder.si = None
-    recorder.planners = []
+    recorder.ss, recorder.planners = None, []
     del planners, ss
-    return recorder.problems, best, messages
+    return recorder.problems, best, console
 
 
 def benchmark_part(
@@ -433,12 +401,11 @@ def benchmark_part(
     runs: int,
 ) -> PartResult:
     """The part function of a benchmark sweep: runs ``first_run .. first_run + runs - 1`` of
-    ``planners`` (planner texts) on ``world``; everything returned as text and data, so that
-    the part may run on another machine."""
+    ``planners`` (planner texts) on ``world``."""
     specs = parse_planner_list(list(planners))
     with tempfile.TemporaryDirectory(prefix="impso-part-") as tmp:
         log = Path(tmp) / "part.log"
         problems, best, console = run_world(
-            world, info, specs, settings, log, first_run=first_run, runs=runs, console=True
+            world, info, specs, settings, log, first_run=first_run, runs=runs
         )
         return PartResult(log.read_text(encoding="utf-8"), console, best, problems)

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import os
 import signal
 from collections.abc import Callable, Mapping, Sequence
@@ -52,6 +51,9 @@ ALIASES: Mapping[str, str] = {"N": "swarm_size", "K": "waypoints", "it": "iterat
 
 #: Environment variable that registers the test-only planners when set to ``1``.
 TEST_PLANNERS_ENV = "IMPSO_COMPARE_TEST_PLANNERS"
+
+#: Base name of :meth:`PlannerSpec.stand_in` planners (not a name users can give).
+STAND_IN = "crashed stand-in"
 
 #: IMPSO parameters the benchmark sets itself (per run, from ``--seed``).
 RESERVED_PARAMS: Mapping[str, str] = {"seed": "set per run from the benchmark's --seed"}
@@ -97,18 +99,23 @@ class PlannerSpec:
         planner = self.create(ob.SpaceInformation(ob.RealVectorStateSpace(2)))
         return f"geometric_{planner.getName()}"
 
+    def stand_in(self) -> PlannerSpec:
+        """A planner of the same name whose runs all end with status CRASH at once."""
+        return PlannerSpec(self.text, STAND_IN, {"name": self.db_name.removeprefix("geometric_")})
+
 
 # ---------------------------------------------------------------------------------------------
 # Registry.
 
 
 def _ompl_planner_names() -> tuple[str, ...]:
-    names = []
-    for name in dir(og):
-        cls = getattr(og, name)
-        if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner:
-            names.append(name)
-    return tuple(sorted(names))
+    return tuple(
+        sorted(
+            name
+            for name, cls in vars(og).items()
+            if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner
+        )
+    )
 
 
 def _guarded(cls: type) -> type:
@@ -125,53 +132,40 @@ def _guarded(cls: type) -> type:
     return type(cls.__name__, (cls,), {"solve": solve, "last_error": None, "__doc__": cls.__doc__})
 
 
-def _impso_factory(si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
-    return _guarded_impso()(si, **params)
-
-
-_GUARDED_CACHE: dict[str, type] = {}
-
-
+@functools.cache
 def _guarded_impso() -> type:
-    if "IMPSO" not in _GUARDED_CACHE:
-        from impso_ompl.planner import IMPSO
+    from impso_ompl.planner import IMPSO
 
-        _GUARDED_CACHE["IMPSO"] = _guarded(IMPSO)
-    return _GUARDED_CACHE["IMPSO"]
+    return _guarded(IMPSO)
 
 
-class _TestRaise(ob.Planner):
-    """Test-only planner: every ``solve`` raises ``RuntimeError``."""
+class _TestPlanner(ob.Planner):
+    """Test-only planners: ``solve`` raises (``TestRaise``), kills its own process with SIGSEGV
+    (``TestSegfault``) or ends it with ``os._exit(70)`` (``TestExit``)."""
 
     def __init__(self, si: ob.SpaceInformation) -> None:
-        super().__init__(si, "TestRaise")
+        super().__init__(si, type(self).__name__)
 
     def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
-        raise RuntimeError("TestRaise fails on purpose")
+        if self.getName() == "TestSegfault":
+            os.kill(os.getpid(), signal.SIGSEGV)
+        if self.getName() == "TestExit":
+            os._exit(70)
+        raise RuntimeError(f"{self.getName()} fails on purpose")
 
     def clear(self) -> None:
         ob.Planner.clear(self)
 
 
-class _TestSegfault(ob.Planner):
-    """Test-only planner: ``solve`` kills its own process with SIGSEGV."""
-
-    def __init__(self, si: ob.SpaceInformation) -> None:
-        super().__init__(si, type(self).__name__.lstrip("_"))
+class _StandIn(ob.Planner):
+    """Stands in for a planner whose part crashed (its worker died): every run ends at once
+    with status CRASH, so that the database records the part's runs as crashed."""
 
     def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
-        os.kill(os.getpid(), signal.SIGSEGV)
-        return ob.PlannerStatus(ob.PlannerStatus.CRASH)  # not reached
+        return ob.PlannerStatus(ob.PlannerStatus.CRASH)
 
     def clear(self) -> None:
         ob.Planner.clear(self)
-
-
-class _TestExit(_TestSegfault):
-    """Test-only planner: ``solve`` ends its own process with ``os._exit(70)``."""
-
-    def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
-        os._exit(70)
 
 
 Factory = Callable[[ob.SpaceInformation, dict[str, Any]], ob.Planner]
@@ -181,20 +175,26 @@ def _plain_factory(cls: type, si: ob.SpaceInformation, params: dict[str, Any]) -
     return cls(si)
 
 
+def _impso_factory(si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
+    return _guarded_impso()(si, **params)
+
+
 def _factories() -> dict[str, Factory]:
-    table: dict[str, Factory] = {}
-    for name in _ompl_planner_names():
-        table[name] = functools.partial(_plain_factory, getattr(og, name))
+    table: dict[str, Factory] = {
+        name: functools.partial(_plain_factory, getattr(og, name)) for name in _ompl_planner_names()
+    }
     table["IMPSO"] = _impso_factory
+    table[STAND_IN] = lambda si, params: _StandIn(si, params["name"])
     if os.environ.get(TEST_PLANNERS_ENV) == "1":
-        for cls in (_TestRaise, _TestSegfault, _TestExit):
-            table[cls.__name__.lstrip("_")] = functools.partial(_plain_factory, _guarded(cls))
+        for name in ("TestRaise", "TestSegfault", "TestExit"):
+            cls = _guarded(type(name, (_TestPlanner,), {}))
+            table[name] = functools.partial(_plain_factory, cls)
     return table
 
 
 def available_planners() -> tuple[str, ...]:
     """Names accepted by :func:`parse_planner` (IMPSO first, then OMPL's planners)."""
-    return ("IMPSO", *(name for name in _factories() if name != "IMPSO"))
+    return ("IMPSO", *(name for name in _factories() if name not in ("IMPSO", STAND_IN)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -208,38 +208,24 @@ def _impso_table() -> Mapping[str, Any]:
 
 
 def _parse_value(planner: str, key: str, default: Any, text: str) -> Any:
-    def bad(why: str) -> PlannerSpecError:
-        return PlannerSpecError(f"planner {planner!r}: parameter {key!r}: {why}, got {text!r}")
-
-    if isinstance(default, bool):
-        low = text.lower()
-        if low in _TRUE:
-            return True
-        if low in _FALSE:
-            return False
-        raise bad("expected on/off")
-    if isinstance(default, int):
-        try:
-            return int(text)
-        except ValueError:
-            raise bad("expected an integer") from None
-    if isinstance(default, float):
-        try:
-            value = float(text)
-        except ValueError:
-            raise bad("expected a number") from None
-        if not math.isfinite(value):
-            raise bad("expected a finite number")
-        return value
-    if isinstance(default, tuple):
-        items = text.split("/")
-        if len(items) != len(default):
-            raise bad(f"expected {len(default)} numbers separated by '/'")
-        try:
-            return tuple(float(item) for item in items)
-        except ValueError:
-            raise bad(f"expected {len(default)} numbers separated by '/'") from None
-    return text
+    """``text`` read as the type of ``default`` (``on``/``off``, ``a/b/c/d`` for tuples)."""
+    kind = type(default)
+    try:
+        if kind is bool:
+            if text.lower() not in _TRUE | _FALSE:
+                raise ValueError(text)
+            return text.lower() in _TRUE
+        if kind is tuple:
+            values = tuple(float(item) for item in text.split("/"))
+            if len(values) != len(default):
+                raise ValueError(text)
+            return values
+        return kind(text)
+    except ValueError:
+        expected = {bool: "on/off", int: "an integer", float: "a number"}.get(kind)
+        expected = expected or f"{len(default)} numbers separated by '/'"
+        message = f"planner {planner!r}: parameter {key!r}: expected {expected}, got {text!r}"
+        raise PlannerSpecError(message) from None
 
 
 def _parse_impso(text: str, config: str) -> PlannerSpec:

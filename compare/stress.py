@@ -231,15 +231,10 @@ def run_stress(
             records.extend(outcome.value)
             continue
         status = "CRASH" if outcome.crashed else "EXCEPTION"
-        try:
-            name = _world_of(task).name
-        except Exception:
-            name = f"world {task.index}"
         for j in range(task.solves):
-            record = partial(SolveRecord, name, task.kind, task.size, task.n_obstacles)
-            records.append(
-                _failed(partial(record, task.first_planner_seed + j), status, outcome.error)
-            )
+            seed_j = task.first_planner_seed + j
+            record = partial(SolveRecord, outcome.part.key, task.kind, task.size, 0, seed_j)
+            records.append(_failed(record, status, outcome.error))
     return records
 
 

@@ -5,8 +5,9 @@ name, planner texts (:mod:`compare.planners`) and :class:`compare.experiment.Ben
 :func:`run_experiments` cuts each into parts (one planner x one block of at most ``block``
 runs; the part function is :func:`compare.experiment.benchmark_part`), runs them on a
 :class:`compare.executor.Executor`, and merges each experiment's parts into one OMPL log
-(:func:`compare.ompl_log.merge_logs`). A part whose worker died is recorded as crashed runs
-(:func:`compare.ompl_log.crash_log`), so the database always has every run of the sweep.
+(:func:`compare.ompl_log.merge_logs`). A part that failed (its worker died, say) is recorded as
+crashed runs (:meth:`compare.planners.PlannerSpec.stand_in`), so the database always has every
+run of the sweep.
 :meth:`Sweep.database` builds OMPL's database and the best-path sidecar.
 
 Used by :mod:`compare.bench`, :mod:`compare.paper` and :mod:`compare.ablation`.
@@ -16,15 +17,15 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from compare.benchdb import build_database, write_sidecar
 from compare.executor import Executor, Outcome, Part
-from compare.experiment import BenchSettings, PartResult, WorldInfo, benchmark_part
-from compare.experiment import experiment_properties as properties_of
-from compare.ompl_log import crash_log, merge_logs
+from compare.experiment import BenchSettings, PartResult, WorldInfo, benchmark_part, run_world
+from compare.ompl_log import merge_logs
 from compare.planners import parse_planner
 from compare.progress import ProgressBar
 
@@ -97,18 +98,14 @@ def _parts(experiments: Sequence[Experiment], block: int) -> list[tuple[int, Par
     return parts
 
 
-def _crashed(exp: Experiment, part: Part, reason: str) -> str:
-    planner, runs = part.args[2][0], part.args[5]
-    return crash_log(
-        exp.info.name,
-        properties_of(exp.info, exp.settings),
-        parse_planner(planner).db_name,
-        runs,
-        time_limit=exp.settings.time_limit,
-        memory_mb=exp.settings.memory_mb,
-        seed=exp.settings.seed,
-        reason=reason,
-    )
+def _stand_in(exp: Experiment, part: Part) -> str:
+    """The log of a crashed part: its runs, each with status CRASH (run in this process)."""
+    planner, first, runs = part.args[2][0], part.args[4], part.args[5]
+    spec = parse_planner(planner).stand_in()
+    with tempfile.TemporaryDirectory(prefix="impso-crashed-") as tmp:
+        log = Path(tmp) / "crashed.log"
+        run_world(exp.world, exp.info, [spec], exp.settings, log, first_run=first, runs=runs)
+        return log.read_text(encoding="utf-8")
 
 
 def _keep_best(sweep: Sweep, name: str, best: dict[str, dict[str, Any]]) -> None:
@@ -162,7 +159,7 @@ def run_experiments(
                 sweep.problems.extend(result.problems)
                 _keep_best(sweep, exp.info.name, result.best)
             else:
-                texts.append(_crashed(exp, part, outcome.error))
+                texts.append(_stand_in(exp, part))
         if not texts:
             continue
         log = logs_dir / exp.log_name

@@ -36,6 +36,9 @@ from impso_ompl.world import Rectangle, World
 ROOT = Path(__file__).resolve().parents[1]
 SEED = 7
 RUNS = 2
+#: Time limit per run, s: PRM uses all of it; IMPSO's 15 iterations take < 0.05 s on an idle
+#: machine and must end well within it on a loaded one (the comparisons need them whole).
+TIME = 1.0
 IMPSO_ITERATIONS = 15
 PLANNERS = f"IMPSO:N=10,it={IMPSO_ITERATIONS},RRT,PRM,TestRaise"
 DB_PLANNERS = {
@@ -79,7 +82,7 @@ def _bench(
     base = {k: v for k, v in os.environ.items() if k != SCHEDULER_ENV}
     env = {**base, TEST_PLANNERS_ENV: "1", **(env or {})}
     cmd = [sys.executable, "-m", "compare.bench", str(world), "--runs", str(RUNS)]
-    cmd += ["--time", "0.25", "--seed", str(SEED), "--out", str(out), "--no-progress", *args]
+    cmd += ["--time", str(TIME), "--seed", str(SEED), "--out", str(out), "--no-progress", *args]
     return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
 
 
@@ -153,7 +156,7 @@ def test_experiment_parameters(bench: tuple[Path, str], world_file: Path) -> Non
     assert exp["smoother"] == "hypocycloid"
     assert exp["robot_radius"] == pytest.approx(0.25)
     assert int(exp["seed"]) == exp["bench_seed"] == SEED  # OMPL's RNG got --seed
-    assert exp["runcount"] == RUNS and exp["timelimit"] == pytest.approx(0.25)
+    assert exp["runcount"] == RUNS and exp["timelimit"] == pytest.approx(TIME)
     straight = math.dist(WORLD.start, WORLD.goal)
     assert straight < exp["optimal_lower"] <= exp["optimal_upper"]
 
@@ -353,10 +356,9 @@ def test_a_part_that_kills_its_worker_is_recorded_as_crashed(
             (crash["value"], 0)
         ] * RUNS
     (setup,) = _rows(tmp_path / "benchmark.db", "SELECT setup FROM experiments")
-    assert (
-        "Planner RRT specs:" in setup["setup"]
-        and "Planner geometric_TestExit crashed" in setup["setup"]
-    )
+    for name in ("RRT", "TestSegfault", "TestExit"):  # the crashed ones by their stand-ins
+        assert f"Planner {name} specs:" in setup["setup"], name
+    assert all(r["time"] is None for r in runs if r["planner"] != "geometric_RRT")
 
 
 def test_bad_planner_and_world_exit_2(
