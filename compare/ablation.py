@@ -19,15 +19,10 @@ Variants (:data:`VARIANTS`), each run ``--runs`` times per terrain with the same
   neighbourhood search, it with eta 2.05 (with and without VRS); standard PSO (VRS,
   neighbourhood search, additions and smoothing all off: eqs. 4-5 only).
 
-Written to ``--out`` (default ``results/ablation``): ``ablation.md`` (per terrain: success rate
-and median [IQR] of the final and raw length, gap to the map's exact optimum, time,
-convergence iteration, largest and summed turning angle; then one verdict line per claim of
-the paper, from a paired sign test over all terrains), ``ablation.db`` (OMPL's benchmark
-database), ``logs/`` and ``runs.csv``.
-
-Every IMPSO run is seeded from ``--seed`` and the run index and stops after a fixed number of
-iterations (more only while it has no feasible path, up to ``--impso-time``), so everything
-but the times is the same whatever ``--jobs`` or cluster, and on every machine.
+Written to ``--out`` (:mod:`compare.study`): ``ablation.md`` (per terrain, median [IQR] tables;
+one verdict per claim of the paper from a paired sign test over all terrains), ``ablation.db``,
+``logs/``, ``runs.csv``. IMPSO's runs are seeded and iteration-bound, so everything but the
+times is the same whatever ``--jobs`` or cluster, and on every machine.
 """
 
 from __future__ import annotations

@@ -4,24 +4,11 @@
         --smoother hypocycloid --runs 10 --time 1 --seed 1 --out results [--jobs J]
         [--scheduler tcp://host:8786]
 
-One OMPL experiment per world; every planner's exact solution goes through the same smoother
-and is measured the same way (:mod:`compare.experiment`). Written to ``--out``:
-
-* ``<world>.log`` -- OMPL's benchmark log, one per world, and ``<world>.console`` with OMPL's
-  messages during the runs, if there were any;
-* ``benchmark.db`` -- OMPL's SQLite database of all logs (``ompl.tools.readBenchmarkLog``),
-  readable by Planner Arena and ``ompl_benchmark_statistics``; extra run, progress and
-  experiment columns are listed in :mod:`compare.benchdb`;
-* ``benchmark.paths.json`` -- the best path of each planner on each world;
-* ``plots/`` -- :mod:`compare.plot`'s figures, PNG and PDF (unless ``--no-plot``).
-
-The sweep runs as parts (world x planner x block of ``--block`` runs) on Dask
-(:mod:`compare.executor`): ``--jobs J`` worker processes of an embedded cluster (default: the
-CPU count), ``--scheduler`` an existing cluster, ``--jobs 0`` this process. A part whose worker
-dies (a segfault inside OMPL) is retried once, then recorded as crashed runs; the other parts
-complete. Each part seeds OMPL's RNG from ``--seed`` and the part, so the results are the same
-whatever ``--jobs`` or cluster (planners that use their whole time limit, such as PRM and
-RRTstar, still vary with the machine's speed and load).
+One OMPL experiment per world, every planner's exact solution smoothed and measured alike
+(:mod:`compare.experiment`), run as parts on Dask (:mod:`compare.sweep`). Written to ``--out``:
+``<world>.log`` (OMPL's log; ``.console``: OMPL's messages, if any), ``benchmark.db`` (OMPL's
+database, columns in :mod:`compare.benchdb`), ``benchmark.paths.json`` (each planner's best
+path), ``plots/`` (:mod:`compare.plot`, unless ``--no-plot``).
 
 Exit status: 0 on success, 1 when a part failed (its runs are recorded as crashed), 2 for bad
 arguments (an unknown planner or IMPSO parameter, a bad world file).
@@ -42,6 +29,7 @@ from compare import executor
 from compare.benchdb import read_results
 from compare.experiment import BenchSettings
 from compare.planners import PlannerSpecError, available_planners, parse_planner_list
+from compare.report import median
 from compare.sweep import DEFAULT_BLOCK, Experiment, run_experiments
 
 __all__ = ["DEFAULTS", "build_parser", "main", "summary_table"]
@@ -108,11 +96,6 @@ def build_parser() -> argparse.ArgumentParser:
 # Summary.
 
 
-def _median(values: np.ndarray) -> float:
-    finite = values[np.isfinite(values)]
-    return float(np.median(finite)) if finite.size else float("nan")
-
-
 def _cell(value: float, width: int, fmt: str) -> str:
     return f"{value:{width}{fmt}}" if np.isfinite(value) else f"{'-':>{width}}"
 
@@ -131,11 +114,11 @@ def summary_table(db: str | Path) -> str:
             turn = np.degrees(planner.column("turning_angle_max")[ok])
             rows.append(
                 f"  {planner.label:<28} {f'{int(ok.sum())}/{planner.run_count}':>8} "
-                f"{_cell(_median(planner.column('time')), 8, '.3f')} "
-                f"{_cell(_median(planner.column('raw_length')[ok]), 9, '.5g')} "
-                f"{_cell(_median(planner.column('smoothed_length')[ok]), 10, '.5g')} "
-                f"{_cell(_median(planner.column('optimality_gap_percent')[ok]), 7, '.2f')} "
-                f"{_cell(_median(turn), 8, '.1f')}"
+                f"{_cell(median(planner.column('time')), 8, '.3f')} "
+                f"{_cell(median(planner.column('raw_length')[ok]), 9, '.5g')} "
+                f"{_cell(median(planner.column('smoothed_length')[ok]), 10, '.5g')} "
+                f"{_cell(median(planner.column('optimality_gap_percent')[ok]), 7, '.2f')} "
+                f"{_cell(median(turn), 8, '.1f')}"
             )
     rows.append(
         "medians over runs (lengths, gap, turn: runs with an exact solution); gap of the smoothed "

@@ -16,16 +16,11 @@ What runs (section 4: "50 times with a maximum of 100 iterations"):
 * every planner's exact solution goes through the same hypocycloid smoother and the same
   measurements (:mod:`compare.experiment`, OMPL's ``Benchmark``).
 
-Written to ``--out`` (default ``results/paper``): ``paper.md`` -- tables shaped like the
-paper's Tables 2-5, our means next to the numbers the paper prints
-(:mod:`compare.paper_numbers`), every column labelled "ours" (reconstructed map) or "printed"
-(the paper's own map): they are **not** like-for-like; the paper's comparators OMPL lacks
-appear as printed rows only; ``paper.db`` (OMPL's database), ``logs/`` and ``runs.csv``.
-
-IMPSO's runs are seeded (``--seed`` and the run index) and stop after a fixed number of
-iterations, so their paths are the same on every machine and whatever ``--jobs``; OMPL's
-planners run for a wall-clock budget, so their results (and every time) depend on the machine
-and its load. ``--quick`` is for tests: 2 runs, 10 iterations.
+Written to ``--out`` (:mod:`compare.study`): ``paper.md`` (tables shaped like Tables 2-5, our
+means, labelled "ours", next to the printed numbers of :mod:`compare.paper_numbers`: not
+like-for-like, the maps differ), ``paper.db``, ``logs/``, ``runs.csv``. IMPSO's paths are the
+same on every machine and whatever ``--jobs``; OMPL's planners run for a wall-clock budget, so
+their results depend on the machine and its load.
 """
 
 from __future__ import annotations

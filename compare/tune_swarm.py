@@ -7,15 +7,10 @@ and print: success rate (feasible path found), median and worst gap of the path 
 (before smoothing) to the exact optimum's certain lower bound (``optimal.gap_percent``),
 median wall time per solve (collision checks included) and median convergence iteration.
 
-Random-world seeds: ``--seed-base`` (default 5000) is the hold-out set; the defaults were
-chosen on seeds 1000.. and checked on the hold-out only (``docs/algorithm.md``). Seeds
-9000.. are a second hold-out, never used for tuning (the last example below).
-
-``--time-limit S`` gives every solve a stop condition (``should_stop``: wall-clock deadline
-S seconds after the solve began), as the OMPL adapter's ``ptc`` does: a search without a
-feasible path then goes on until the limit, and a failed solve costs the whole limit.
-``roadmap_only`` is the initialisation and the final refinement without a single iteration
-(``initialise()`` + ``finish()``).
+Random-world seeds: ``--seed-base`` (default 5000) is the hold-out set (the defaults were
+chosen on seeds 1000.., ``docs/algorithm.md``); 9000.. is a second hold-out. ``--time-limit S``
+stops each solve S seconds after it began (as the OMPL adapter's ``ptc`` does);
+``roadmap_only`` is the initialisation and the final refinement without an iteration.
 
 Examples::
 

@@ -264,6 +264,18 @@ def test_jobs_0_gives_the_cluster_rows(
         np.testing.assert_array_equal(best0[name]["smoothed"], best2[name]["smoothed"])
 
 
+def _wait_for_port(port: int, timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1.0).close()
+            return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+
+
 def _free_port() -> int:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
@@ -293,8 +305,8 @@ def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
                     command, cwd=ROOT, env=env, stdout=log, stderr=log, start_new_session=True
                 )
             )
-            if k == 0:
-                time.sleep(0.5)
+            if k == 0:  # the workers start once the scheduler listens
+                _wait_for_port(int(port))
         with Client(address, timeout=120) as client:
             client.wait_for_workers(2, timeout=120)
         yield address
