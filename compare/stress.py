@@ -137,23 +137,12 @@ def make_tasks(
     return tasks
 
 
-def _world_of(task: WorldTask) -> Any:
-    if task.file is not None:
-        from impso_ompl.world import load_world
-
-        return load_world(task.file)
-    from impso_ompl.world_gen import random_world
-
-    return random_world(
-        task.world_seed, size=task.size, n_obstacles=task.n_obstacles, kind=task.kind
-    )
-
-
-def run_world(task: WorldTask) -> list[SolveRecord]:
-    """The part function: generate the world of ``task``, compute its optimum once, and solve
-    it ``task.solves`` times with fresh IMPSO planners (``ss.clear()`` between solves); each
-    exact solution is measured unsmoothed (:func:`impso_ompl.measure.measure_solution`, which
-    runs the independent verifier) and checked by OMPL's ``PathGeometric.check()``."""
+def run_world(task: WorldTask, world: Any = None) -> list[SolveRecord]:
+    """The part function: the world of ``task`` (``world``, loaded by the client from
+    ``task.file``, or generated here), its optimum computed once, and ``task.solves`` solves
+    with fresh IMPSO planners (``ss.clear()`` between solves); each exact solution is measured
+    unsmoothed (:func:`impso_ompl.measure.measure_solution`, which runs the independent
+    verifier) and checked by OMPL's ``PathGeometric.check()``."""
     from ompl import base as ob
     from ompl import util as ou
 
@@ -163,7 +152,10 @@ def run_world(task: WorldTask) -> list[SolveRecord]:
     from impso_ompl.problem import make_setup
 
     ou.setLogLevel(ou.LOG_ERROR)
-    world = _world_of(task)
+    if world is None:
+        from impso_ompl.world_gen import random_world
+
+        world = random_world(task.world_seed, task.size, task.n_obstacles, task.kind)
     try:
         optimum = shortest_path(world)
     except NoPathError:
@@ -219,8 +211,12 @@ def run_stress(
     OMPL per part). A part that fails or whose worker dies counts as failed solves with the
     error."""
     from compare.progress import ProgressBar
+    from impso_ompl.world import load_world
 
-    parts = [executor.Part(f"world {t.index}", run_world, (t,), t.solves) for t in tasks]
+    parts = [  # the terrains travel with their parts: workers need no world files
+        executor.Part(f"world {t.index}", run_world, (t, t.file and load_world(t.file)), t.solves)
+        for t in tasks
+    ]
     bar = ProgressBar(sum(t.solves for t in tasks), enabled=progress, unit="solves")
     with executor.Executor(jobs, scheduler) as ex:
         outcomes = ex.run(parts, seed, lambda o: bar.advance(o.part.weight, note=o.part.key))
