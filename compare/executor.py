@@ -281,7 +281,10 @@ class Executor:
             if future.status == "finished":
                 yield Outcome(index, parts[index], future.result())
             else:
-                exc = future.exception()
+                try:
+                    exc, tb = future.exception(), future.traceback()
+                except Exception as err:  # cancelled: the cluster lost it
+                    exc, tb = err, None
                 if isinstance(exc, KilledWorker):
                     how = self._deaths.cause(getattr(exc.last_worker, "pid", None))
                     text = f"its worker process died on {ATTEMPTS} attempts" + (
@@ -291,8 +294,7 @@ class Executor:
                     )
                     yield Outcome(index, parts[index], error=text, crashed=True)
                 else:
-                    text = _error_text(exc, future.traceback())
-                    yield Outcome(index, parts[index], error=text)
+                    yield Outcome(index, parts[index], error=_error_text(exc, tb))
             future.release()  # results are with the client: free the worker's copy
             while pending and running.count() < self._slots():
                 submit()

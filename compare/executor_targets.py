@@ -36,6 +36,14 @@ def empty_part() -> None:
     """A part with nothing to do."""
 
 
+def rng_part() -> int:
+    """A part that returns a draw of a new OMPL RNG: the same for the same part key and seed
+    wherever the part runs (``compare.executor.call_part`` reseeds OMPL per part)."""
+    from ompl import util as ou
+
+    return int(ou.RNG().uniformInt(0, 2**30))
+
+
 def _load() -> str:
     return " ".join(f"{v:.2f}" for v in os.getloadavg())
 
