@@ -178,7 +178,7 @@ class Executor:
             return f"the Dask cluster at {self.scheduler}"
         if self.jobs == 0:
             return "this process"
-        return f"an embedded Dask cluster of {self.jobs} worker process(es)"
+        return f"an embedded Dask cluster of {self.jobs} worker process" + "es" * (self.jobs > 1)
 
     def __enter__(self) -> Executor:
         if self.jobs == 0 and not self.scheduler:
