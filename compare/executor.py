@@ -41,6 +41,7 @@ import logging
 import os
 import re
 import signal
+import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
@@ -208,8 +209,11 @@ class Executor:
                 nanny.addHandler(self._deaths)
                 self.client = Client(self._cluster)
                 self.client.wait_for_workers(self.jobs, timeout=START_TIMEOUT)
-        # the same rule on any scheduler: one reschedule of a part whose worker died
-        self._previous_failures = self.client.run_on_scheduler(_swap_failures, ATTEMPTS - 1)
+        try:  # the same rule on any scheduler: one reschedule of a part whose worker died
+            self._previous_failures = self.client.run_on_scheduler(_swap_failures, ATTEMPTS - 1)
+        except Exception as exc:  # e.g. a scheduler that blocks run_function
+            text = f"could not set the scheduler's allowed-failures to {ATTEMPTS - 1} ({exc})"
+            print(f"warning: {text}; crashed parts are retried as its config says", file=sys.stderr)
         return self
 
     def __exit__(self, *exc: object) -> None:
