@@ -217,6 +217,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         name, over = parse_alt(text)
         alts[name] = over
     names = args.only if args.only else [*DEFAULT_SET, *(parse_alt(t)[0] for t in args.alt)]
+    unknown = [name for name in names if name not in alts]
+    if unknown:
+        ap.error(f"--only: unknown configuration(s) {unknown}; known: {', '.join(alts)}")
     base_over: dict[str, Any] = {}
     for text in args.set:
         base_over.update(parse_alt("base:" + text)[1])
