@@ -32,6 +32,7 @@ loaded machine still slows everything (print ``uptime`` with the numbers).
 from __future__ import annotations
 
 import argparse
+import inspect
 import math
 import statistics
 import time
@@ -400,19 +401,49 @@ class _Phases:
     def wrap(self, owner: Any, attr: str, phase: str) -> None:
         fn = getattr(owner, attr)
         self._saved.append((owner, attr, fn))
+        if inspect.isgeneratorfunction(fn):  # a core stage: time each resumption
+
+            def timed_stage(*args: Any, **kwargs: Any) -> Any:
+                return (yield from self._resumed(fn(*args, **kwargs), phase))
+
+            setattr(owner, attr, timed_stage)
+            return
 
         def timed(*args: Any, **kwargs: Any) -> Any:
-            self._stack.append([time.process_time(), 0.0])
+            self._enter()
             try:
                 return fn(*args, **kwargs)
             finally:
-                t0, child = self._stack.pop()
-                spent = time.process_time() - t0
-                self.exclusive[phase] = self.exclusive.get(phase, 0.0) + spent - child
-                if self._stack:
-                    self._stack[-1][1] += spent
+                self._leave(phase)
 
         setattr(owner, attr, timed)
+
+    def _enter(self) -> None:
+        self._stack.append([time.process_time(), 0.0])
+
+    def _leave(self, phase: str) -> None:
+        t0, child = self._stack.pop()
+        spent = time.process_time() - t0
+        self.exclusive[phase] = self.exclusive.get(phase, 0.0) + spent - child
+        if self._stack:
+            self._stack[-1][1] += spent
+
+    def _resumed(self, gen: Any, phase: str) -> Any:
+        """Drive the generator ``gen``, timing each resumption as ``phase``."""
+        value: Any = None
+        error: BaseException | None = None
+        while True:
+            self._enter()
+            try:
+                step = gen.throw(error) if error is not None else gen.send(value)
+            except StopIteration as end:
+                return end.value
+            finally:
+                self._leave(phase)
+            try:
+                value, error = (yield step), None
+            except BaseException as exc:  # a Stop thrown in by work.drive: pass it on
+                value, error = None, exc
 
     def restore(self) -> None:
         for owner, attr, fn in reversed(self._saved):
@@ -442,7 +473,7 @@ def print_profile(world: World) -> None:
     for name in ("expand", "paths", "grow"):
         if hasattr(roadmap.Roadmap, name):
             phases.wrap(roadmap.Roadmap, name, "roadmap (graph, nearest neighbours)")
-    phases.wrap(optimizer.SwarmOptimizer, "finish", "final refinement")
+    phases.wrap(optimizer.SwarmOptimizer, "_refine", "final refinement")
     phases.wrap(IMPSO, "_report", "OMPL re-verification (FCL)")
     phases.wrap(IMPSO, "solve", "swarm iterations and the rest")
     try:

@@ -321,17 +321,14 @@ def run_plan(args: argparse.Namespace, show: Show | None = None) -> tuple[int, d
     _check_plot_target(args.plot)
     world, load_seconds = _load(args.world)
 
-    from ompl import geometric as og
     from ompl import util as ou
 
     ou.setLogLevel(ou.LOG_WARN)
     if args.seed is not None:
         ou.RNG.setSeed(args.seed)  # before any planner or sampler exists (OMPL_NOTES)
 
-    from impso_ompl.metrics import path_metrics
-    from impso_ompl.problem import make_setup, path_to_array
-    from impso_ompl.smoothing import smooth
-    from impso_ompl.verify import verify_path
+    from impso_ompl.measure import measure_solution
+    from impso_ompl.problem import make_setup
 
     ss = make_setup(world)
     si = ss.getSpaceInformation()
@@ -362,27 +359,19 @@ def run_plan(args: argparse.Namespace, show: Show | None = None) -> tuple[int, d
     }
     plot_paths: dict[str, Any] = {}
     if ss.haveSolutionPath():
-        raw = og.PathGeometric(ss.getSolutionPath())  # copy: the stored one is borrowed
-        t0 = time.perf_counter()
-        final = raw if args.smoother == "none" else smooth(raw, args.smoother, si=si, world=world)
-        report["time"]["smooth"] = time.perf_counter() - t0
-        xy = path_to_array(final)
-        verdict = verify_path(xy, world)
+        m = measure_solution(ss.getSolutionPath(), world=world, si=si, smoother=args.smoother)
+        xy = m.smoothed
+        report["time"]["smooth"] = m.smoothing_time
         report.update(
-            raw_length=float(raw.length()),
-            length=float(final.length()),
-            metrics=path_metrics(final, world),
-            verified=verdict.valid,
-            min_clearance=verdict.min_clearance,
+            raw_length=m.raw_length,
+            length=m.length,
+            metrics=m.metrics,
+            verified=m.verified,
+            min_clearance=m.verdict.min_clearance,
             path=xy,
         )
         label = "IMPSO" if args.smoother == "none" else f"IMPSO + {args.smoother}"
-        plot_paths = (
-            {label: xy}
-            if args.smoother == "none"
-            else {"IMPSO (raw)": path_to_array(raw), label: xy}
-        )
-        del raw, final
+        plot_paths = {label: xy} if args.smoother == "none" else {"IMPSO (raw)": m.raw, label: xy}
     ss.clear()
     del planner, ss, si
     if show is not None:
