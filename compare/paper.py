@@ -17,7 +17,7 @@ What runs (section 4: "50 times with a maximum of 100 iterations"):
   measurements (:mod:`compare.experiment`, OMPL's ``Benchmark``).
 
 Written to ``--out`` (:mod:`compare.study`): ``paper.md`` (tables shaped like Tables 2-5, our
-means, labelled "ours", next to the printed numbers of :mod:`compare.paper_numbers`: not
+means, labelled "ours", next to the printed numbers of `compare/paper_numbers.toml`: not
 like-for-like, the maps differ), ``paper.db``, ``logs/``, ``runs.csv``. IMPSO's paths are the
 same on every machine and whatever ``--jobs``; OMPL's planners run for a wall-clock budget, so
 their results depend on the machine and its load.
@@ -358,7 +358,7 @@ _NOTES = {
 _INTRO = (
     "**Read this first.** *ours* = measured here on the **reconstructed** maps "
     "(`worlds/terrain*.toml`, `worlds/README.md`); *printed* = the paper's numbers on its own "
-    "maps (MATLAB, `compare/paper_numbers.py`, with table references). The maps differ, so "
+    "maps (MATLAB, `compare/paper_numbers.toml`, with table references). The maps differ, so "
     "ours and printed are **not like-for-like**; the honest yardstick is each map's exact "
     "optimum L* and our gap to it. The paper's comparators that OMPL lacks (A*, Dijkstra, "
     "dynamic programming, the paper's PSO, ABC, ABC-EP, GA-PSO, Advance PSO, FACO) appear "
@@ -379,7 +379,7 @@ _COLUMNS = (
     "(radians), which rounding reduces.",
     "- *conv. it.*: IMPSO's `convergence_iteration()` (the first iteration after which the "
     "best cost stays within 0.1 % of its final value), mean over all runs.",
-    "- *printed*: the paper's number (`compare/paper_numbers.py`); — = not printed.",
+    "- *printed*: the paper's number (`compare/paper_numbers.toml`); — = not printed.",
 )
 
 

@@ -121,6 +121,79 @@ def section(markdown: str, title_start: str) -> str:
 # The paper's printed numbers.
 
 
+#: Every number of the former ``compare/paper_numbers.py`` (commit 82ea1cd, before the numbers
+#: moved to ``compare/paper_numbers.toml``), as (terrain, method, quantity, N, value, reference).
+NAN = math.nan
+_TABLE2 = {  # N -> method -> (length, time, smoothness)
+    40: {"RRT": (237.52, 59.44, NAN), "Dynamic programming": (197.09, 124.73, 2.7949),
+         "A-star": (193.74, 98.65, 2.3746), "Dijkstra": (193.74, 104.30, 2.3746),
+         "PRM": (174.12, 2.20, 1.6244), "PSO": (168.82, 38.41, 1.2027),
+         "ABC": (128.81, 34.11, 1.3182), "ABC-EP": (124.05, 29.07, 1.1031),
+         "Proposed IMPSO": (112.59, 14.07, 0.8391)},
+    80: {"RRT": (255.17, 67.31, NAN), "Dynamic programming": (166.96, 143.81, 2.6718),
+         "A-star": (156.63, 110.11, 2.2743), "Dijkstra": (156.63, 115.02, 2.2743),
+         "PRM": (146.07, 3.53, 1.5702), "PSO": (143.48, 41.97, 1.1232),
+         "ABC": (130.18, 35.19, 1.3702), "ABC-EP": (125.82, 30.20, 1.1488),
+         "Proposed IMPSO": (111.14, 17.82, 0.8835)},
+    120: {"RRT": (264.34, 71.85, NAN), "Dynamic programming": (148.04, 160.90, 2.6182),
+          "A-star": (139.19, 122.59, 2.1963), "Dijkstra": (139.19, 128.67, 2.1963),
+          "PRM": (132.38, 5.75, 1.5562), "PSO": (128.64, 43.66, 1.1022),
+          "ABC": (132.91, 37.90, 1.4290), "ABC-EP": (125.99, 31.78, 1.1921),
+          "Proposed IMPSO": (107.50, 22.68, 0.8527)},
+    160: {"RRT": (285.10, 80.21, NAN), "Dynamic programming": (139.19, 193.36, 2.5790),
+          "A-star": (131.23, 133.61, 2.1005), "Dijkstra": (131.23, 141.25, 2.1005),
+          "PRM": (121.07, 6.01, 1.5151), "PSO": (117.73, 48.98, 1.0918),
+          "ABC": (132.91, 41.52, 1.4521), "ABC-EP": (127.09, 34.16, 1.2305),
+          "Proposed IMPSO": (106.74, 23.97, 0.7739)},
+}  # fmt: skip
+PAPER_NUMBERS = [
+    *(
+        (1, method, quantity, n, value, f"Table 2, N = {n}")
+        for n, rows in _TABLE2.items()
+        for method, values in rows.items()
+        for quantity, value in zip(("length", "time", "smoothness"), values, strict=True)
+    ),
+    (2, "GA-PSO", "length", None, 76.94, "Table 3"),
+    (2, "GA-PSO", "convergence", None, 90.0, "Table 3"),
+    (2, "Proposed IMPSO", "length", None, 72.18, "Table 3"),
+    (2, "Proposed IMPSO", "convergence", None, 21.0, "Table 3"),
+    (3, "Advance PSO", "population", None, 80.0, "Table 4"),
+    (3, "Advance PSO", "length", None, 659.8, "Table 4"),
+    (3, "Advance PSO", "runs", None, 20.0, "Table 4"),
+    (3, "Proposed IMPSO", "population", None, 80.0, "Table 4"),
+    (3, "Proposed IMPSO", "length", None, 543.71, "Table 4"),
+    (3, "Proposed IMPSO", "runs", None, 20.0, "Table 4"),
+    (3, "Proposed IMPSO", "convergence", None, 17.0, "Sect. 4.3 text (Fig. 13b)"),
+    (4, "FACO", "population", None, 50.0, "Table 5"),
+    (4, "FACO", "length", None, 29.3848, "Table 5"),
+    (4, "FACO", "convergence", None, 23.0, "Table 5"),
+    (4, "Proposed IMPSO", "population", None, 50.0, "Table 5"),
+    (4, "Proposed IMPSO", "length", None, 27.9647, "Table 5"),
+    (4, "Proposed IMPSO", "convergence", None, 19.0, "Table 5"),
+]
+
+
+def test_every_number_of_the_paper_is_in_the_data_file() -> None:
+    for terrain, method, quantity, n, value, ref in PAPER_NUMBERS:
+        got = pn.printed(terrain, method, quantity, n)
+        assert got.ref == ref, (terrain, method, quantity, n)
+        assert got.value == value or (math.isnan(got.value) and math.isnan(value)), got
+    assert pn.TABLE2_METHODS == tuple(_TABLE2[40])
+    assert all(tuple(pn.TABLE2[n]) == pn.TABLE2_METHODS for n in pn.TABLE2)
+    assert (pn.RUNS, pn.ITERATIONS) == (50, 100)
+    assert pn.POPULATION_TEXT == {1: (40, 80, 120, 160), 2: (50,), 3: (15,), 4: (15,)}
+    assert pn.POPULATION_TABLE == {3: 80, 4: 50}
+    claimed = {name: c[:3] for name, c in pn.CLAIMED_IMPROVEMENTS.items()}
+    assert claimed == {
+        "length vs GA-PSO": (6.18, 76.94, 72.18),
+        "length vs Advance PSO": (17.59, 659.8, 543.71),
+        "length vs FACO": (4.83, 29.3848, 27.9647),
+        "convergence vs GA-PSO": (76.66, 90.0, 21.0),
+        "convergence vs FACO": (17.39, 23.0, 19.0),
+    }
+    assert len(pn.INCONSISTENCIES) == 6 and all("." in text for text in pn.INCONSISTENCIES)
+
+
 def test_claimed_improvements_follow_from_the_printed_numbers_by_eq3() -> None:
     for name, (claimed, conventional, proposed, _ref) in pn.CLAIMED_IMPROVEMENTS.items():
         value = improvement(conventional, proposed)
