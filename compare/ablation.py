@@ -4,20 +4,11 @@
                                [--seed 1] [--jobs J] [--scheduler ADDRESS] [--quick]
                                [--terrains 1,2,3,4] [--impso-time 10]
 
-Variants (:data:`VARIANTS`), each run ``--runs`` times per terrain with the same per-run seeds
-(common random numbers, so runs pair up across variants):
-
-* the full IMPSO (every default of ``IMPSOParams``) and the full IMPSO with one module off:
-  the velocity regularized strategy (VRS, eqs. 6-12), the neighbourhood search (eqs. 13-14),
-  the hypocycloid smoother (section 3.2.3: the same runs, measured before smoothing), and each
-  addition beyond the paper (:data:`ADDITIONS`: the lbest topology, the mixed initialisation,
-  the roadmap seeding, the final refinement, each replaced by the paper's reading);
-* the full IMPSO with the other coefficient set (:data:`ALT_ETAS`: the paper's eta1 = eta2 =
-  1.5 of Table 1, RF = 1, or Clerc's 2.05 / 2.05, RF = 0.7298, whichever is not the
-  default), with and without VRS;
-* the paper-only IMPSO (every addition off, eta 1.5 / 1.5), it without VRS or without the
-  neighbourhood search, it with eta 2.05 (with and without VRS); standard PSO (VRS,
-  neighbourhood search, additions and smoothing all off: eqs. 4-5 only).
+The variants (:data:`VARIANTS`; the report's first table lists them) are the full IMPSO, it
+with one module off (VRS, the neighbourhood search, the hypocycloid smoother, each addition
+beyond the paper of :data:`ADDITIONS`) or with the paper's coefficients, the paper-only IMPSO
+and its variants, and standard PSO. Each runs ``--runs`` times per terrain with the same
+per-run seeds (common random numbers, so runs pair up across variants).
 
 Written to ``--out`` (:mod:`compare.study`): ``ablation.md`` (per terrain, median [IQR] tables;
 one verdict per claim of the paper from a paired sign test over all terrains), ``ablation.db``,
@@ -27,7 +18,6 @@ times is the same whatever ``--jobs`` or cluster, and on every machine.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import sys
@@ -38,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from compare import study
+from compare.options import at_least
 from compare.report import DASH, impso_defaults_text, iqr_cell, markdown_table, param_text
 from compare.report import median as _median
 from compare.sweep import Experiment
@@ -46,42 +37,13 @@ FloatArray = NDArray[np.float64]
 #: terrain -> variant key -> per-run arrays
 Data = Mapping[int, Mapping[str, dict[str, FloatArray]]]
 
-__all__ = [
-    "ADDITIONS",
-    "ALT_ETAS",
-    "CLAIMS",
-    "VARIANTS",
-    "Claim",
-    "Comparison",
-    "Variant",
-    "compare_paired",
-    "sign_test",
-]
-
 #: Significance level of the verdicts (one-sided sign test).
 ALPHA = 0.05
 
-#: Clerc & Kennedy's coefficients (phi = 4.1: RF = 0.7298), against the paper's 1.5 / 1.5.
-CLERC: Mapping[str, float] = {"eta1": 2.05, "eta2": 2.05}
-#: The paper's coefficients (Table 1: eta = 3 <= 4, so RF = 1).
+#: The paper's coefficients (Table 1: eta = 3 <= 4, so RF = 1), against IMPSO's default
+#: Clerc & Kennedy's 2.05 / 2.05 (phi = 4.1: RF = 0.7298).
 PAPER_ETA: Mapping[str, float] = {"eta1": 1.5, "eta2": 1.5}
-#: (label, meaning, coefficients) of the two sets compared.
-ETA_SETS: tuple[tuple[str, str, Mapping[str, float]], ...] = (
-    ("eta 1.5", "eta1 = eta2 = 1.5 (the paper's Table 1; RF = 1)", PAPER_ETA),
-    ("eta 2.05", "eta1 = eta2 = 2.05 (Clerc & Kennedy; RF = 0.7298)", CLERC),
-)
-
-
-def _default_eta() -> dict[str, float]:
-    from impso_ompl.swarm.params import IMPSOParams
-
-    defaults = IMPSOParams()
-    return {"eta1": defaults.eta1, "eta2": defaults.eta2}
-
-
-DEFAULT_ETA = _default_eta()
-#: The coefficient sets other than IMPSO's default (run as variants of the full IMPSO).
-ALT_ETAS = tuple(entry for entry in ETA_SETS if dict(entry[2]) != DEFAULT_ETA)
+CLERC: Mapping[str, float] = {"eta1": 2.05, "eta2": 2.05}
 
 #: The additions beyond the paper: (row label, parameter, the value that switches it off --
 #: the paper's reading -- and what that means).
@@ -116,7 +78,10 @@ class Variant:
 
 
 def _variants() -> tuple[Variant, ...]:
-    eta = f"eta {DEFAULT_ETA['eta1']:g}/{DEFAULT_ETA['eta2']:g}"
+    from impso_ompl.swarm.params import IMPSOParams
+
+    defaults = IMPSOParams()
+    eta = f"eta {defaults.eta1:g}/{defaults.eta2:g}"
     paper = {**ADDITIONS_OFF, **PAPER_ETA}
     clerc = {**ADDITIONS_OFF, **CLERC}
     return (
@@ -130,14 +95,8 @@ def _variants() -> tuple[Variant, ...]:
             Variant(f"IMPSO -{label}", f"addition off: {what}", {name: off})
             for label, name, off, what in ADDITIONS
         ),
-        *(
-            variant
-            for label, what, coefficients in ALT_ETAS
-            for variant in (
-                Variant(f"IMPSO {label}", what, dict(coefficients)),
-                Variant(f"IMPSO {label} -VRS", f"{label}, VRS off", {**coefficients, "vrs": False}),
-            )
-        ),
+        Variant("IMPSO eta 1.5", "eta1 = eta2 = 1.5 (the paper's Table 1; RF = 1)", PAPER_ETA),
+        Variant("IMPSO eta 1.5 -VRS", "eta 1.5, VRS off", {**PAPER_ETA, "vrs": False}),
         Variant("paper IMPSO", "every addition off, eta 1.5 (Table 1)", paper),
         Variant("paper IMPSO -VRS", "paper IMPSO, VRS off", {**paper, "vrs": False}),
         Variant(
@@ -183,11 +142,13 @@ class Comparison:
     """A paired comparison of one metric between two variants (lower is better).
 
     Attributes:
+        n: paired runs.
         median_a, median_b: medians of the finite values of each variant.
         wins: pairs where A is lower; losses: where B is lower; ties are dropped.
         p_better: one-sided sign-test p-value that A is lower; p_worse: that B is lower.
     """
 
+    n: int
     median_a: float
     median_b: float
     wins: int
@@ -209,9 +170,8 @@ def compare_paired(a: FloatArray, b: FloatArray, tol: float = 0.0) -> Comparison
     fb = np.where(np.isnan(b), np.inf, b)
     wins = int(np.sum(fa < fb - tol))  # inf - tol stays inf: two failures tie
     losses = int(np.sum(fb < fa - tol))
-    return Comparison(
-        _median(a), _median(b), wins, losses, sign_test(wins, losses), sign_test(losses, wins)
-    )
+    p_better, p_worse = sign_test(wins, losses), sign_test(losses, wins)
+    return Comparison(a.size, _median(a), _median(b), wins, losses, p_better, p_worse)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,7 +200,7 @@ CLAIMS: tuple[Claim, ...] = (
         "it.",
         (
             ("IMPSO", "IMPSO -VRS"),
-            *((f"IMPSO {label}", f"IMPSO {label} -VRS") for label, _w, _c in ALT_ETAS),
+            ("IMPSO eta 1.5", "IMPSO eta 1.5 -VRS"),
             ("paper IMPSO", "paper IMPSO -VRS"),
             ("paper IMPSO eta 2.05", "paper IMPSO eta 2.05 -VRS"),
         ),
@@ -269,10 +229,7 @@ CLAIMS: tuple[Claim, ...] = (
 
 #: Comparisons without a claim of the paper (reported, no verdict).
 EXTRA_COMPARISONS: tuple[tuple[str, str, str], ...] = (
-    *(
-        (f"IMPSO's default coefficients vs {label}, full IMPSO", "IMPSO", f"IMPSO {label}")
-        for label, _what, _c in ALT_ETAS
-    ),
+    ("IMPSO's default coefficients vs eta 1.5, full IMPSO", "IMPSO", "IMPSO eta 1.5"),
     ("eta 1.5 (paper) vs 2.05 (Clerc), paper IMPSO", "paper IMPSO", "paper IMPSO eta 2.05"),
 )
 
@@ -319,20 +276,23 @@ def _terrain_table(per_variant: Mapping[str, dict[str, FloatArray]]) -> str:
     return markdown_table(("variant", "success", *(h for h, _f, _d in _COLUMNS)), rows)
 
 
-def _pooled(data: Data, key: str, metric: str) -> FloatArray | None:
-    if not data or any(key not in per_variant for per_variant in data.values()):
+def _paired(data: Data, a: str, b: str, metric: str) -> Comparison | None:
+    """Variants ``a`` and ``b`` compared in ``metric``, pooled over the terrains (None when a
+    terrain lacks either)."""
+    if not data or any(a not in runs or b not in runs for runs in data.values()):
         return None
-    return np.concatenate([per_variant[key][metric] for per_variant in data.values()])
+    pooled = [np.concatenate([runs[key][metric] for runs in data.values()]) for key in (a, b)]
+    return compare_paired(*pooled)
 
 
 def _fmt_p(p: float) -> str:
     return f"{p:.2g}" if p >= 1e-4 else "<1e-4"
 
 
-def _comparison_text(a: str, b: str, unit: str, c: Comparison, n: int) -> str:
+def _comparison_text(a: str, b: str, unit: str, c: Comparison) -> str:
     if c.pairs == 0:
         return (
-            f"{a} and {b} are identical in all {n} paired runs (median {c.median_a:.3g} {unit}): "
+            f"{a} and {b} are identical in all {c.n} paired runs (median {c.median_a:.3g} {unit}): "
             "the change has no effect here"
         )
     return (
@@ -344,12 +304,9 @@ def _comparison_text(a: str, b: str, unit: str, c: Comparison, n: int) -> str:
 
 def _guard_text(data: Data, claim: Claim, a_key: str, b_key: str) -> tuple[bool, str]:
     """(the guard metric got significantly worse with the module, its text)."""
-    if claim.guard is None:
+    g = _paired(data, a_key, b_key, claim.guard) if claim.guard else None
+    if g is None:
         return False, ""
-    ga, gb = _pooled(data, a_key, claim.guard), _pooled(data, b_key, claim.guard)
-    if ga is None or gb is None or ga.shape != gb.shape:
-        return False, ""
-    g = compare_paired(ga, gb)
     if g.p_worse < ALPHA:
         how = f"significantly worse with the module, p = {_fmt_p(g.p_worse)}"
     elif g.p_better < ALPHA:
@@ -363,17 +320,16 @@ def _guard_text(data: Data, claim: Claim, a_key: str, b_key: str) -> tuple[bool,
 def _claim_line(data: Data, claim: Claim) -> str:
     parts, verdicts = [], []
     for a_key, b_key in claim.pairs:
-        a, b = _pooled(data, a_key, claim.metric), _pooled(data, b_key, claim.metric)
-        if a is None or b is None or a.shape != b.shape:
+        c = _paired(data, a_key, b_key, claim.metric)
+        if c is None:
             continue
-        c = compare_paired(a, b)
         worse_guard, guard_text = _guard_text(data, claim, a_key, b_key)
         if c.p_better < ALPHA and c.median_a <= c.median_b and not worse_guard:
             word = "SUPPORTED"
         else:
             word = "CONTRADICTED" if c.p_worse < ALPHA else "NOT SUPPORTED"
         verdicts.append(word)
-        comparison = _comparison_text(a_key, b_key, claim.unit, c, a.size)
+        comparison = _comparison_text(a_key, b_key, claim.unit, c)
         parts.append(f"{word} for {a_key} vs {b_key}: {comparison}{guard_text}")
     if not parts:
         return f"- **{claim.name}**: not measured (variants missing)."
@@ -390,11 +346,11 @@ def claim_verdicts(data: Data) -> list[str]:
     the comparisons without a claim."""
     lines = [_claim_line(data, claim) for claim in CLAIMS]
     for label, key_a, key_b in EXTRA_COMPARISONS:
-        texts = []
-        for metric, unit in (("final_gap_percent", "% gap"), ("convergence_iteration", "it.")):
-            a, b = _pooled(data, key_a, metric), _pooled(data, key_b, metric)
-            if a is not None and b is not None and a.shape == b.shape:
-                texts.append(_comparison_text(key_a, key_b, unit, compare_paired(a, b), a.size))
+        texts = [
+            _comparison_text(key_a, key_b, unit, c)
+            for metric, unit in (("final_gap_percent", "% gap"), ("convergence_iteration", "it."))
+            if (c := _paired(data, key_a, key_b, metric)) is not None
+        ]
         if texts:
             lines.append(f"- {label} (no claim in the paper): " + "; ".join(texts) + ".")
     return lines
@@ -477,14 +433,8 @@ def report(s: study.Study, data: Data) -> str:
 # Entry point.
 
 
-def _options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--swarm-size", type=int, help="IMPSO's N (default 40; quick 10)")
-
-
-def _check(args: argparse.Namespace) -> str | None:
-    if args.swarm_size is not None and args.swarm_size < 1:
-        return f"--swarm-size: must be >= 1, got {args.swarm_size}"
-    return None
+def _options(parser: Any) -> None:
+    parser.add_argument("--swarm-size", type=at_least(1), help="IMPSO's N (default 40; quick 10)")
 
 
 SPEC = study.Spec(
@@ -496,7 +446,6 @@ SPEC = study.Spec(
     defaults={"runs": 50, "iterations": 100, "swarm_size": 40},
     quick={"runs": 2, "iterations": 10, "swarm_size": 10},
     options=_options,
-    check=_check,
 )
 
 

@@ -1,9 +1,8 @@
 """Run a sweep's parts as Dask tasks: on an embedded cluster, an existing one, or in this process.
 
-A sweep (``compare.bench``, ``compare.paper``, ``compare.ablation``, ``compare.stress``, any new
-benchmark) is a list of :class:`Part`: a module-level function and its picklable arguments
-(e.g. one world x one planner configuration x one block of runs), returning plain data (OMPL
-log text, paths, records). :class:`Executor` runs them with ``dask.distributed``:
+A sweep is a list of :class:`Part`: a module-level function and its picklable arguments (one
+world x one planner configuration x one block of runs, say), returning plain data (OMPL log
+text, paths, records). :class:`Executor` runs them with ``dask.distributed``:
 
 * ``jobs >= 1`` (no ``scheduler``): an embedded ``LocalCluster`` of ``jobs`` worker processes,
   one thread each, started and closed with the executor;
@@ -12,25 +11,15 @@ log text, paths, records). :class:`Executor` runs them with ``dask.distributed``
   ``pip install .`` of the same checkout;
 * ``jobs == 0``: every part in this process, in order (for debugging; no crash isolation).
 
-Crash isolation is the engine's: a part whose worker process dies (a segfault inside OMPL,
-``os._exit``, killed for memory) is rescheduled by Dask on another worker once
-(``allowed-failures = 1``), then reported as :attr:`Outcome.crashed`; a part that raises is
-retried once (``retries=1``) and then reported with the error. Every other part completes.
-At most one part per worker thread is in flight, so a dying worker takes down only the part it
-was running.
+A part whose worker process dies (a segfault inside OMPL, ``os._exit``, killed for memory) is
+rescheduled once on another worker (``allowed-failures = 1``), then reported as
+:attr:`Outcome.crashed`; a part that raises is retried once, then reported with the error. At
+most one part per worker thread is in flight, so a dying worker takes down only its own part.
 
-Determinism: before a part runs, OMPL's seed generator is reseeded with :func:`part_seed`
-``(sweep seed, part key)``, so a part's random streams depend on what it is, never on the
-worker, the arrival order or what ran before in that process: results are the same with
-``jobs=0``, any ``jobs`` and any cluster (times aside).
-
-A new benchmark script defines a module-level part function and runs it::
-
-    parts = [Part(f"{world}/{planner}/{block}", run_block, (world, planner, block), runs)
-             for ...]
-    with Executor(jobs=args.jobs, scheduler=args.scheduler) as ex:
-        for outcome in ex.run(parts, seed=args.seed, on_done=progress):
-            ...  # outcome.value, or outcome.error / outcome.crashed
+Before a part runs, OMPL's seed generator is reseeded with :func:`part_seed` ``(sweep seed,
+part key)``: a part's random streams depend on what it is, never on the worker, the order or
+what ran before in that process, so results are the same with ``jobs=0``, any ``jobs`` and any
+cluster (times aside). ``docs/architecture.md`` shows a script that uses it.
 """
 
 from __future__ import annotations
@@ -248,20 +237,15 @@ class Executor:
 
     def _in_process(self, parts: Sequence[Part], seed: int) -> Iterator[Outcome]:
         for index, part in enumerate(parts):
-            error = ""
+            outcome = None
             for _attempt in range(2):  # like retries=1 on the cluster
                 try:
                     value = call_part(part.fn, part_seed(seed, part.key), part.args)
+                    outcome = Outcome(index, part, value)
+                    break
                 except Exception as exc:  # one part failing must not lose the others
-                    error = _error_text(exc)
-                    continue
-                yield Outcome(index, part, value)
-                break
-            else:
-                yield Outcome(index, part, error=error)
-
-    def _slots(self) -> int:
-        return max(1, sum(self.client.nthreads().values()))
+                    outcome = Outcome(index, part, error=_error_text(exc))
+            yield outcome
 
     def _on_dask(self, parts: Sequence[Part], seed: int) -> Iterator[Outcome]:
         from distributed import KilledWorker, as_completed
@@ -269,6 +253,7 @@ class Executor:
         pending = list(enumerate(parts))[::-1]
         index_of: dict[str, int] = {}
         running = as_completed()
+        slots = max(1, sum(self.client.nthreads().values()))
 
         def submit() -> None:
             index, part = pending.pop()
@@ -278,7 +263,7 @@ class Executor:
             index_of[future.key] = index
             running.add(future)
 
-        while pending and running.count() < self._slots():
+        while pending and running.count() < slots:
             submit()
         for future in running:
             index = index_of.pop(future.key)
@@ -300,7 +285,7 @@ class Executor:
                 else:
                     yield Outcome(index, parts[index], error=_error_text(exc, tb))
             future.release()  # results are with the client: free the worker's copy
-            while pending and running.count() < self._slots():
+            while pending and running.count() < slots:
                 submit()
 
 
@@ -311,13 +296,14 @@ def _swap_failures(value: int, dask_scheduler: Any = None) -> int:
     return previous
 
 
-def add_arguments(parser: Any, *, jobs: int | None = None) -> None:
-    """The ``--jobs`` and ``--scheduler`` options of a sweep script (``jobs`` default: the
-    machine's CPU count)."""
-    default = jobs if jobs is not None else default_jobs()
+def add_arguments(parser: Any) -> None:
+    """The ``--jobs`` (>= 0; default: the CPU count) and ``--scheduler`` options of a sweep."""
+    from compare.options import at_least
+
+    default = max(1, os.cpu_count() or 1)
     parser.add_argument(
         "--jobs",
-        type=int,
+        type=at_least(0),
         default=default,
         metavar="J",
         help=f"worker processes of the embedded Dask cluster (default {default}: the CPU "
@@ -329,8 +315,3 @@ def add_arguments(parser: Any, *, jobs: int | None = None) -> None:
         default=os.environ.get(SCHEDULER_ENV) or None,
         help=f"run on an existing Dask cluster, e.g. tcp://host:8786 (default: ${SCHEDULER_ENV})",
     )
-
-
-def default_jobs() -> int:
-    """The default ``--jobs``: the machine's CPU count."""
-    return max(1, os.cpu_count() or 1)

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from compare import paper_numbers as pn
 from compare import study
+from compare.options import seconds
 from compare.report import DASH, fmt, impso_defaults_text, markdown_table, mean, sd
 from compare.sweep import Experiment
 
@@ -453,17 +454,10 @@ def report(p: Protocol) -> str:
 def _options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--ompl-time",
-        type=float,
+        type=seconds,
         metavar="SECONDS",
         help="fixed time budget of the OMPL planners (default: IMPSO's mean time per map)",
     )
-
-
-def _check(args: argparse.Namespace) -> str | None:
-    value = args.ompl_time
-    if value is not None and not (math.isfinite(value) and value > 0):
-        return f"--ompl-time: must be a positive number of seconds, got {value}"
-    return None
 
 
 SPEC = study.Spec(
@@ -475,7 +469,6 @@ SPEC = study.Spec(
     defaults={"runs": pn.RUNS, "iterations": pn.ITERATIONS},
     quick={"runs": 2, "iterations": 10},
     options=_options,
-    check=_check,
 )
 
 

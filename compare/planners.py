@@ -29,7 +29,7 @@ import dataclasses
 import functools
 import os
 import signal
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ompl import base as ob
@@ -91,7 +91,10 @@ class PlannerSpec:
 
     def create(self, si: ob.SpaceInformation) -> ob.Planner:
         """A new planner on ``si``. Python planners come wrapped (see the module docstring)."""
-        return _factories()[self.base](si, dict(self.params))
+        if self.base == STAND_IN:
+            return _StandIn(si, self.params["name"])
+        cls = _classes()[self.base]
+        return cls(si, **self.params) if self.is_impso else cls(si)
 
     @property
     def db_name(self) -> str:
@@ -106,16 +109,6 @@ class PlannerSpec:
 
 # ---------------------------------------------------------------------------------------------
 # Registry.
-
-
-def _ompl_planner_names() -> tuple[str, ...]:
-    return tuple(
-        sorted(
-            name
-            for name, cls in vars(og).items()
-            if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner
-        )
-    )
 
 
 def _guarded(cls: type) -> type:
@@ -168,33 +161,24 @@ class _StandIn(ob.Planner):
         ob.Planner.clear(self)
 
 
-Factory = Callable[[ob.SpaceInformation, dict[str, Any]], ob.Planner]
-
-
-def _plain_factory(cls: type, si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
-    return cls(si)
-
-
-def _impso_factory(si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
-    return _guarded_impso()(si, **params)
-
-
-def _factories() -> dict[str, Factory]:
-    table: dict[str, Factory] = {
-        name: functools.partial(_plain_factory, getattr(og, name)) for name in _ompl_planner_names()
+def _classes() -> dict[str, type]:
+    """Planner name -> class: OMPL's geometric planners (sorted), IMPSO (guarded), and the test
+    planners when :data:`TEST_PLANNERS_ENV` is ``1``."""
+    table = {
+        name: cls
+        for name, cls in sorted(vars(og).items())
+        if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner
     }
-    table["IMPSO"] = _impso_factory
-    table[STAND_IN] = lambda si, params: _StandIn(si, params["name"])
+    table["IMPSO"] = _guarded_impso()
     if os.environ.get(TEST_PLANNERS_ENV) == "1":
         for name in ("TestRaise", "TestSegfault", "TestExit"):
-            cls = _guarded(type(name, (_TestPlanner,), {}))
-            table[name] = functools.partial(_plain_factory, cls)
+            table[name] = _guarded(type(name, (_TestPlanner,), {}))
     return table
 
 
 def available_planners() -> tuple[str, ...]:
     """Names accepted by :func:`parse_planner` (IMPSO first, then OMPL's planners)."""
-    return ("IMPSO", *(name for name in _factories() if name not in ("IMPSO", STAND_IN)))
+    return ("IMPSO", *(name for name in _classes() if name != "IMPSO"))
 
 
 # ---------------------------------------------------------------------------------------------

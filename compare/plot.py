@@ -18,18 +18,19 @@ and the world files named in the experiments table; OMPL is not needed. For ever
 * ``<world>_paths`` -- each planner's best smoothed path (its raw solution faint) on the world.
 
 Boxplots and medians use the runs with an exact solution. Each planner keeps one colour in
-every figure. Drawing functions take arrays only; :func:`plot_database` ties them together.
+every figure. A figure that cannot be drawn (no sidecar, world file not found, a plain OMPL
+database without the benchmark's columns, no progress data) is named in a warning on stderr,
+with the reason; the others are still written.
 """
 
 from __future__ import annotations
 
 import argparse
-import functools
 import math
 import sys
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, ParamSpec
+from typing import Any
 
 import matplotlib
 import numpy as np
@@ -39,21 +40,11 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from numpy.typing import NDArray
 
-from compare.benchdb import ExperimentResults, PlannerResults, read_results
+from compare.benchdb import ExperimentResults, PlannerResults, read_results, sidecar_path
+from compare.options import Parser, at_least, out_dir
 
 FloatArray = NDArray[np.float64]
-P = ParamSpec("P")
-
-__all__ = [
-    "boxplot_figure",
-    "convergence_figure",
-    "main",
-    "paired_boxplot_figure",
-    "paths_figure",
-    "planner_colors",
-    "plot_database",
-    "success_figure",
-]
+Runs = Sequence[tuple[FloatArray, FloatArray]]  # per run: (x (T,), best cost (T,))
 
 #: Colours of OMPL's planners and of IMPSO; IMPSO configurations get :data:`_IMPSO_SHADES`.
 _FIXED_COLORS = {
@@ -72,6 +63,8 @@ _IMPSO_SHADES = ("#a50f15", "#fb6a4a", "#67000d", "#f768a1", "#cb181d", "#fcae91
 _OTHER_COLORS = ("#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd")
 
 _FONT = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 9}
+_NO_DATA = {"ha": "center", "va": "center", "rotation": 90, "fontsize": 8, "color": "#666666"}
+_DASHED = {"color": "black", "linestyle": "--", "linewidth": 0.9}
 
 
 def planner_colors(labels: Sequence[str]) -> dict[str, str]:
@@ -90,17 +83,6 @@ def planner_colors(labels: Sequence[str]) -> dict[str, str]:
             colors[label] = _OTHER_COLORS[other % len(_OTHER_COLORS)]
             other += 1
     return colors
-
-
-def _styled(draw: Callable[P, Figure]) -> Callable[P, Figure]:
-    """Run a figure function under the module's font sizes (text takes them when created)."""
-
-    @functools.wraps(draw)
-    def wrapper(*args: P.args, **kwargs: P.kwargs) -> Figure:
-        with matplotlib.rc_context(_FONT):
-            return draw(*args, **kwargs)
-
-    return wrapper
 
 
 def _figure(width: float, height: float, ncols: int = 1) -> tuple[Figure, list[Axes]]:
@@ -132,17 +114,7 @@ def _draw_boxes(
     for values, x, color in zip(data, positions, colors, strict=True):
         finite = _finite(values)
         if finite.size == 0:
-            ax.text(
-                x,
-                0.5,
-                "no data",
-                transform=ax.get_xaxis_transform(),
-                ha="center",
-                va="center",
-                rotation=90,
-                fontsize=8,
-                color="#666666",
-            )
+            ax.text(x, 0.5, "no data", transform=ax.get_xaxis_transform(), **_NO_DATA)
             continue
         box = ax.boxplot(
             [finite],
@@ -162,88 +134,58 @@ def _draw_boxes(
                 patch.set_hatch("///")
 
 
-@_styled
-def boxplot_figure(
+def boxes_figure(
     labels: Sequence[str],
-    data: Sequence[FloatArray],
-    colors: Mapping[str, str],
-    ylabel: str,
-    title: str,
-    *,
-    reference: tuple[float, str] | None = None,
-    log_scale: bool | None = None,
-) -> Figure:
-    """One box per planner.
-
-    Args:
-        labels: planner labels (P,); data: P arrays of values (NaN ignored).
-        colors: label -> colour.
-        ylabel, title: texts (the y label carries the unit).
-        reference: optional (y value, legend text) drawn as a dashed line.
-        log_scale: None picks a log axis when the positive values span more than 30x.
-    """
-    fig, (ax,) = _figure(max(4.0, 1.0 + 0.9 * len(labels)), 3.4)
-    _draw_boxes(ax, data, range(1, len(labels) + 1), [colors[t] for t in labels], 0.6)
-    values = np.concatenate([_finite(d) for d in data]) if data else np.zeros(0)
-    if log_scale is None:
-        positive = values[values > 0]
-        log_scale = positive.size > 0 and positive.max() / positive.min() > 30.0
-    if log_scale:
-        ax.set_yscale("log")
-    if reference is not None and math.isfinite(reference[0]):
-        ax.axhline(reference[0], color="black", linestyle="--", linewidth=0.9, label=reference[1])
-        ax.legend(loc="best", frameon=False)
-    _style_labels(ax, labels)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    return fig
-
-
-@_styled
-def paired_boxplot_figure(
-    labels: Sequence[str],
-    panels: Sequence[tuple[Sequence[FloatArray], Sequence[FloatArray], str]],
+    panels: Sequence[tuple[Sequence[Sequence[FloatArray]], str]],
     colors: Mapping[str, str],
     title: str,
     *,
-    pair_names: tuple[str, str] = ("raw", "smoothed"),
     reference: tuple[float, str] | None = None,
+    pair: tuple[str, str] = ("raw", "smoothed"),
 ) -> Figure:
-    """Panels of two boxes per planner (hatched: first of the pair, solid: second).
+    """One panel per ``(series, y label)``: a box per planner, or two per planner when
+    ``series`` holds two lists (hatched: the first of ``pair``, solid: the second).
 
     Args:
-        labels: planner labels (P,).
-        panels: per panel (first arrays (P,), second arrays (P,), y label with unit).
+        labels: planner labels (P,); ``series``: one or two lists of P arrays (NaN ignored).
         colors: label -> colour.
         title: figure title.
-        pair_names: legend names of the two boxes.
         reference: optional (y value, legend text) dashed line on every panel.
+        pair: legend names of the two boxes of a pair.
+
+    Single boxes get a log axis when their positive values span more than 30x.
     """
-    fig, axes = _figure(max(4.5, 1.2 + 1.1 * len(labels)) * len(panels), 3.6, ncols=len(panels))
-    x = np.arange(1, len(labels) + 1, dtype=np.float64)
+    n, paired = len(labels), len(panels[0][0]) == 2
+    width = max(4.5, 1.2 + 1.1 * n) if paired else max(4.0, 1.0 + 0.9 * n)
+    fig, axes = _figure(width * len(panels), 3.6 if paired else 3.4, ncols=len(panels))
+    x = np.arange(1, n + 1, dtype=np.float64)
     cols = [colors[t] for t in labels]
-    for ax, (first, second, ylabel) in zip(axes, panels, strict=True):
-        _draw_boxes(ax, first, x - 0.2, cols, 0.36, light=True)
-        _draw_boxes(ax, second, x + 0.2, cols, 0.36)
-        handles = [
-            Patch(facecolor="#999999", alpha=0.35, hatch="///", label=pair_names[0]),
-            Patch(facecolor="#999999", alpha=0.8, label=pair_names[1]),
-        ]
+    for ax, (series, ylabel) in zip(axes, panels, strict=True):
+        handles: list[Any] = []
+        if paired:
+            _draw_boxes(ax, series[0], x - 0.2, cols, 0.36, light=True)
+            _draw_boxes(ax, series[1], x + 0.2, cols, 0.36)
+            handles += [
+                Patch(facecolor="#999999", alpha=0.35, hatch="///", label=pair[0]),
+                Patch(facecolor="#999999", alpha=0.8, label=pair[1]),
+            ]
+        else:
+            _draw_boxes(ax, series[0], x, cols, 0.6)
+            values = np.concatenate([_finite(d) for d in series[0]]) if n else np.zeros(0)
+            positive = values[values > 0]
+            if positive.size and positive.max() / positive.min() > 30.0:
+                ax.set_yscale("log")
         if reference is not None and math.isfinite(reference[0]):
-            handles.append(
-                ax.axhline(
-                    reference[0], color="black", linestyle="--", linewidth=0.9, label=reference[1]
-                )
-            )
-        ax.legend(handles=handles, loc="best", frameon=False)
+            handles.append(ax.axhline(reference[0], label=reference[1], **_DASHED))
+        if handles:
+            ax.legend(handles=handles, loc="best", frameon=False)
         _style_labels(ax, labels)
-        ax.set_xlim(0.4, len(labels) + 0.6)
+        ax.set_xlim(0.4, n + 0.6)
         ax.set_ylabel(ylabel)
     fig.suptitle(title)
     return fig
 
 
-@_styled
 def success_figure(
     labels: Sequence[str],
     solved: Sequence[int],
@@ -272,7 +214,7 @@ def _quantiles(matrix: FloatArray) -> FloatArray:
     return np.where(np.isfinite(q), q, np.nan)
 
 
-def step_matrix(series: Sequence[tuple[FloatArray, FloatArray]], grid: FloatArray) -> FloatArray:
+def step_matrix(series: Runs, grid: FloatArray) -> FloatArray:
     """(R, G) value of each run's step function (x (T,), y (T,)) at ``grid`` (G,).
 
     The value at g is y at the last x <= g (NaN before the first sample); after the run's last
@@ -288,10 +230,9 @@ def step_matrix(series: Sequence[tuple[FloatArray, FloatArray]], grid: FloatArra
     return out
 
 
-@_styled
 def convergence_figure(
-    by_iteration: Mapping[str, Sequence[tuple[FloatArray, FloatArray]]],
-    by_time: Mapping[str, Sequence[tuple[FloatArray, FloatArray]]],
+    by_iteration: Mapping[str, Runs],
+    by_time: Mapping[str, Runs],
     colors: Mapping[str, str],
     title: str,
     *,
@@ -320,10 +261,8 @@ def convergence_figure(
             tops = [float(np.nanmax(x)) for x, _y in runs if x.size]
             if not tops:
                 continue
-            if k == 0:
-                grid = np.arange(0.0, max(tops) + 1.0)
-            else:
-                grid = np.linspace(0.0, max(tops), 400)
+            top = max(tops)
+            grid = np.arange(0.0, top + 1.0) if k == 0 else np.linspace(0.0, top, 400)
             q = _quantiles(step_matrix(runs, grid))
             color = colors[label]
             ax.plot(grid, q[1], color=color, linewidth=1.6, label=f"{label} (n={len(runs)})")
@@ -335,9 +274,7 @@ def convergence_figure(
                     markeredgecolor="black", label=f"{label}: reported solution (median)",
                 )  # fmt: skip
         if math.isfinite(optimum):
-            ax.axhline(
-                optimum, color="black", linestyle="--", linewidth=0.9, label="optimum (lower bound)"
-            )
+            ax.axhline(optimum, label="optimum (lower bound)", **_DASHED)
         ax.set_xlabel(xlabel)
         ax.set_ylabel("best path length (m)")
         ax.grid(alpha=0.3)
@@ -351,9 +288,8 @@ def convergence_figure(
     return fig
 
 
-@_styled
 def paths_figure(
-    world: object,
+    world: Any,
     paths: Mapping[str, tuple[FloatArray, FloatArray]],
     colors: Mapping[str, str],
     title: str,
@@ -368,10 +304,10 @@ def paths_figure(
     """
     from impso_ompl.plotting import draw_world
 
-    xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)  # type: ignore[attr-defined]
+    xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)
     aspect = float(np.clip((ymax - ymin) / (xmax - xmin), 0.3, 3.0))
     fig, (ax,) = _figure(7.0, 5.6 * aspect)
-    draw_world(ax, world)  # type: ignore[arg-type]
+    draw_world(ax, world)
     for label, (raw, smoothed) in paths.items():
         color = colors[label]
         # IMPSO's paths on top: shortest paths of different planners often coincide
@@ -388,6 +324,9 @@ def paths_figure(
 # ---------------------------------------------------------------------------------------------
 # The database's figures.
 
+#: What a figure function of one experiment returns: the figure, or why it cannot be drawn.
+Drawn = Figure | str
+
 
 def _progress_runs(planner: PlannerResults, x_column: str) -> list[tuple[FloatArray, FloatArray]]:
     runs = []
@@ -402,10 +341,9 @@ def _progress_runs(planner: PlannerResults, x_column: str) -> list[tuple[FloatAr
     return runs
 
 
-def _final_point(
-    planner: PlannerResults, runs: Sequence[tuple[FloatArray, FloatArray]], ok: NDArray[np.bool_]
-) -> tuple[float, float, float]:
+def _final_point(planner: PlannerResults, runs: Runs) -> tuple[float, float, float]:
     """Medians of (last iteration, planning time, raw length) over the solved runs."""
+    ok = planner.success
     if not ok.any():
         return (math.nan, math.nan, math.nan)
     last = np.array([float(np.nanmax(x)) if x.size else np.nan for x, _y in runs])
@@ -416,68 +354,44 @@ def _final_point(
     )
 
 
-def _world_of(exp: ExperimentResults, db: Path) -> object | None:
-    from impso_ompl.world import WorldError, load_world
-
-    file = exp.parameters.get("world_file")
-    if not file:
-        return None
-    candidates = [Path(file), db.parent / Path(file).name]
-    for candidate in candidates:
-        if candidate.is_file():
-            try:
-                return load_world(candidate)
-            except WorldError as exc:
-                print(f"warning: {exc}", file=sys.stderr)
-                return None
-    print(f"warning: world file {file} of {exp.name!r} not found: no path figure", file=sys.stderr)
-    return None
-
-
-def _save(fig: Figure, stem: Path, formats: Sequence[str], dpi: int, tight: bool) -> list[Path]:
-    """Write ``fig`` once per format. ``tight`` crops to the drawn extent (needed where an
-    equal-aspect axes has its legend outside; the constrained layout handles the rest)."""
-    written = []
-    for fmt in formats:
-        target = stem.with_suffix(f".{fmt}")
-        fig.savefig(target, format=fmt, dpi=dpi, bbox_inches="tight" if tight else None)
-        written.append(target)
-    return written
-
-
-def _smoothing_figures(exp: ExperimentResults, colors: Mapping[str, str], title: Any) -> list:
+def _smoothing_figures(
+    exp: ExperimentResults, colors: Mapping[str, str], title: Any
+) -> dict[str, Drawn]:
     """Length, gap and turning-angle figures (databases with the benchmark's columns)."""
+    if not any("smoothed_length" in p.runs for p in exp.planners):
+        why = "no smoothed-path columns (not a compare.bench database)"
+        return dict.fromkeys(("length", "gap", "turning"), why)
     smoother = exp.parameters.get("smoother") or "smoother"
 
     def exact(column: str, scale: float = 1.0) -> list[FloatArray]:
         return [scale * p.column(column)[p.success] for p in exp.planners]
 
     labels, deg = [p.label for p in exp.planners], 180.0 / math.pi
-    length = paired_boxplot_figure(
-        labels,
-        [(exact("raw_length"), exact("smoothed_length"), "path length (m)")],
-        colors,
-        title(f"path length, raw and after {smoother}"),
-        reference=(exp.optimal_lower, "optimum (lower bound)"),
-    )
-    gap = boxplot_figure(
-        labels,
-        exact("optimality_gap_percent"),
-        colors,
-        "optimality gap (%)",
-        title(f"gap of the {smoother} path to the optimum"),
-    )
-    panels = [
-        (exact(f"raw_turning_angle_{k}", deg), exact(f"turning_angle_{k}", deg), f"{what} (deg)")
+    turning = [
+        ((exact(f"raw_turning_angle_{k}", deg), exact(f"turning_angle_{k}", deg)), f"{what} (deg)")
         for k, what in (("sum", "sum of turning angles"), ("max", "largest turning angle"))
     ]
-    turning = paired_boxplot_figure(
-        labels, panels, colors, title(f"turning angles, raw and after {smoother}")
-    )
-    return [("length", length), ("gap", gap), ("turning", turning)]
+    return {
+        "length": boxes_figure(
+            labels,
+            [((exact("raw_length"), exact("smoothed_length")), "path length (m)")],
+            colors,
+            title(f"path length, raw and after {smoother}"),
+            reference=(exp.optimal_lower, "optimum (lower bound)"),
+        ),
+        "gap": boxes_figure(
+            labels,
+            [((exact("optimality_gap_percent"),), "optimality gap (%)")],
+            colors,
+            title(f"gap of the {smoother} path to the optimum"),
+        ),
+        "turning": boxes_figure(
+            labels, turning, colors, title(f"turning angles, raw and after {smoother}")
+        ),
+    }
 
 
-def _convergence(exp: ExperimentResults, colors: Mapping[str, str], title: Any) -> list:
+def _convergence(exp: ExperimentResults, colors: Mapping[str, str], title: Any) -> Drawn:
     """The convergence figure, if any planner reported progress."""
     by_iteration = {
         p.label: r
@@ -486,13 +400,13 @@ def _convergence(exp: ExperimentResults, colors: Mapping[str, str], title: Any) 
     }
     by_time = {p.label: r for p in exp.planners if (r := _progress_runs(p, "time"))}
     if not (by_iteration or by_time):
-        return []
+        return "no planner reported best-cost progress"
     finals = {
-        p.label: _final_point(p, by_iteration[p.label], p.success)
+        label: _final_point(p, by_iteration[label])
         for p in exp.planners
-        if p.label in by_iteration
+        if (label := p.label) in by_iteration
     }
-    fig = convergence_figure(
+    return convergence_figure(
         by_iteration,
         by_time,
         colors,
@@ -500,13 +414,37 @@ def _convergence(exp: ExperimentResults, colors: Mapping[str, str], title: Any) 
         optimum=exp.optimal_lower,
         finals=finals,
     )
-    return [("convergence", fig)]
+
+
+def _paths(exp: ExperimentResults, db: Path, colors: Mapping[str, str]) -> Drawn:
+    """The best paths on the world, or why they cannot be drawn."""
+    from impso_ompl.world import WorldError, load_world
+
+    sidecar = sidecar_path(db)
+    if not sidecar.is_file():
+        return f"its best paths are in {sidecar.name} beside the database, which is missing"
+    best = {p.label: (p.best["raw"], p.best["smoothed"]) for p in exp.planners if p.best}
+    if not best:
+        return f"{sidecar.name} has no best path for it (no collision-free exact solution)"
+    file = exp.parameters.get("world_file")
+    if not file:
+        return "the database names no world file"
+    found = [c for c in (Path(file), db.parent / Path(file).name) if c.is_file()]
+    if not found:
+        return f"world file {file} not found (nor beside the database)"
+    try:
+        world = load_world(found[0])
+    except WorldError as exc:
+        return str(exc)
+    smoother = exp.parameters.get("smoother") or "smoother"
+    text = f"{exp.name}: best {smoother} path of each planner (raw faint)"
+    return paths_figure(world, best, colors, text)
 
 
 def _experiment_figures(
     exp: ExperimentResults, db: Path, colors: Mapping[str, str]
-) -> list[tuple[str, Figure]]:
-    """Every figure of one experiment, with its kind."""
+) -> dict[str, Drawn]:
+    """Every figure of one experiment by kind: the figure, or why it was not drawn."""
     labels = [p.label for p in exp.planners]
     runs = int(max((p.run_count for p in exp.planners), default=0))
     limit = float(exp.parameters.get("timelimit") or math.nan)
@@ -515,30 +453,22 @@ def _experiment_figures(
     def title(what: str) -> str:
         return f"{exp.name}: {what}\n{sub}"
 
-    time_fig = boxplot_figure(
-        labels,
-        [p.column("time") for p in exp.planners],
-        colors,
-        "planning time (s)",
-        title("planning time"),
-        reference=(limit, "time limit"),
-    )
+    times = [p.column("time") for p in exp.planners]
     solved = [int(p.success.sum()) for p in exp.planners]
     counts = [p.run_count for p in exp.planners]
-    figures = [
-        ("time", time_fig),
-        ("success", success_figure(labels, solved, counts, colors, title("success rate"))),
-    ]
-    if any("smoothed_length" in p.runs for p in exp.planners):
-        figures += _smoothing_figures(exp, colors, title)
-    figures += _convergence(exp, colors, title)
-    best = {p.label: (p.best["raw"], p.best["smoothed"]) for p in exp.planners if p.best}
-    world = _world_of(exp, db) if best else None
-    if world is not None:
-        smoother = exp.parameters.get("smoother") or "smoother"
-        text = f"{exp.name}: best {smoother} path of each planner (raw faint)"
-        figures.append(("paths", paths_figure(world, best, colors, text)))
-    return figures
+    return {
+        "time": boxes_figure(
+            labels,
+            [((times,), "planning time (s)")],
+            colors,
+            title("planning time"),
+            reference=(limit, "time limit"),
+        ),
+        "success": success_figure(labels, solved, counts, colors, title("success rate")),
+        **_smoothing_figures(exp, colors, title),
+        "convergence": _convergence(exp, colors, title),
+        "paths": _paths(exp, db, colors),
+    }
 
 
 def plot_database(
@@ -556,34 +486,52 @@ def plot_database(
         out_dir: directory of the figures (default: ``plots`` beside ``db``).
         formats: file formats (matplotlib names).
         dpi: raster resolution.
+
+    Figures that cannot be drawn are named on stderr, one line per reason.
     """
     db = Path(db)
+    experiments = read_results(db)
     out = Path(out_dir) if out_dir is not None else db.parent / "plots"
     out.mkdir(parents=True, exist_ok=True)
-    experiments = read_results(db)
     colors = planner_colors([p.label for exp in experiments for p in exp.planners])
     written: list[Path] = []
+    skipped: dict[str, list[str]] = {}
     for exp in experiments:
         stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in exp.name)
-        for kind, fig in _experiment_figures(exp, db, colors):
-            written += _save(fig, out / f"{stem}_{kind}", formats, dpi, tight=kind == "paths")
+        with matplotlib.rc_context(_FONT):  # text takes the sizes when it is created
+            figures = _experiment_figures(exp, db, colors)
+        for kind, fig in figures.items():
+            if isinstance(fig, str):
+                skipped.setdefault(fig, []).append(f"{stem}_{kind}")
+                continue
+            # the paths' legend is outside an equal-aspect axes: crop to what is drawn
+            box = "tight" if kind == "paths" else None
+            for fmt in formats:
+                written.append(out / f"{stem}_{kind}.{fmt}")
+                fig.savefig(written[-1], format=fmt, dpi=dpi, bbox_inches=box)
+    for why, names in skipped.items():
+        print(f"warning: not drawn: {', '.join(names)}: {why}", file=sys.stderr)
     return written
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m compare.plot",
         description="Figures (PNG and PDF) of an OMPL benchmark database written by "
         "compare.bench; needs only the database, its .paths.json sidecar and the world files.",
     )
     parser.add_argument("db", type=Path, help="benchmark database (.db)")
-    parser.add_argument("--out", type=Path, help="output directory (default: plots/ beside DB)")
-    parser.add_argument("--dpi", type=int, default=150, help="PNG resolution (default 150)")
+    parser.add_argument("--out", type=out_dir, help="output directory (default: plots/ beside DB)")
+    parser.add_argument("--dpi", type=at_least(1), default=150, help="PNG resolution (default 150)")
     parser.add_argument("--formats", default="png,pdf", help="comma-separated (default png,pdf)")
     args = parser.parse_args(argv)
     formats = [f.strip() for f in args.formats.split(",") if f.strip()]
     try:
-        written = plot_database(args.db, args.out, formats=formats, dpi=args.dpi)
+        out = args.out or out_dir(str(args.db.parent / "plots"))
+    except argparse.ArgumentTypeError as exc:
+        parser.error(f"the default --out (plots/ beside DB): {exc}")
+    try:
+        written = plot_database(args.db, out, formats=formats, dpi=args.dpi)
     except (FileNotFoundError, ValueError) as exc:
         parser.error(str(exc))
     for path in written:

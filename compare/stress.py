@@ -17,7 +17,6 @@ time, and a per-kind breakdown; exits 1 if any exact solution collides (or a sol
 
 from __future__ import annotations
 
-import argparse
 import math
 import statistics
 import sys
@@ -30,6 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from compare import executor
+from compare.options import Parser, at_least, impso_params, out_file, seconds
+from compare.report import write_runs_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 TERRAINS = tuple(ROOT / "worlds" / f"terrain{i}.toml" for i in range(1, 5))
@@ -107,33 +108,19 @@ def make_tasks(
     if solves < 1 or per_world < 1:
         raise ValueError(f"solves and per_world must be >= 1, got {solves!r}, {per_world!r}")
     tasks: list[WorldTask] = []
-    left, k = solves, 0
     planner_seed = seed * 100_000_007
     files = [p for p in TERRAINS if p.exists()] if terrains else []
-    while left > 0:
-        n = min(per_world, left)
+    settings = (time_limit, tuple(sorted((params or {}).items())))
+    for k, first in enumerate(range(0, solves, per_world)):
+        n = min(per_world, solves - first)
         if k < len(files):
             kind, size, n_obs, file = "terrain", 0.0, 0, str(files[k])
         else:
             kind, size, n_obs = specs[(k - len(files)) % len(specs)]
             file = None
-        tasks.append(
-            WorldTask(
-                k,
-                kind,
-                size,
-                n_obs,
-                seed * 1_000_003 + k,
-                file,
-                n,
-                planner_seed,
-                time_limit,
-                tuple(sorted((params or {}).items())),
-            )
-        )
+        world_seed = seed * 1_000_003 + k
+        tasks.append(WorldTask(k, kind, size, n_obs, world_seed, file, n, planner_seed, *settings))
         planner_seed += n
-        left -= n
-        k += 1
     return tasks
 
 
@@ -312,28 +299,15 @@ def report(records: Sequence[SolveRecord], wall: float | None = None) -> str:
     return "\n".join(lines)
 
 
-def write_csv(records: Sequence[SolveRecord], out: Path) -> None:
-    """One row per solve."""
-    import csv
-
-    with out.open("w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(SolveRecord.__dataclass_fields__))
-        writer.writeheader()
-        for r in records:
-            writer.writerow(asdict(r))
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line; returns 1 if any exact solution collides or a solve raised."""
-    parser = argparse.ArgumentParser(
-        prog="python -m compare.stress", description=__doc__.split("\n")[0]
-    )
-    parser.add_argument("--solves", type=int, default=10_000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--per-world", type=int, default=10, help="solves per world")
-    parser.add_argument("--time", type=float, default=10.0, help="time limit per solve, seconds")
+    parser = Parser(prog="python -m compare.stress", description=__doc__.split("\n")[0])
+    parser.add_argument("--solves", type=at_least(1), default=10_000)
+    parser.add_argument("--seed", type=at_least(0), default=0)
+    parser.add_argument("--per-world", type=at_least(1), default=10, help="solves per world")
+    parser.add_argument("--time", type=seconds, default=10.0, help="time limit per solve, s")
     parser.add_argument("--no-terrains", action="store_true", help="random worlds only")
-    parser.add_argument("--csv", type=Path, default=None, help="write one row per solve")
+    parser.add_argument("--csv", type=out_file, default=None, help="write one row per solve")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     executor.add_arguments(parser)
     parser.add_argument(
@@ -344,22 +318,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="IMPSO parameter (default: IMPSO's defaults, what users get)",
     )
     args = parser.parse_args(argv)
-    from impso_ompl.cli import UsageError, parse_params
-
-    try:
-        params = parse_params(args.param)
-        tasks = make_tasks(
-            args.solves,
-            args.seed,
-            args.per_world,
-            args.time,
-            terrains=not args.no_terrains,
-            params=params,
-        )
-    except (UsageError, ValueError) as exc:
-        parser.error(str(exc))
-    if args.jobs < 0:
-        parser.error(f"--jobs: must be >= 0, got {args.jobs}")
+    params = impso_params(parser, args.param)
+    tasks = make_tasks(
+        args.solves,
+        args.seed,
+        args.per_world,
+        args.time,
+        terrains=not args.no_terrains,
+        params=params,
+    )
     where = executor.Executor(args.jobs, args.scheduler).where
     print(
         f"IMPSO parameters: {params or 'defaults'}; {len(tasks)} worlds, "
@@ -367,14 +334,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     t0 = time.perf_counter()
     records = run_stress(tasks, args.jobs, args.scheduler, not args.no_progress, args.seed)
-    wall = time.perf_counter() - t0
-    print(report(records, wall))
+    print(report(records, time.perf_counter() - t0))
     if args.csv is not None:
-        write_csv(records, args.csv)
-    total = summarize(records)
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        write_runs_csv(args.csv, [asdict(r) for r in records])
     for r in records:
         if r.error:
             print(f"error: {r.world} seed {r.planner_seed}: {r.error}", file=sys.stderr)
+    total = summarize(records)
     return 1 if (total.colliding or total.ompl_rejected or total.errors) else 0
 
 

@@ -6,7 +6,7 @@ rest: the common options (``--runs --iterations --out --seed --jobs --scheduler 
 --terrains --impso-time``) and their checks (a bad value exits 2 naming the option), the
 terrains and their optima, one :class:`compare.executor.Executor` for every sweep of the study,
 and the outputs: ``<name>.md`` (also printed), ``<name>.db``, ``logs/``, ``runs.csv``. The exit
-status is 1 when a part failed (its runs are recorded as crashed).
+status is 1 when a part failed (its runs are recorded as crashed), 2 for a bad option.
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
-import math
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -23,6 +22,7 @@ from typing import Any
 
 from compare import executor
 from compare.experiment import BenchSettings, WorldInfo
+from compare.options import Parser, at_least, out_dir, seconds
 from compare.report import csv_rows, load_average, machine_line, read_groups, write_runs_csv
 from compare.sweep import Experiment, Sweep, run_experiments
 
@@ -37,14 +37,6 @@ QUICK_IMPSO_CAP = 1.0
 SMOOTHER = "hypocycloid"
 
 
-def _no_options(parser: argparse.ArgumentParser) -> None:
-    """No options of the script's own."""
-
-
-def _no_check(args: argparse.Namespace) -> str | None:
-    """Nothing of the script's own to check."""
-
-
 @dataclasses.dataclass(frozen=True)
 class Spec:
     """What an experiment script declares.
@@ -55,8 +47,7 @@ class Spec:
         description: the ``--help`` text.
         defaults, quick: ``runs``, ``iterations`` and the script's own numeric options,
             normally and with ``--quick``.
-        options: adds the script's own options to the parser.
-        check: the script's own option checks: an error message naming the option, or None.
+        options: adds the script's own options to the parser (their ``type=`` checks them).
     """
 
     name: str
@@ -64,8 +55,7 @@ class Spec:
     description: str
     defaults: Mapping[str, int]
     quick: Mapping[str, int]
-    options: Callable[[argparse.ArgumentParser], None] = _no_options
-    check: Callable[[argparse.Namespace], str | None] = _no_check
+    options: Callable[[argparse.ArgumentParser], None] | None = None
 
 
 @dataclasses.dataclass
@@ -152,67 +142,46 @@ def impso_name(params: Mapping[str, Any]) -> str:
     return PlannerSpec("IMPSO", "IMPSO", dict(params)).db_name
 
 
-def build_parser(spec: Spec) -> argparse.ArgumentParser:
-    """The common options and the script's own."""
-    parser = argparse.ArgumentParser(
-        prog=f"python -m compare.{spec.name}", description=spec.description
-    )
-    d, q = spec.defaults, spec.quick
-    runs = f"runs per configuration (default {d['runs']}; quick {q['runs']})"
-    parser.add_argument("--runs", type=int, help=runs)
-    its = f"IMPSO iterations (default {d['iterations']}; quick {q['iterations']})"
-    parser.add_argument("--iterations", type=int, help=its)
-    parser.add_argument("--out", type=Path, default=Path(f"results/{spec.name}"), metavar="DIR")
-    parser.add_argument("--quick", action="store_true", help="the quick values (for tests)")
-    parser.add_argument("--seed", type=int, default=1, help="seed (default 1)")
-    parser.add_argument("--terrains", default="1,2,3,4", help="terrains (default 1,2,3,4)")
-    cap = f"time limit of an IMPSO run (default {IMPSO_CAP:g}; quick {QUICK_IMPSO_CAP:g})"
-    parser.add_argument("--impso-time", type=float, metavar="SECONDS", help=cap)
-    executor.add_arguments(parser)
-    spec.options(parser)
-    return parser
-
-
-def _terrains(text: str) -> list[int] | None:
+def _terrains(text: str) -> list[int]:
+    """``--terrains``: numbers 1..4 separated by commas."""
     try:
         terrains = sorted({int(t) for t in text.split(",") if t.strip()})
     except ValueError:
-        return None
-    return terrains if terrains and all(t in (1, 2, 3, 4) for t in terrains) else None
+        terrains = []
+    if not terrains or not all(t in (1, 2, 3, 4) for t in terrains):
+        raise argparse.ArgumentTypeError(f"expected numbers 1..4 separated by commas, got {text!r}")
+    return terrains
 
 
-def _check(study: Study) -> str | None:
-    """The first problem with the common options (naming the option), or None."""
-    args = study.args
-    if study.iterations < 1:
-        return f"--iterations: must be >= 1, got {study.iterations}"
-    if args.jobs < 0:
-        return f"--jobs: must be >= 0, got {args.jobs}"
-    if not (math.isfinite(study.impso_time) and study.impso_time > 0):
-        return f"--impso-time: must be a positive number of seconds, got {study.impso_time}"
-    try:
-        study.settings(study.impso_time)
-    except ValueError as exc:
-        return f"--{exc}"
-    return study.spec.check(args)
+def build_parser(spec: Spec) -> argparse.ArgumentParser:
+    """The common options and the script's own."""
+    parser = Parser(prog=f"python -m compare.{spec.name}", description=spec.description)
+    d, q = spec.defaults, spec.quick
+    runs = f"runs per configuration (default {d['runs']}; quick {q['runs']})"
+    parser.add_argument("--runs", type=at_least(1), help=runs)
+    its = f"IMPSO iterations (default {d['iterations']}; quick {q['iterations']})"
+    parser.add_argument("--iterations", type=at_least(1), help=its)
+    parser.add_argument("--out", type=out_dir, default=f"results/{spec.name}", metavar="DIR")
+    parser.add_argument("--quick", action="store_true", help="the quick values (for tests)")
+    parser.add_argument("--seed", type=at_least(1), default=1, help="seed (default 1)")
+    parser.add_argument(
+        "--terrains", type=_terrains, default="1,2,3,4", help="terrains (default 1,2,3,4)"
+    )
+    cap = f"time limit of an IMPSO run (default {IMPSO_CAP:g}; quick {QUICK_IMPSO_CAP:g})"
+    parser.add_argument("--impso-time", type=seconds, metavar="SECONDS", help=cap)
+    executor.add_arguments(parser)
+    if spec.options is not None:
+        spec.options(parser)
+    return parser
 
 
 def main(spec: Spec, run: Callable[[Study], str], argv: Sequence[str] | None = None) -> int:
     """Parse, check, run ``run(study)`` on one executor, write and print its report."""
     from compare.experiment import world_info
 
-    parser = build_parser(spec)
-    args = parser.parse_args(argv)
-    terrains = _terrains(args.terrains)
-    if terrains is None:
-        parser.error(
-            f"--terrains: expected numbers 1..4 separated by commas, got {args.terrains!r}"
-        )
-    study = Study(spec, args, argv, terrains)
-    problem = _check(study)
-    if problem:
-        parser.error(problem)
-    study.infos = {k: world_info(WORLDS / f"terrain{k}.toml") for k in terrains}
+    args = build_parser(spec).parse_args(argv)
+    study = Study(spec, args, argv, args.terrains)
+    study.infos = {k: world_info(WORLDS / f"terrain{k}.toml") for k in args.terrains}
     with executor.Executor(args.jobs, args.scheduler) as ex:
         study.executor = ex
         text = run(study)
