@@ -11,7 +11,8 @@ database, columns in :mod:`compare.benchdb`), ``benchmark.paths.json`` (each pla
 path), ``plots/`` (:mod:`compare.plot`, unless ``--no-plot``).
 
 Exit status: 0 on success, 1 when a part failed (its runs are recorded as crashed), 2 for bad
-arguments (an unknown planner or IMPSO parameter, a bad world file).
+arguments (an unknown planner or IMPSO parameter, a bad world file, an ``--out`` that cannot
+be written), said in one line on stderr before anything runs.
 """
 
 from __future__ import annotations
@@ -28,30 +29,20 @@ import numpy as np
 from compare import executor
 from compare.benchdb import read_results
 from compare.experiment import BenchSettings
+from compare.options import Parser, at_least, out_dir, seconds
 from compare.planners import PlannerSpecError, available_planners, parse_planner_list
 from compare.report import median
 from compare.sweep import DEFAULT_BLOCK, Experiment, run_experiments
 
-__all__ = ["DEFAULTS", "build_parser", "main", "summary_table"]
-
-#: Defaults of the command line (the README command ends well within 2 minutes).
-DEFAULTS: dict[str, Any] = {
-    "planners": "IMPSO,PRM,RRT,RRTstar",
-    "smoother": "hypocycloid",
-    "runs": 10,
-    "time": 1.0,
-    "seed": 1,
-    "out": "results",
-}
-
-DB_NAME = "benchmark.db"
+#: The default planners (the README command ends well within 2 minutes).
+PLANNERS = "IMPSO,PRM,RRT,RRTstar"
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser of ``python -m compare.bench``."""
     from impso_ompl.smoothing import METHODS
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m compare.bench",
         description="Benchmark IMPSO and OMPL planners on world files with ompl.tools.Benchmark; "
         "writes OMPL logs, an OMPL SQLite database and figures.",
@@ -61,32 +52,29 @@ def build_parser() -> argparse.ArgumentParser:
         "--planners",
         action="append",
         metavar="LIST",
-        help=f"comma-separated planners (default {DEFAULTS['planners']}); available: "
+        help=f"comma-separated planners (default {PLANNERS}); available: "
         f"{', '.join(available_planners())}; IMPSO configurations as IMPSO:N=80,vrs=off "
         "(keys of IMPSO.PARAMS, aliases N, K, it); repeatable",
     )
     parser.add_argument(
         "--smoother",
         choices=METHODS,
-        default=DEFAULTS["smoother"],
+        default="hypocycloid",
         help="smoother applied to every planner's solution (default %(default)s)",
     )
-    parser.add_argument("--runs", type=int, default=DEFAULTS["runs"], help="runs per planner")
-    parser.add_argument(
-        "--time", type=float, default=DEFAULTS["time"], metavar="SECONDS", help="limit per run"
-    )
-    parser.add_argument("--seed", type=int, default=DEFAULTS["seed"], help="seed of the sweep")
+    parser.add_argument("--runs", type=at_least(1), default=10, help="runs per planner")
+    parser.add_argument("--time", type=seconds, default=1.0, metavar="SECONDS", help="per run")
+    parser.add_argument("--seed", type=at_least(1), default=1, help="seed of the sweep")
     parser.add_argument(
         "--out",
-        type=Path,
-        default=Path(DEFAULTS["out"]),
+        type=out_dir,
+        default="results",
         metavar="DIR",
         help="output directory (default %(default)s); its benchmark.db is replaced",
     )
     executor.add_arguments(parser)
-    parser.add_argument(
-        "--block", type=int, default=DEFAULT_BLOCK, help="runs per part (default %(default)s)"
-    )
+    block = f"runs per part (default {DEFAULT_BLOCK})"
+    parser.add_argument("--block", type=at_least(1), default=DEFAULT_BLOCK, help=block)
     parser.add_argument("--no-plot", action="store_true", help="do not draw the figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     return parser
@@ -139,18 +127,12 @@ def _experiments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> l
 
     if not args.worlds:
         parser.error("give at least one WORLD file")
-    for option, least in (("jobs", 0), ("block", 1)):
-        if getattr(args, option) < least:
-            parser.error(f"--{option}: must be >= {least}, got {getattr(args, option)}")
     try:
-        settings = BenchSettings(args.runs, args.time, args.seed, args.smoother)
-        texts = tuple(s.text for s in parse_planner_list(args.planners or [DEFAULTS["planners"]]))
+        texts = tuple(s.text for s in parse_planner_list(args.planners or [PLANNERS]))
         worlds = [world_info(path) for path in args.worlds]
     except (PlannerSpecError, WorldError, NoPathError) as exc:
         parser.error(str(exc))
-    except ValueError as exc:  # a bad setting: name the option
-        field, _, rest = str(exc).partition(":")
-        parser.error(f"--{ {'time_limit': 'time'}.get(field, field) }:{rest}")
+    settings = BenchSettings(args.runs, args.time, args.seed, args.smoother)
     names = [info.name for _w, info in worlds]
     for k, name in enumerate(names):
         if name in names[:k]:
@@ -188,7 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sweep = run_experiments(
             ex, experiments, out, block=args.block, progress=not args.no_progress
         )
-    db = sweep.database(out / DB_NAME)
+    db = sweep.database(out / "benchmark.db")
     _report(out, db, sweep, not args.no_plot, ex.where, time.monotonic() - start)
     return 1 if sweep.failures else 0
 

@@ -14,38 +14,32 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from pathlib import Path
 
+from compare.options import Parser, at_least, out_dir
 from impso_ompl.world import load_world
 from impso_ompl.world_gen import KINDS, random_world
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m compare.make_worlds",
         description="Write random valid, solvable worlds as TOML files.",
     )
     parser.add_argument("--kind", choices=KINDS, default="clutter", help="world family")
-    parser.add_argument("--count", type=int, default=1, help="number of worlds (>= 0)")
-    parser.add_argument("--seed", type=int, default=0, help="first seed; world i uses seed + i")
+    parser.add_argument("--count", type=at_least(0), default=1, help="number of worlds")
+    parser.add_argument("--seed", type=at_least(0), default=0, help="first seed; world i: seed + i")
     parser.add_argument("--size", type=float, default=100.0, help="side of the square map")
     parser.add_argument("--n-obstacles", type=int, default=15, help="rectangles per world")
     parser.add_argument(
         "--robot-radius", type=float, default=None, help="disc radius (default size / 400)"
     )
-    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--out", type=out_dir, required=True, help="output directory")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.count < 0:
-        parser.error(f"--count: must be >= 0, got {args.count}")
-    if args.seed < 0:
-        parser.error(f"--seed: must be >= 0, got {args.seed}")
-    if args.out.exists() and not args.out.is_dir():
-        parser.error(f"--out: {args.out} exists and is not a directory")
     args.out.mkdir(parents=True, exist_ok=True)
     radius = "" if args.robot_radius is None else f" --robot-radius {args.robot_radius!r}"
     for seed in range(args.seed, args.seed + args.count):

@@ -20,35 +20,42 @@ from __future__ import annotations
 import argparse
 import gc
 import json
-import math
 import sys
 import weakref
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from compare.options import Parser, at_least, impso_params, seconds
+
+Samples = list[tuple[int, float]]  # (solves done, RSS MB)
+
 
 def rss_mb() -> float:
-    """Resident set size of this process, MB (``VmRSS`` of ``/proc/self/status``)."""
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    import resource  # fallback: the peak, not the current value
+    """Resident set size of this process, MB: ``VmRSS`` of ``/proc/self/status`` (elsewhere the
+    peak, ``ru_maxrss``)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    import resource
 
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _world(path: str | None) -> Any:
-    if path is not None:
-        from impso_ompl.world import load_world
+def _world_file(text: str) -> Any:
+    """``--world``: a world file, loaded (a bad one exits 2 naming it)."""
+    from impso_ompl.world import WorldError, load_world
 
-        return load_world(path)
-    from impso_ompl.world_gen import random_world
+    try:
+        return load_world(text)
+    except WorldError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
-    return random_world(0, size=100.0, n_obstacles=15, kind="clutter")
 
-
-def _growth(samples: list[tuple[int, float]], warmup: int, alive: int) -> dict[str, Any]:
+def _growth(samples: Samples, warmup: int, alive: int) -> dict[str, Any]:
     base = next((m for i, m in samples if i >= warmup), samples[0][1])
     return {
         "planners_alive": alive,
@@ -62,8 +69,9 @@ def _growth(samples: list[tuple[int, float]], warmup: int, alive: int) -> dict[s
 
 def simplesetup_loop(
     world: Any, solves: int, every: int, time_limit: float, params: dict[str, Any]
-) -> list[tuple[int, float]]:
-    """``solves`` consecutive solves on one SimpleSetup; (solves done, RSS MB) samples."""
+) -> tuple[Samples, int]:
+    """``solves`` consecutive solves on one SimpleSetup; the RSS samples and the planners still
+    alive after the loop."""
     from impso_ompl.planner import IMPSO
     from impso_ompl.problem import make_setup, path_to_array
 
@@ -90,8 +98,8 @@ def simplesetup_loop(
 
 def benchmark_loop(
     world: Any, solves: int, every: int, time_limit: float, params: dict[str, Any]
-) -> list[tuple[int, float]]:
-    """``solves`` runs of ``ompl.tools.Benchmark`` with one IMPSO; (runs done, RSS MB)."""
+) -> tuple[Samples, int]:
+    """``solves`` runs of ``ompl.tools.Benchmark`` with one IMPSO; as :func:`simplesetup_loop`."""
     from ompl import tools as ot
 
     from impso_ompl.planner import IMPSO
@@ -128,60 +136,49 @@ def benchmark_loop(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run both loops and print RSS samples and growth; 1 if a growth exceeds ``--limit``."""
-    from impso_ompl.cli import UsageError, parse_params
-
-    parser = argparse.ArgumentParser(
-        prog="python -m compare.memory", description=__doc__.split("\n")[0]
-    )
-    parser.add_argument("--solves", type=int, default=1000)
-    parser.add_argument("--every", type=int, default=100, help="sample RSS every N solves")
-    parser.add_argument("--warmup", type=int, default=100, help="solves before the baseline")
-    parser.add_argument("--time", type=float, default=10.0, help="time limit per solve, s")
-    parser.add_argument("--world", default=None, help="world file (default: a random world)")
+    parser = Parser(prog="python -m compare.memory", description=__doc__.split("\n")[0])
+    parser.add_argument("--solves", type=at_least(1), default=1000)
+    parser.add_argument("--every", type=at_least(1), default=100, help="sample RSS every N solves")
+    parser.add_argument("--warmup", type=at_least(0), default=100, help="solves before the base")
+    parser.add_argument("--time", type=seconds, default=10.0, help="time limit per solve, s")
+    parser.add_argument("--world", type=_world_file, help="world file (default: a random world)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE")
-    parser.add_argument("--loops", default="simplesetup,benchmark")
     parser.add_argument("--limit", type=float, default=20.0, help="growth limit, MB")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    try:
-        params = parse_params(args.param)
-    except UsageError as exc:
-        parser.error(str(exc))
+    params = impso_params(parser, args.param)
     from ompl import util as ou
 
+    from impso_ompl.world_gen import random_world
+
     ou.setLogLevel(ou.LOG_ERROR)
-    world = _world(args.world)
-    loops = {"simplesetup": simplesetup_loop, "benchmark": benchmark_loop}
+    world = args.world or random_world(0, size=100.0, n_obstacles=15, kind="clutter")
+    warmup = min(args.warmup, args.solves)
     out: dict[str, Any] = {"solves": args.solves, "params": params, "world": world.name}
-    for name in args.loops.split(","):
-        if name not in loops:
-            parser.error(f"--loops: unknown loop {name!r} (choose from {', '.join(loops)})")
-        samples, alive = loops[name](world, args.solves, args.every, args.time, params)
-        out[name] = _growth(samples, min(args.warmup, args.solves), alive)
-    over = [n for n in loops if n in out and out[n]["growth_mb"] > args.limit]
-    kept = [n for n in loops if n in out and out[n]["planners_alive"]]
+    loops = {"simplesetup": simplesetup_loop, "benchmark": benchmark_loop}
+    for name, loop in loops.items():
+        samples, alive = loop(world, args.solves, args.every, args.time, params)
+        out[name] = _growth(samples, warmup, alive)
     if args.json:
         print(json.dumps(out))
     else:
         print(f"world {world.name}, {args.solves} solves per loop, params {params or 'default'}")
         for name in loops:
-            if name not in out:
-                continue
             g = out[name]
             trail = ", ".join(f"{i}: {m:.1f}" for i, m in g["samples"])
             print(f"{name:<12} RSS MB at solves {trail}")
             print(
-                f"{'':<12} growth after {min(args.warmup, args.solves)} warm-up solves: "
-                f"{g['growth_mb']:+.2f} MB (start {g['rss_start_mb']:.1f}, end "
-                f"{g['rss_end_mb']:.1f}; limit {args.limit:g} MB); planners still alive "
-                f"after the loop: {g['planners_alive']}"
+                f"{'':<12} growth after {warmup} warm-up solves: {g['growth_mb']:+.2f} MB (start "
+                f"{g['rss_start_mb']:.1f}, end {g['rss_end_mb']:.1f}; limit {args.limit:g} MB); "
+                f"planners still alive after the loop: {g['planners_alive']}"
             )
+    over = [n for n in loops if not out[n]["growth_mb"] <= args.limit]  # NaN is over too
+    kept = [n for n in loops if out[n]["planners_alive"]]
     if over:
         print(f"memory growth above {args.limit:g} MB: {', '.join(over)}", file=sys.stderr)
     if kept:
         print(f"planners kept alive after the loop: {', '.join(kept)}", file=sys.stderr)
-    bad = any(math.isnan(out[n]["growth_mb"]) for n in loops if n in out)
-    return 1 if over or kept or bad else 0
+    return 1 if over or kept else 0
 
 
 if __name__ == "__main__":
