@@ -29,7 +29,14 @@ from numpy.typing import NDArray
 
 from compare import study
 from compare.options import at_least
-from compare.report import DASH, impso_defaults_text, iqr_cell, markdown_table, param_text
+from compare.report import (
+    DASH,
+    impso_defaults_text,
+    iqr_cell,
+    markdown_table,
+    param_text,
+    success_cell,
+)
 from compare.report import median as _median
 from compare.sweep import Experiment
 
@@ -270,9 +277,8 @@ def _terrain_table(per_variant: Mapping[str, dict[str, FloatArray]]) -> str:
         if r is None:
             rows.append([v.key, *([DASH] * (len(_COLUMNS) + 1))])
             continue
-        solved = r["solved"]
-        success = f"{solved.mean():.2f} ({int(solved.sum())}/{solved.size})"
-        rows.append([v.key, success, *(iqr_cell(r[field], d) for _h, field, d in _COLUMNS)])
+        cells = [iqr_cell(r[field], d) for _h, field, d in _COLUMNS]
+        rows.append([v.key, success_cell(r["solved"]), *cells])
     return markdown_table(("variant", "success", *(h for h, _f, _d in _COLUMNS)), rows)
 
 

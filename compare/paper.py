@@ -37,13 +37,11 @@ from numpy.typing import NDArray
 from compare import paper_numbers as pn
 from compare import study
 from compare.options import seconds
-from compare.report import DASH, fmt, impso_defaults_text, markdown_table, mean, sd
+from compare.report import DASH, fmt, impso_defaults_text, markdown_table, mean, sd, success_cell
 from compare.sweep import Experiment
 
 FloatArray = NDArray[np.float64]
 Runs = Mapping[str, dict[str, FloatArray]]  # planner database name -> per-run arrays
-
-__all__ = ["MIN_BUDGET", "OMPL_PLANNERS", "Group", "main", "protocol_groups"]
 
 #: OMPL planners run on every map (``ompl.geometric`` names) and their row names.
 OMPL_PLANNERS: tuple[str, ...] = ("PRM", "RRT", "RRTstar")
@@ -119,26 +117,24 @@ class Row:
     table_n: int | None = None  # terrain #1: the N block of Table 2 the row belongs to
 
 
-_HEADER = (
-    "method",
-    "rows",
-    "N (ours)",
-    "N printed",
-    "success (ours)",
-    "length raw (ours)",
-    "length smoothed ± sd (ours)",
-    "length (printed)",
-    "gap % to L* (ours)",
-    "time s (ours)",
-    "time s (printed)",
-    "turn sum raw rad (ours)",
-    "turn sum smoothed rad (ours)",
-    "smoothness rad (printed)",
-    "max turn raw rad (ours)",
-    "max turn smoothed rad (ours)",
-    "conv. it. (ours)",
-    "conv. it. (printed)",
+#: The columns after method, rows, the N columns and success: (header, our field and its
+#: decimals, or the paper's quantity and None). Ours are means over the runs.
+_COLUMNS = (
+    ("length raw (ours)", "raw_length", 2),
+    ("length smoothed ± sd (ours)", "smoothed_length", 2),
+    ("length (printed)", "length", None),
+    ("gap % to L* (ours)", "gap_percent", 2),
+    ("time s (ours)", "time", 3),
+    ("time s (printed)", "time", None),
+    ("turn sum raw rad (ours)", "raw_turning_angle_sum", 3),
+    ("turn sum smoothed rad (ours)", "turning_angle_sum", 3),
+    ("smoothness rad (printed)", "smoothness", None),
+    ("max turn raw rad (ours)", "raw_turning_angle_max", 3),
+    ("max turn smoothed rad (ours)", "turning_angle_max", 3),
+    ("conv. it. (ours)", "convergence_iteration", 1),
+    ("conv. it. (printed)", "convergence", None),
 )
+_HEADER = ("method", "rows", "N (ours)", "N printed", "success (ours)", *(c[0] for c in _COLUMNS))
 
 KIND_BOTH = "ours + printed"
 KIND_PRINTED = "printed only (not in OMPL)"
@@ -170,40 +166,18 @@ def _n_printed(terrain: int, row: Row) -> str:
 
 
 def _row_cells(terrain: int, row: Row) -> list[str]:
-    r, n = row.runs, row.table_n
-
-    def ours(field: str, digits: int = 2) -> str:
-        return DASH if r is None else fmt(mean(r[field]), digits)
-
-    def printed(quantity: str) -> str:
-        return _printed(terrain, row.printed_method, quantity, n)
-
-    success = smoothed = DASH
-    if r is not None:
-        solved = r["solved"]
-        success = f"{solved.mean():.2f} ({int(solved.sum())}/{solved.size})"
-        smoothed = ours("smoothed_length")
-        smoothed = smoothed if smoothed == DASH else f"{smoothed} ± {fmt(sd(r['smoothed_length']))}"
-    return [
-        row.method,
-        row.kind,
-        DASH if row.n is None else str(row.n),
-        _n_printed(terrain, row),
-        success,
-        ours("raw_length"),
-        smoothed,
-        printed("length"),
-        ours("gap_percent"),
-        ours("time", 3),
-        printed("time"),
-        ours("raw_turning_angle_sum", 3),
-        ours("turning_angle_sum", 3),
-        printed("smoothness"),
-        ours("raw_turning_angle_max", 3),
-        ours("turning_angle_max", 3),
-        ours("convergence_iteration", 1),
-        printed("convergence"),
-    ]
+    r = row.runs
+    cells = [row.method, row.kind, DASH if row.n is None else str(row.n), _n_printed(terrain, row)]
+    cells.append(DASH if r is None else success_cell(r["solved"]))
+    for _header, field, digits in _COLUMNS:
+        if digits is None:
+            cells.append(_printed(terrain, row.printed_method, field, row.table_n))
+            continue
+        cell = DASH if r is None else fmt(mean(r[field]), digits)
+        if field == "smoothed_length" and cell != DASH:
+            cell += f" ± {fmt(sd(r[field]))}"
+        cells.append(cell)
+    return cells
 
 
 def _terrain_rows(group: Group, data: Runs, iterations: int) -> list[Row]:

@@ -43,6 +43,7 @@ __all__ = [
     "planner_runs",
     "read_groups",
     "sd",
+    "success_cell",
     "write_runs_csv",
 ]
 
@@ -156,6 +157,11 @@ def fmt(value: float | None, digits: int = 2) -> str:
     if value is None or not math.isfinite(value):
         return DASH
     return f"{value:.{digits}f}"
+
+
+def success_cell(solved: FloatArray) -> str:
+    """``rate (solved/runs)`` of (R,) 0/1 ``solved`` flags."""
+    return f"{solved.mean():.2f} ({int(solved.sum())}/{solved.size})"
 
 
 def iqr_cell(values: FloatArray, digits: int) -> str:
