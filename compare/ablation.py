@@ -396,11 +396,12 @@ def _variants_table() -> str:
 
 def report(s: study.Study, data: Data) -> str:
     """The markdown report of one ablation run."""
+    a = s.args
     lines = [
         *s.header(),
-        f"Protocol: {s.runs} runs per variant and terrain, N = {s.value('swarm_size')}, "
-        f"{s.iterations} iterations (time limit {s.impso_time:g} s), seed {s.args.seed}; run i "
-        "of every variant uses the same seed (paired runs).  ",
+        f"Protocol: {a.runs} runs per variant and terrain, N = {a.swarm_size}, {a.iterations} "
+        f"iterations (time limit {a.impso_time:g} s), seed {a.seed}; run i of every variant "
+        "uses the same seed (paired runs).  ",
         "IMPSO's defaults (`IMPSOParams`; a variant changes only what its row says): "
         f"{impso_defaults_text()}.",
         "",
@@ -417,7 +418,7 @@ def report(s: study.Study, data: Data) -> str:
         *claim_verdicts(data),
         "",
     ]
-    for t in s.terrains:
+    for t in s.args.terrains:
         info = s.infos[t][1]
         lines += [
             f"## Terrain #{t} (`worlds/terrain{t}.toml`, reconstructed; "
@@ -457,7 +458,7 @@ SPEC = study.Spec(
 
 def run(s: study.Study) -> str:
     """Every variant on every terrain; the report."""
-    base = {"swarm_size": s.value("swarm_size"), "iterations": s.iterations}
+    base = {"swarm_size": s.args.swarm_size, "iterations": s.args.iterations}
     texts = {
         v.key: "IMPSO:" + ",".join(f"{k}={param_text(x)}" for k, x in {**base, **v.params}.items())
         for v in VARIANTS
@@ -466,20 +467,22 @@ def run(s: study.Study) -> str:
     names = {v.key: study.impso_name({**base, **v.params}) for v in VARIANTS if v.key in texts}
     if len(set(names.values())) != len(names):
         raise RuntimeError(f"ablation: two variants have the same planner name: {names}")
-    settings = s.settings(s.impso_time)
-    s.sweep([Experiment(*s.infos[t], tuple(texts.values()), settings) for t in s.terrains])
+    settings = s.settings(s.args.impso_time)
+    s.sweep([Experiment(*s.infos[t], tuple(texts.values()), settings) for t in s.args.terrains])
     by_name = s.database()
     data: dict[int, dict[str, dict[str, FloatArray]]] = {}
-    for t in s.terrains:
+    for t in s.args.terrains:
         planners = by_name.get(s.infos[t][1].name, {})
         data[t] = {}
         for v in VARIANTS:
             source = names[v.runs_of or v.key]
             count = planners[source]["solved"].size if source in planners else 0
-            if count == s.runs:
+            if count == s.args.runs:
                 data[t][v.key] = variant_runs(v, planners[source])
             elif v.runs_of is None:  # e.g. the code changed the defaults (the names) mid-run
-                s.failures.append(f"terrain{t}: {source}: expected {s.runs} runs, found {count}")
+                s.failures.append(
+                    f"terrain{t}: {source}: expected {s.args.runs} runs, found {count}"
+                )
     s.write_csv(by_name, {})
     return report(s, data)
 

@@ -119,7 +119,7 @@ class Row:
 
 #: The columns after method, rows, the N columns and success: (header, our field and its
 #: decimals, or the paper's quantity and None). Ours are means over the runs.
-_COLUMNS = (
+_CELLS = (
     ("length raw (ours)", "raw_length", 2),
     ("length smoothed ± sd (ours)", "smoothed_length", 2),
     ("length (printed)", "length", None),
@@ -134,7 +134,7 @@ _COLUMNS = (
     ("conv. it. (ours)", "convergence_iteration", 1),
     ("conv. it. (printed)", "convergence", None),
 )
-_HEADER = ("method", "rows", "N (ours)", "N printed", "success (ours)", *(c[0] for c in _COLUMNS))
+_HEADER = ("method", "rows", "N (ours)", "N printed", "success (ours)", *(c[0] for c in _CELLS))
 
 KIND_BOTH = "ours + printed"
 KIND_PRINTED = "printed only (not in OMPL)"
@@ -169,7 +169,7 @@ def _row_cells(terrain: int, row: Row) -> list[str]:
     r = row.runs
     cells = [row.method, row.kind, DASH if row.n is None else str(row.n), _n_printed(terrain, row)]
     cells.append(DASH if r is None else success_cell(r["solved"]))
-    for _header, field, digits in _COLUMNS:
+    for _header, field, digits in _CELLS:
         if digits is None:
             cells.append(_printed(terrain, row.printed_method, field, row.table_n))
             continue
@@ -213,7 +213,7 @@ def _terrain_table(p: Protocol, terrain: int) -> str:
     groups = [g for g in p.groups if g.terrain == terrain]
     rows = []
     for g in groups:
-        for row in _terrain_rows(g, p.data[g.label], p.study.iterations):
+        for row in _terrain_rows(g, p.data[g.label], p.study.args.iterations):
             cells = _row_cells(terrain, row)
             rows.append([str(g.swarm_sizes[0]), *cells] if terrain == 1 else cells)
     # terrain #1: one table over all N, the paper's row order within each N
@@ -240,7 +240,7 @@ def _optimum_table(p: Protocol) -> str:
             for g in p.groups
             if g.terrain == terrain
             for n in g.swarm_sizes
-            if (r := p.data[g.label].get(_impso(n, p.study.iterations))) is not None
+            if (r := p.data[g.label].get(_impso(n, p.study.args.iterations))) is not None
         ]
         best = [b for b in best if math.isfinite(b[0])]
         gap, n, length = min(best) if best else (math.nan, None, math.nan)
@@ -278,7 +278,7 @@ def _optimum_table(p: Protocol) -> str:
 
 def _improvement_rows(p: Protocol, g: Group, n: int) -> list[list[str]]:
     data, table_n = p.data[g.label], n if g.terrain == 1 else None
-    ours = data.get(_impso(n, p.study.iterations))
+    ours = data.get(_impso(n, p.study.args.iterations))
     ours_len = mean(ours["smoothed_length"]) if ours else math.nan
     printed_impso = pn.printed(g.terrain, "Proposed IMPSO", "length", table_n).value
     counterpart = {o: m for m, o in pn.OMPL_COUNTERPART.items()} if g.terrain == 1 else {}
@@ -381,8 +381,8 @@ def report(p: Protocol) -> str:
     s = p.study
     out = [
         *s.header(),
-        f"Protocol: {s.runs} runs per planner and map, IMPSO {s.iterations} iterations "
-        f"(time limit {s.impso_time:g} s) (section 4: {pn.RUNS} runs, {pn.ITERATIONS} "
+        f"Protocol: {s.args.runs} runs per planner and map, IMPSO {s.args.iterations} iterations "
+        f"(time limit {s.args.impso_time:g} s) (section 4: {pn.RUNS} runs, {pn.ITERATIONS} "
         f"iterations), seed {s.args.seed}, every planner's exact solution smoothed by the "
         f"`{study.SMOOTHER}` smoother.  ",
         f"IMPSO's other parameters (the defaults of `IMPSOParams`): {impso_defaults_text()}.",
@@ -450,7 +450,7 @@ def _budgets(s: study.Study, groups: Sequence[Group], data: Mapping[str, Runs]) 
     """IMPSO's mean time per group and N, and the OMPL planners' budget per group."""
     p = Protocol(s, list(groups), {}, {}, {})
     for g in groups:
-        runs = {n: data.get(g.label, {}).get(_impso(n, s.iterations)) for n in g.swarm_sizes}
+        runs = {n: data.get(g.label, {}).get(_impso(n, s.args.iterations)) for n in g.swarm_sizes}
         means = {n: mean(r["time"]) if r else math.nan for n, r in runs.items()}
         finite = [m for m in means.values() if math.isfinite(m)]
         p.impso_means[g.label] = means
@@ -461,7 +461,7 @@ def _budgets(s: study.Study, groups: Sequence[Group], data: Mapping[str, Runs]) 
 
 def run(s: study.Study) -> str:
     """IMPSO on every group, then the OMPL planners at IMPSO's time budget; the report."""
-    groups = [g for g in protocol_groups() if g.terrain in s.terrains]
+    groups = [g for g in protocol_groups() if g.terrain in s.args.terrains]
     worlds = {g.label: s.infos[g.terrain] for g in groups}
 
     def experiment(g: Group, planners: Sequence[str], time_limit: float, tag: str) -> Experiment:
@@ -469,18 +469,20 @@ def run(s: study.Study) -> str:
         info = dataclasses.replace(info, name=g.label)
         return Experiment(world, info, tuple(planners), s.settings(time_limit), tag)
 
-    texts = {g.label: [f"IMPSO:N={n},it={s.iterations}" for n in g.swarm_sizes] for g in groups}
-    s.sweep([experiment(g, texts[g.label], s.impso_time, "IMPSO") for g in groups])
+    texts = {
+        g.label: [f"IMPSO:N={n},it={s.args.iterations}" for n in g.swarm_sizes] for g in groups
+    }
+    s.sweep([experiment(g, texts[g.label], s.args.impso_time, "IMPSO") for g in groups])
     p = _budgets(s, groups, s.database())
     s.sweep([experiment(g, OMPL_PLANNERS, p.budgets[g.label], "OMPL") for g in groups])
     data = s.database()
     for g in groups:
         found = data.setdefault(g.label, {})
-        names = [_impso(n, s.iterations) for n in g.swarm_sizes]
+        names = [_impso(n, s.args.iterations) for n in g.swarm_sizes]
         for name in names + [f"geometric_{o}" for o in OMPL_PLANNERS]:
             count = found[name]["solved"].size if name in found else 0
-            if count != s.runs:  # e.g. the code changed IMPSO's defaults (its name) mid-run
-                s.failures.append(f"{g.label}: {name}: expected {s.runs} runs, found {count}")
+            if count != s.args.runs:  # e.g. the code changed IMPSO's defaults (its name) mid-run
+                s.failures.append(f"{g.label}: {name}: expected {s.args.runs} runs, found {count}")
                 found.pop(name, None)
         p.data[g.label] = found
     extra = {g.label: {"terrain": g.terrain, "time_limit": p.budgets[g.label]} for g in groups}

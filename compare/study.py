@@ -60,12 +60,15 @@ class Spec:
 
 @dataclasses.dataclass
 class Study:
-    """One run of an experiment script: its options, terrains, executor and logs."""
+    """One run of an experiment script: its options, the terrains' worlds, executor and logs.
+
+    ``args`` holds every option, resolved: an option not given has its default (the quick one
+    with ``--quick``); ``args.terrains`` is a list of terrain numbers.
+    """
 
     spec: Spec
     args: argparse.Namespace
     argv: Sequence[str] | None
-    terrains: list[int]
     infos: dict[int, tuple[Any, WorldInfo]] = dataclasses.field(default_factory=dict)
     executor: Any = None
     failures: list[str] = dataclasses.field(default_factory=list)
@@ -73,34 +76,12 @@ class Study:
     started: float = dataclasses.field(default_factory=time.monotonic)
     load_before: str = dataclasses.field(default_factory=load_average)
 
-    def value(self, name: str) -> Any:
-        """Option ``name``: the command line's, else the default (the quick one with
-        ``--quick``)."""
-        given = getattr(self.args, name, None)
-        defaults = self.spec.quick if self.args.quick else self.spec.defaults
-        return given if given is not None else defaults[name]
-
     @property
     def out(self) -> Path:
         return Path(self.args.out)
 
-    @property
-    def runs(self) -> int:
-        return int(self.value("runs"))
-
-    @property
-    def iterations(self) -> int:
-        return int(self.value("iterations"))
-
-    @property
-    def impso_time(self) -> float:
-        """Time limit of an IMPSO run, seconds."""
-        if self.args.impso_time is not None:
-            return float(self.args.impso_time)
-        return QUICK_IMPSO_CAP if self.args.quick else IMPSO_CAP
-
     def settings(self, time_limit: float) -> BenchSettings:
-        return BenchSettings(self.runs, time_limit, self.args.seed, SMOOTHER)
+        return BenchSettings(self.args.runs, time_limit, self.args.seed, SMOOTHER)
 
     def sweep(self, experiments: Sequence[Experiment]) -> Sweep:
         """Run ``experiments`` on the study's executor; their logs go to ``logs/``."""
@@ -180,7 +161,15 @@ def main(spec: Spec, run: Callable[[Study], str], argv: Sequence[str] | None = N
     from compare.experiment import world_info
 
     args = build_parser(spec).parse_args(argv)
-    study = Study(spec, args, argv, args.terrains)
+    quick = args.quick
+    defaults = {
+        **(spec.quick if quick else spec.defaults),
+        "impso_time": QUICK_IMPSO_CAP if quick else IMPSO_CAP,
+    }
+    for name, value in defaults.items():
+        if getattr(args, name) is None:
+            setattr(args, name, value)
+    study = Study(spec, args, argv)
     study.infos = {k: world_info(WORLDS / f"terrain{k}.toml") for k in args.terrains}
     with executor.Executor(args.jobs, args.scheduler) as ex:
         study.executor = ex
