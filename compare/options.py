@@ -86,17 +86,14 @@ def impso_params(parser: argparse.ArgumentParser, items: Sequence[str]) -> dict[
     """``--param KEY=VALUE`` items as IMPSO parameters, checked now (a bad one exits 2 naming
     it). ``seed`` is refused: the scripts seed every solve themselves."""
     from impso_ompl.cli import UsageError, parse_params
-    from impso_ompl.swarm.params import BY_NAME, IMPSOParams
+    from impso_ompl.swarm.params import BY_NAME
 
     try:
-        params = parse_params(items)
+        params = parse_params(items)  # checks every parameter it knows
         for key in params:
             if key not in BY_NAME or key == "seed":
                 known = ", ".join(name for name in BY_NAME if name != "seed")
                 raise UsageError(f"--param {key}: not a parameter here (known: {known})")
-        IMPSOParams(**params)
     except UsageError as exc:
         parser.error(str(exc))
-    except ValueError as exc:
-        parser.error(f"--param: {exc}")
     return params

@@ -6,8 +6,8 @@ A planner is named on the command line as
   case-insensitive), or
 * ``IMPSO`` optionally followed by a configuration, ``IMPSO:N=80`` or
   ``IMPSO:N=40,vrs=off,eta1=2.05``. Keys are the names in ``IMPSO.PARAMS`` plus the short
-  aliases of :data:`ALIASES`; values are parsed by the type of the parameter's default
-  (``on``/``off`` for switches, ``a/b/c/d`` for 4-tuples) and validated by ``IMPSOParams``.
+  aliases of :data:`ALIASES`; values are read and checked by the parameter's row of
+  ``IMPSOParams`` (``on``/``off`` for switches, ``a/b/c/d`` for 4-tuples).
 
 A list of planners is comma separated; a ``key=value`` item belongs to the IMPSO
 configuration before it, so ``IMPSO:N=40,vrs=off,RRT`` is two planners. Every problem raises
@@ -57,9 +57,6 @@ STAND_IN = "crashed stand-in"
 
 #: IMPSO parameters the benchmark sets itself (per run, from ``--seed``).
 RESERVED_PARAMS: Mapping[str, str] = {"seed": "set per run from the benchmark's --seed"}
-
-_TRUE = {"on", "true", "yes", "1"}
-_FALSE = {"off", "false", "no", "0"}
 
 
 class PlannerSpecError(ValueError):
@@ -185,60 +182,30 @@ def available_planners() -> tuple[str, ...]:
 # Parsing.
 
 
-def _impso_table() -> Mapping[str, Any]:
-    from impso_ompl.planner import IMPSO
-
-    return {row.name: row for row in IMPSO.PARAMS}
-
-
-def _parse_value(planner: str, key: str, default: Any, text: str) -> Any:
-    """``text`` read as the type of ``default`` (``on``/``off``, ``a/b/c/d`` for tuples)."""
-    kind = type(default)
-    try:
-        if kind is bool:
-            if text.lower() not in _TRUE | _FALSE:
-                raise ValueError(text)
-            return text.lower() in _TRUE
-        if kind is tuple:
-            values = tuple(float(item) for item in text.split("/"))
-            if len(values) != len(default):
-                raise ValueError(text)
-            return values
-        return kind(text)
-    except ValueError:
-        expected = {bool: "on/off", int: "an integer", float: "a number"}.get(kind)
-        expected = expected or f"{len(default)} numbers separated by '/'"
-        message = f"planner {planner!r}: parameter {key!r}: expected {expected}, got {text!r}"
-        raise PlannerSpecError(message) from None
-
-
 def _parse_impso(text: str, config: str) -> PlannerSpec:
-    table = _impso_table()
-    params: dict[str, Any] = {}
-    if config.strip():
-        for item in config.split(","):
-            key, eq, value = (part.strip() for part in item.partition("="))
-            if not eq or not key or not value:
-                raise PlannerSpecError(f"planner {text!r}: expected key=value, got {item!r}")
-            name = ALIASES.get(key, key)
-            if name in RESERVED_PARAMS:
-                raise PlannerSpecError(
-                    f"planner {text!r}: parameter {key!r} is {RESERVED_PARAMS[name]}"
-                )
-            if name not in table:
-                known = ", ".join([*ALIASES, *sorted(set(table) - set(RESERVED_PARAMS))])
-                raise PlannerSpecError(
-                    f"planner {text!r}: unknown IMPSO parameter {key!r} (known: {known})"
-                )
-            if name in params:
-                raise PlannerSpecError(f"planner {text!r}: parameter {name!r} given twice")
-            params[name] = _parse_value(text, key, table[name].default, value)
-    from impso_ompl.swarm.params import IMPSOParams
+    from impso_ompl.swarm.params import BY_NAME
 
-    try:
-        IMPSOParams(**params)
-    except (ValueError, TypeError) as exc:
-        raise PlannerSpecError(f"planner {text!r}: {exc}") from None
+    params: dict[str, Any] = {}
+    for item in config.split(",") if config.strip() else ():
+        key, eq, value = (part.strip() for part in item.partition("="))
+        if not eq or not key or not value:
+            raise PlannerSpecError(f"planner {text!r}: expected key=value, got {item!r}")
+        name = ALIASES.get(key, key)
+        if name in RESERVED_PARAMS:
+            raise PlannerSpecError(
+                f"planner {text!r}: parameter {key!r} is {RESERVED_PARAMS[name]}"
+            )
+        if name not in BY_NAME:
+            known = ", ".join([*ALIASES, *(n for n in BY_NAME if n not in RESERVED_PARAMS)])
+            raise PlannerSpecError(
+                f"planner {text!r}: unknown IMPSO parameter {key!r} (known: {known})"
+            )
+        if name in params:
+            raise PlannerSpecError(f"planner {text!r}: parameter {name!r} given twice")
+        try:  # a tuple's numbers are separated by '/' here (',' separates the planners)
+            params[name] = BY_NAME[name].parse(value.replace("/", ","))
+        except ValueError as exc:
+            raise PlannerSpecError(f"planner {text!r}: {exc}") from None
     return PlannerSpec(text=text, base="IMPSO", params=params)
 
 
