@@ -12,10 +12,12 @@ from typing import TextIO
 
 __all__ = ["ProgressBar"]
 
+#: Characters of the bar.
+WIDTH = 24
+
 
 def _clock(seconds: float) -> str:
-    seconds = max(0, round(seconds))
-    hours, rest = divmod(seconds, 3600)
+    hours, rest = divmod(max(0, round(seconds)), 3600)
     minutes, secs = divmod(rest, 60)
     return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
 
@@ -27,26 +29,18 @@ class ProgressBar:
         total: number of runs of the sweep (> 0).
         stream: where to draw (stderr by default).
         enabled: False draws nothing (messages are still printed).
-        width: characters of the bar.
         unit: what is counted (``runs``, ``solves``).
     """
 
     def __init__(
-        self,
-        total: int,
-        *,
-        stream: TextIO | None = None,
-        enabled: bool = True,
-        width: int = 24,
-        unit: str = "runs",
+        self, total: int, *, stream: TextIO | None = None, enabled: bool = True, unit: str = "runs"
     ) -> None:
-        self.unit = unit
         self.total = max(1, int(total))
         self.done = 0
+        self.unit = unit
+        self.note = ""
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = enabled
-        self.width = width
-        self.note = ""
         self._start = time.monotonic()
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self._last_decile = -1
@@ -55,8 +49,7 @@ class ProgressBar:
     def advance(self, count: int = 1, note: str = "") -> None:
         """Count ``count`` more finished runs; ``note`` says what is running (e.g. the planner)."""
         self.done = min(self.total, self.done + count)
-        if note:
-            self.note = note
+        self.note = note or self.note
         self._draw()
 
     def message(self, text: str) -> None:
@@ -76,14 +69,12 @@ class ProgressBar:
 
     def _line(self) -> str:
         fraction = self.done / self.total
-        filled = round(fraction * self.width)
+        filled = round(fraction * WIDTH)
         elapsed = time.monotonic() - self._start
-        eta = elapsed / fraction - elapsed if fraction > 0 else float("nan")
-        eta_text = _clock(eta) if fraction > 0 else "?"
-        bar = "#" * filled + "." * (self.width - filled)
+        eta = _clock(elapsed / fraction - elapsed) if fraction > 0 else "?"
         return (
-            f"[{bar}] {self.done}/{self.total} {self.unit} {100 * fraction:3.0f}%  "
-            f"elapsed {_clock(elapsed)}  eta {eta_text}  {self.note[:60]}"
+            f"[{'#' * filled}{'.' * (WIDTH - filled)}] {self.done}/{self.total} {self.unit} "
+            f"{100 * fraction:3.0f}%  elapsed {_clock(elapsed)}  eta {eta}  {self.note[:60]}"
         ).rstrip()
 
     def _draw(self, force: bool = False) -> None:

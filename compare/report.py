@@ -3,10 +3,10 @@
 * :func:`planner_runs`, :func:`read_groups` -- per-run (R,) arrays of :data:`RUN_FIELDS` read
   from an OMPL benchmark database (:mod:`compare.benchdb`);
 * :func:`csv_rows`, :func:`write_runs_csv` -- the same runs as one CSV row each;
-* :func:`markdown_table`, :func:`fmt`, :func:`iqr_cell`, :func:`mean`, :func:`sd`,
-  :func:`median` -- table cells (the dash for a missing value);
-* :func:`machine_line`, :func:`load_average`, :func:`impso_defaults_text` -- what a report
-  says about where and with what it ran.
+* :func:`markdown_table`, :func:`fmt`, :func:`iqr_cell`, :func:`success_cell`, :func:`mean`,
+  :func:`sd`, :func:`median` -- table cells (:data:`DASH` for a missing value);
+* :func:`machine_line`, :func:`load_average`, :func:`param_text`, :func:`impso_defaults_text`
+  -- what a report says about where and with what it ran.
 """
 
 from __future__ import annotations
@@ -26,26 +26,6 @@ from numpy.typing import NDArray
 from compare.benchdb import PlannerResults, read_results
 
 FloatArray = NDArray[np.float64]
-
-__all__ = [
-    "DASH",
-    "RUN_FIELDS",
-    "csv_rows",
-    "fmt",
-    "impso_defaults_text",
-    "iqr_cell",
-    "load_average",
-    "machine_line",
-    "markdown_table",
-    "mean",
-    "median",
-    "param_text",
-    "planner_runs",
-    "read_groups",
-    "sd",
-    "success_cell",
-    "write_runs_csv",
-]
 
 DASH = "—"
 
