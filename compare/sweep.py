@@ -1,16 +1,12 @@
 """Benchmark sweeps on the executor: experiments -> parts -> one OMPL log per experiment.
 
-An :class:`Experiment` is one ``ompl.tools.Benchmark`` experiment of a sweep: a world under a
-name, planner texts (:mod:`compare.planners`) and :class:`compare.experiment.BenchSettings`.
-:func:`run_experiments` cuts each into parts (one planner x one block of at most ``block``
-runs; the part function is :func:`compare.experiment.benchmark_part`), runs them on a
-:class:`compare.executor.Executor`, and merges each experiment's parts into one OMPL log
-(:func:`compare.ompl_log.merge_logs`). A part that failed (its worker died, say) is recorded as
-crashed runs (:meth:`compare.planners.PlannerSpec.stand_in`), so the database always has every
-run of the sweep.
-:meth:`Sweep.database` builds OMPL's database and the best-path sidecar.
-
-Used by :mod:`compare.bench`, :mod:`compare.paper` and :mod:`compare.ablation`.
+:func:`run_experiments` cuts each :class:`Experiment` into parts (one planner x one block of at
+most ``block`` runs, run by :func:`compare.experiment.benchmark_part`) on a
+:class:`compare.executor.Executor` and merges each experiment's parts into one OMPL log
+(:func:`compare.ompl_log.merge_logs`). The runs of a failed part (its worker died, say) are
+recorded as crashed (:meth:`compare.planners.PlannerSpec.stand_in`), so the database always
+has every run of the sweep. Used by :mod:`compare.bench`, :mod:`compare.paper` and
+:mod:`compare.ablation`.
 """
 
 from __future__ import annotations
@@ -29,15 +25,10 @@ from compare.ompl_log import merge_logs
 from compare.planners import parse_planner
 from compare.progress import ProgressBar
 
-__all__ = ["DEFAULT_BLOCK", "Experiment", "Sweep", "file_safe", "run_experiments"]
+__all__ = ["DEFAULT_BLOCK", "Experiment", "Sweep", "run_experiments"]
 
 #: Runs per part (a planner's runs are split into blocks of at most this many).
 DEFAULT_BLOCK = 5
-
-
-def file_safe(text: str) -> str:
-    """``text`` as a file name (runs of other characters become ``_``)."""
-    return re.sub(r"[^A-Za-z0-9_.=+-]+", "_", text).strip("_") or "x"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,7 +51,9 @@ class Experiment:
 
     @property
     def log_name(self) -> str:
-        return file_safe(self.info.name + (f"__{self.tag}" if self.tag else "")) + ".log"
+        """``<name>[__<tag>].log``, other characters than ``A-Za-z0-9_.=+-`` as ``_``."""
+        name = self.info.name + (f"__{self.tag}" if self.tag else "")
+        return (re.sub(r"[^A-Za-z0-9_.=+-]+", "_", name).strip("_") or "x") + ".log"
 
 
 @dataclasses.dataclass
