@@ -116,22 +116,17 @@ def _draw_boxes(
         if finite.size == 0:
             ax.text(x, 0.5, "no data", transform=ax.get_xaxis_transform(), **_NO_DATA)
             continue
-        box = ax.boxplot(
+        style = {"facecolor": color, "edgecolor": color, "alpha": 0.35 if light else 0.8}
+        ax.boxplot(
             [finite],
             positions=[x],
             widths=width,
             patch_artist=True,
-            showfliers=True,
             manage_ticks=False,
+            boxprops={**style, "hatch": "///"} if light else style,
             flierprops={"marker": ".", "markersize": 4, "markeredgecolor": color},
             medianprops={"color": "black", "linewidth": 1.2},
         )
-        for patch in box["boxes"]:
-            patch.set_facecolor(color)
-            patch.set_alpha(0.35 if light else 0.8)
-            patch.set_edgecolor(color)
-            if light:
-                patch.set_hatch("///")
 
 
 def boxes_figure(
@@ -141,17 +136,15 @@ def boxes_figure(
     title: str,
     *,
     reference: tuple[float, str] | None = None,
-    pair: tuple[str, str] = ("raw", "smoothed"),
 ) -> Figure:
     """One panel per ``(series, y label)``: a box per planner, or two per planner when
-    ``series`` holds two lists (hatched: the first of ``pair``, solid: the second).
+    ``series`` holds two lists (hatched: the first, raw; solid: the second, smoothed).
 
     Args:
         labels: planner labels (P,); ``series``: one or two lists of P arrays (NaN ignored).
         colors: label -> colour.
         title: figure title.
         reference: optional (y value, legend text) dashed line on every panel.
-        pair: legend names of the two boxes of a pair.
 
     Single boxes get a log axis when their positive values span more than 30x.
     """
@@ -166,8 +159,8 @@ def boxes_figure(
             _draw_boxes(ax, series[0], x - 0.2, cols, 0.36, light=True)
             _draw_boxes(ax, series[1], x + 0.2, cols, 0.36)
             handles += [
-                Patch(facecolor="#999999", alpha=0.35, hatch="///", label=pair[0]),
-                Patch(facecolor="#999999", alpha=0.8, label=pair[1]),
+                Patch(facecolor="#999999", alpha=0.35, hatch="///", label="raw"),
+                Patch(facecolor="#999999", alpha=0.8, label="smoothed"),
             ]
         else:
             _draw_boxes(ax, series[0], x, cols, 0.6)
