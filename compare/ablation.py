@@ -29,15 +29,6 @@ from numpy.typing import NDArray
 
 from compare import study
 from compare.options import at_least
-from compare.report import (
-    DASH,
-    impso_defaults_text,
-    iqr_cell,
-    markdown_table,
-    param_text,
-    success_cell,
-)
-from compare.report import median as _median
 from compare.sweep import Experiment
 
 FloatArray = NDArray[np.float64]
@@ -178,7 +169,7 @@ def compare_paired(a: FloatArray, b: FloatArray, tol: float = 0.0) -> Comparison
     wins = int(np.sum(fa < fb - tol))  # inf - tol stays inf: two failures tie
     losses = int(np.sum(fb < fa - tol))
     p_better, p_worse = sign_test(wins, losses), sign_test(losses, wins)
-    return Comparison(a.size, _median(a), _median(b), wins, losses, p_better, p_worse)
+    return Comparison(a.size, study.median(a), study.median(b), wins, losses, p_better, p_worse)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,7 +237,7 @@ EXTRA_COMPARISONS: tuple[tuple[str, str, str], ...] = (
 
 
 def variant_runs(v: Variant, runs: Mapping[str, FloatArray]) -> dict[str, FloatArray]:
-    """The per-run arrays of :func:`compare.report.planner_runs` plus the ``final_*`` fields:
+    """The per-run arrays of :func:`compare.study.planner_runs` plus the ``final_*`` fields:
     the smoothed path's when ``v.smoothed``, else the raw path's."""
     prefix = "" if v.smoothed else "raw_"
     return {
@@ -275,11 +266,11 @@ def _terrain_table(per_variant: Mapping[str, dict[str, FloatArray]]) -> str:
     for v in VARIANTS:
         r = per_variant.get(v.key)
         if r is None:
-            rows.append([v.key, *([DASH] * (len(_COLUMNS) + 1))])
+            rows.append([v.key, *([study.DASH] * (len(_COLUMNS) + 1))])
             continue
-        cells = [iqr_cell(r[field], d) for _h, field, d in _COLUMNS]
-        rows.append([v.key, success_cell(r["solved"]), *cells])
-    return markdown_table(("variant", "success", *(h for h, _f, _d in _COLUMNS)), rows)
+        cells = [study.iqr_cell(r[field], d) for _h, field, d in _COLUMNS]
+        rows.append([v.key, study.success_cell(r["solved"]), *cells])
+    return study.markdown_table(("variant", "success", *(h for h, _f, _d in _COLUMNS)), rows)
 
 
 def _paired(data: Data, a: str, b: str, metric: str) -> Comparison | None:
@@ -384,12 +375,14 @@ _VERDICT_TEXT = (
 def _variants_table() -> str:
     rows = []
     for v in VARIANTS:
-        params = ", ".join(f"{k}={param_text(val)}" for k, val in v.params.items()) or DASH
+        params = (
+            ", ".join(f"{k}={study.param_text(val)}" for k, val in v.params.items()) or study.DASH
+        )
         final = ("smoothed" if v.smoothed else "raw") + (
             f" (runs of {v.runs_of})" if v.runs_of else ""
         )
         rows.append([v.key, v.what, params, final])
-    return markdown_table(
+    return study.markdown_table(
         ("variant", "what", "parameters (besides N, iterations)", "final path"), rows
     )
 
@@ -403,7 +396,7 @@ def report(s: study.Study, data: Data) -> str:
         f"iterations (time limit {a.impso_time:g} s), seed {a.seed}; run i of every variant "
         "uses the same seed (paired runs).  ",
         "IMPSO's defaults (`IMPSOParams`; a variant changes only what its row says): "
-        f"{impso_defaults_text()}.",
+        f"{study.impso_defaults_text()}.",
         "",
         _CELLS_TEXT,
         "",
@@ -460,7 +453,8 @@ def run(s: study.Study) -> str:
     """Every variant on every terrain; the report."""
     base = {"swarm_size": s.args.swarm_size, "iterations": s.args.iterations}
     texts = {
-        v.key: "IMPSO:" + ",".join(f"{k}={param_text(x)}" for k, x in {**base, **v.params}.items())
+        v.key: "IMPSO:"
+        + ",".join(f"{k}={study.param_text(x)}" for k, x in {**base, **v.params}.items())
         for v in VARIANTS
         if v.runs_of is None
     }

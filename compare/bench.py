@@ -31,7 +31,7 @@ from compare.benchdb import read_results
 from compare.experiment import BenchSettings
 from compare.options import Parser, at_least, out_dir, seconds
 from compare.planners import PlannerSpecError, available_planners, parse_planner_list
-from compare.report import median
+from compare.study import median
 from compare.sweep import DEFAULT_BLOCK, Experiment, run_experiments
 
 #: The default planners (the README command ends well within 2 minutes).

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from compare import paper_numbers as pn
 from compare import study
 from compare.options import seconds
-from compare.report import DASH, fmt, impso_defaults_text, markdown_table, mean, sd, success_cell
+from compare.study import DASH, fmt, impso_defaults_text, markdown_table, mean, sd, success_cell
 from compare.sweep import Experiment
 
 FloatArray = NDArray[np.float64]

@@ -30,7 +30,7 @@ from typing import Any
 
 from compare import executor
 from compare.options import Parser, at_least, impso_params, out_file, seconds
-from compare.report import write_runs_csv
+from compare.study import write_runs_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 TERRAINS = tuple(ROOT / "worlds" / f"terrain{i}.toml" for i in range(1, 5))

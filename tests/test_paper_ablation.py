@@ -26,7 +26,7 @@ from compare import paper_numbers as pn
 from compare.ablation import CLAIMS, VARIANTS, compare_paired, sign_test
 from compare.benchdb import PlannerResults, read_results
 from compare.paper import OMPL_PLANNERS, protocol_groups
-from compare.report import planner_runs
+from compare.study import planner_runs
 from impso_ompl.metrics import improvement
 
 ROOT = Path(__file__).resolve().parents[1]
