@@ -1,9 +1,5 @@
 """Ablation of IMPSO: each module off in turn, on the four reconstructed terrains.
 
-    python -m compare.ablation [--runs 50] [--iterations 100] [--swarm-size 40] [--out DIR]
-                               [--seed 1] [--jobs J] [--scheduler ADDRESS] [--quick]
-                               [--terrains 1,2,3,4] [--impso-time 10]
-
 The variants (:data:`VARIANTS`; the report's first table lists them) are the full IMPSO, it
 with one module off (VRS, the neighbourhood search, the hypocycloid smoother, each addition
 beyond the paper of :data:`ADDITIONS`) or with the paper's coefficients, the paper-only IMPSO
@@ -467,16 +463,12 @@ def run(s: study.Study) -> str:
     data: dict[int, dict[str, dict[str, FloatArray]]] = {}
     for t in s.args.terrains:
         planners = by_name.get(s.infos[t][1].name, {})
-        data[t] = {}
-        for v in VARIANTS:
-            source = names[v.runs_of or v.key]
-            count = planners[source]["solved"].size if source in planners else 0
-            if count == s.args.runs:
-                data[t][v.key] = variant_runs(v, planners[source])
-            elif v.runs_of is None:  # e.g. the code changed the defaults (the names) mid-run
-                s.failures.append(
-                    f"terrain{t}: {source}: expected {s.args.runs} runs, found {count}"
-                )
+        s.complete(planners, names.values(), f"terrain{t}")
+        data[t] = {
+            v.key: variant_runs(v, planners[source])
+            for v in VARIANTS
+            if (source := names[v.runs_of or v.key]) in planners
+        }
     s.write_csv(by_name, {})
     return report(s, data)
 

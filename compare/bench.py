@@ -1,9 +1,5 @@
 """Benchmark IMPSO against OMPL's planners with OMPL's own ``ompl.tools.Benchmark``.
 
-    python -m compare.bench worlds/terrain1.toml --planners IMPSO,PRM,RRT,RRTstar \\
-        --smoother hypocycloid --runs 10 --time 1 --seed 1 --out results [--jobs J]
-        [--scheduler tcp://host:8786]
-
 One OMPL experiment per world, every planner's exact solution smoothed and measured alike
 (:mod:`compare.experiment`), run as parts on Dask (:mod:`compare.sweep`). Written to ``--out``:
 ``<world>.log`` (OMPL's log; ``.console``: OMPL's messages, if any), ``benchmark.db`` (OMPL's

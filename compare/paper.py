@@ -1,9 +1,5 @@
 """The paper's protocol (Kumar & Sikander 2022, section 4) on the reconstructed terrains.
 
-    python -m compare.paper [--runs 50] [--iterations 100] [--out DIR] [--quick] [--seed 1]
-                            [--jobs J] [--scheduler ADDRESS] [--ompl-time SECONDS]
-                            [--impso-time 10] [--terrains 1,2,3,4]
-
 What runs (section 4: "50 times with a maximum of 100 iterations"):
 
 * terrain #1 with N = 40, 80, 120, 160 (Table 2); terrain #2 with N = 50 (section 4's text);
@@ -477,14 +473,9 @@ def run(s: study.Study) -> str:
     s.sweep([experiment(g, OMPL_PLANNERS, p.budgets[g.label], "OMPL") for g in groups])
     data = s.database()
     for g in groups:
-        found = data.setdefault(g.label, {})
         names = [_impso(n, s.args.iterations) for n in g.swarm_sizes]
-        for name in names + [f"geometric_{o}" for o in OMPL_PLANNERS]:
-            count = found[name]["solved"].size if name in found else 0
-            if count != s.args.runs:  # e.g. the code changed IMPSO's defaults (its name) mid-run
-                s.failures.append(f"{g.label}: {name}: expected {s.args.runs} runs, found {count}")
-                found.pop(name, None)
-        p.data[g.label] = found
+        p.data[g.label] = data.get(g.label, {})
+        s.complete(p.data[g.label], [*names, *(f"geometric_{o}" for o in OMPL_PLANNERS)], g.label)
     extra = {g.label: {"terrain": g.terrain, "time_limit": p.budgets[g.label]} for g in groups}
     s.write_csv(p.data, extra)
     return report(p)

@@ -86,33 +86,6 @@ def planner_runs(planner: PlannerResults, optimum_lower: float) -> dict[str, Flo
     return out
 
 
-def read_groups(db: Path) -> dict[str, dict[str, dict[str, FloatArray]]]:
-    """``experiment -> planner database name -> planner_runs`` of a database (gaps against
-    each experiment's optimum, as recorded in the database)."""
-    return {
-        exp.name: {p.name: planner_runs(p, exp.optimal_lower) for p in exp.planners}
-        for exp in read_results(db)
-    }
-
-
-def csv_rows(
-    data: Mapping[str, Mapping[str, Mapping[str, FloatArray]]],
-    extra: Mapping[str, Mapping[str, Any]],
-) -> list[dict[str, Any]]:
-    """One dict per run: experiment, ``extra[experiment]``, planner, run index, the fields."""
-    rows = []
-    for exp, planners in data.items():
-        for planner, runs in planners.items():
-            for i in range(runs["solved"].size):
-                row: dict[str, Any] = {"experiment": exp, **extra.get(exp, {}), "planner": planner}
-                row["run"] = i
-                for name in RUN_FIELDS:
-                    value = float(runs[name][i])
-                    row[name] = int(value) if value.is_integer() else value
-                rows.append(row)
-    return rows
-
-
 def write_runs_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> Path:
     """Write per-run rows (dicts with the same keys) as CSV; NaN becomes an empty cell."""
     with path.open("w", newline="", encoding="utf-8") as handle:
@@ -292,16 +265,45 @@ class Study:
         self.logs += result.logs
         return result
 
-    def database(self) -> dict[str, dict[str, Any]]:
-        """Build ``<name>.db`` of every log so far; return its per-run arrays
-        (:func:`compare.report.read_groups`)."""
+    def database(self) -> dict[str, dict[str, dict[str, FloatArray]]]:
+        """Build ``<name>.db`` of every log so far; return its per-run arrays, experiment ->
+        planner database name -> :func:`planner_runs` (gaps against each experiment's optimum,
+        as recorded in the database)."""
         from compare.benchdb import build_database
 
-        return read_groups(build_database(self.out / f"{self.spec.name}.db", self.logs))
+        db = build_database(self.out / f"{self.spec.name}.db", self.logs)
+        return {
+            exp.name: {p.name: planner_runs(p, exp.optimal_lower) for p in exp.planners}
+            for exp in read_results(db)
+        }
+
+    def complete(
+        self, runs: dict[str, dict[str, FloatArray]], names: Iterable[str], where: str
+    ) -> None:
+        """Keep in ``runs`` (planner name -> per-run arrays) only the planners of ``names``
+        with all ``--runs`` runs; each other one is a failure (e.g. the code changed IMPSO's
+        defaults, so its names, during the study)."""
+        for name in names:
+            count = runs[name]["solved"].size if name in runs else 0
+            if count != self.args.runs:
+                self.failures.append(
+                    f"{where}: {name}: expected {self.args.runs} runs, found {count}"
+                )
+                runs.pop(name, None)
 
     def write_csv(self, data: Mapping[str, Any], extra: Mapping[str, Mapping[str, Any]]) -> None:
-        """``runs.csv``: one row per run of ``data`` (``extra`` columns per experiment)."""
-        write_runs_csv(self.out / "runs.csv", csv_rows(data, extra))
+        """``runs.csv``: one row per run of ``data`` (experiment -> planner -> per-run arrays):
+        experiment, ``extra[experiment]``, planner, run index, the :data:`RUN_FIELDS`."""
+        rows = []
+        for exp, planners in data.items():
+            for planner, runs in planners.items():
+                for i in range(runs["solved"].size):
+                    row = {"experiment": exp, **extra.get(exp, {}), "planner": planner, "run": i}
+                    for name in RUN_FIELDS:
+                        value = float(runs[name][i])
+                        row[name] = int(value) if value.is_integer() else value
+                    rows.append(row)
+        write_runs_csv(self.out / "runs.csv", rows)
 
     def header(self) -> list[str]:
         """The report's first lines: title, command, machine, date and wall time."""
