@@ -1,25 +1,18 @@
 """Run a sweep's parts as Dask tasks: on an embedded cluster, an existing one, or in this process.
 
-A sweep is a list of :class:`Part`: a module-level function and its picklable arguments (one
-world x one planner configuration x one block of runs, say), returning plain data (OMPL log
-text, paths, records). :class:`Executor` runs them with ``dask.distributed``:
-
-* ``jobs >= 1`` (no ``scheduler``): an embedded ``LocalCluster`` of ``jobs`` worker processes,
-  one thread each, started and closed with the executor;
-* ``scheduler="tcp://host:8786"`` (or :data:`SCHEDULER_ENV`): an existing cluster (``dask
-  scheduler`` + ``dask worker`` on other machines, dask-jobqueue on SLURM/PBS); its workers need
-  ``pip install .`` of the same checkout;
-* ``jobs == 0``: every part in this process, in order (for debugging; no crash isolation).
+A sweep is a list of :class:`Part`: a module-level function and its picklable arguments,
+returning plain data. :class:`Executor` runs them with ``dask.distributed`` on an embedded
+``LocalCluster`` of ``jobs`` one-thread worker processes, on an existing cluster (``dask
+scheduler`` + ``dask worker``, dask-jobqueue; its workers need ``pip install .`` of the same
+checkout), or with ``jobs == 0`` in this process, in order (for debugging; no crash isolation).
 
 A part whose worker process dies (a segfault inside OMPL, ``os._exit``, killed for memory) is
-rescheduled once on another worker (``allowed-failures = 1``), then reported as
-:attr:`Outcome.crashed`; a part that raises is retried once, then reported with the error. At
-most one part per worker thread is in flight, so a dying worker takes down only its own part.
-
-Before a part runs, OMPL's seed generator is reseeded with :func:`part_seed` ``(sweep seed,
-part key)``: a part's random streams depend on what it is, never on the worker, the order or
-what ran before in that process, so results are the same with ``jobs=0``, any ``jobs`` and any
-cluster (times aside). ``docs/architecture.md`` shows a script that uses it.
+rescheduled once on another worker, then reported as :attr:`Outcome.crashed`; a part that
+raises is retried once, then reported with the error. At most one part per worker thread is in
+flight, so a dying worker takes down only its own part. Before a part runs, OMPL's seed
+generator is reseeded with :func:`part_seed` ``(sweep seed, part key)``, so results are the
+same with ``jobs=0``, any ``jobs`` and any cluster (times aside). ``docs/architecture.md``
+shows a script that uses it.
 """
 
 from __future__ import annotations

@@ -55,9 +55,6 @@ TEST_PLANNERS_ENV = "IMPSO_COMPARE_TEST_PLANNERS"
 #: Base name of :meth:`PlannerSpec.stand_in` planners (not a name users can give).
 STAND_IN = "crashed stand-in"
 
-#: IMPSO parameters the benchmark sets itself (per run, from ``--seed``).
-RESERVED_PARAMS: Mapping[str, str] = {"seed": "set per run from the benchmark's --seed"}
-
 
 class PlannerSpecError(ValueError):
     """A planner name or configuration that cannot be used; the message names it."""
@@ -81,11 +78,6 @@ class PlannerSpec:
     def is_impso(self) -> bool:
         return self.base == "IMPSO"
 
-    @property
-    def key(self) -> tuple[str, tuple[tuple[str, str], ...]]:
-        """Identity of the configuration (two specs with equal keys are duplicates)."""
-        return self.base, tuple(sorted((k, repr(v)) for k, v in self.params.items()))
-
     def create(self, si: ob.SpaceInformation) -> ob.Planner:
         """A new planner on ``si``. Python planners come wrapped (see the module docstring)."""
         if self.base == STAND_IN:
@@ -95,7 +87,8 @@ class PlannerSpec:
 
     @property
     def db_name(self) -> str:
-        """The planner's name in a benchmark database (``geometric_IMPSO[N=80]``)."""
+        """The planner's name in a benchmark database (``geometric_IMPSO[N=80]``); it names the
+        configuration (equal names are the same planner)."""
         planner = self.create(ob.SpaceInformation(ob.RealVectorStateSpace(2)))
         return f"geometric_{planner.getName()}"
 
@@ -191,12 +184,12 @@ def _parse_impso(text: str, config: str) -> PlannerSpec:
         if not eq or not key or not value:
             raise PlannerSpecError(f"planner {text!r}: expected key=value, got {item!r}")
         name = ALIASES.get(key, key)
-        if name in RESERVED_PARAMS:
+        if name == "seed":
             raise PlannerSpecError(
-                f"planner {text!r}: parameter {key!r} is {RESERVED_PARAMS[name]}"
+                f"planner {text!r}: parameter {key!r} is set per run from --seed"
             )
         if name not in BY_NAME:
-            known = ", ".join([*ALIASES, *(n for n in BY_NAME if n not in RESERVED_PARAMS)])
+            known = ", ".join([*ALIASES, *(n for n in BY_NAME if n != "seed")])
             raise PlannerSpecError(
                 f"planner {text!r}: unknown IMPSO parameter {key!r} (known: {known})"
             )
@@ -258,9 +251,9 @@ def parse_planner_list(texts: str | Sequence[str]) -> list[PlannerSpec]:
     if not items:
         raise PlannerSpecError("no planner given")
     specs = [parse_planner(item) for item in items]
-    seen: dict[Any, str] = {}
+    seen: dict[str, str] = {}
     for spec in specs:
-        if spec.key in seen:
-            raise PlannerSpecError(f"planner {spec.text!r} repeats {seen[spec.key]!r}")
-        seen[spec.key] = spec.text
+        if spec.db_name in seen:
+            raise PlannerSpecError(f"planner {spec.text!r} repeats {seen[spec.db_name]!r}")
+        seen[spec.db_name] = spec.text
     return specs
