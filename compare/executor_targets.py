@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import argparse
 import os
 import sqlite3
 import subprocess
@@ -28,6 +27,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from compare.executor import Executor, Part
+from compare.options import Parser, out_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -108,13 +108,15 @@ def speedup(jobs: int, runs: int, seconds: float, out: Path) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m compare.executor_targets", description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2, help="workers (default 2)")
     parser.add_argument("--parts", type=int, default=200, help="empty parts (default 200)")
     parser.add_argument("--runs", type=int, default=20, help="README benchmark runs")
     parser.add_argument("--time", type=float, default=1.0, help="README benchmark time limit")
     parser.add_argument("--skip-bench", action="store_true", help="only the overhead")
-    parser.add_argument("--out", type=Path, help="where the benchmarks write (default: a temp dir)")
+    parser.add_argument(
+        "--out", type=out_dir, help="where the benchmarks write (default: a temp dir)"
+    )
     args = parser.parse_args(argv)
     if args.jobs < 1 or args.parts < 1:
         parser.error(f"--jobs and --parts must be >= 1, got {args.jobs}, {args.parts}")

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from compare.options import Parser, out_dir
 from compare.progress import ProgressBar
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -378,9 +379,7 @@ def _floats(text: str) -> tuple[float, ...]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="python -m compare.navigate", description=__doc__.split("\n")[0]
-    )
+    parser = Parser(prog="python -m compare.navigate", description=__doc__.split("\n")[0])
     parser.add_argument(
         "--planners",
         default=",".join(DEFAULT_PLANNERS),
@@ -408,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--world-seed", type=int, default=0, help="seed of the random worlds")
     parser.add_argument("--world", action="append", default=[], help="extra world file")
     parser.add_argument("--occlusion", action="store_true", help="line-of-sight sensor")
-    parser.add_argument("--out", type=Path, default=Path("results/navigate"))
+    parser.add_argument("--out", type=out_dir, default="results/navigate")
     parser.add_argument("--no-plot", action="store_true", help="skip the figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress line")
     parser.add_argument(

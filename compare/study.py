@@ -168,23 +168,6 @@ def load_average() -> str:
         return "unknown"
 
 
-def machine_line(load_before: str) -> str:
-    """The report's machine line: CPU count, platform, Python, OMPL, and the load average at
-    the start and now."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        ompl_version = version("ompl")
-    except PackageNotFoundError:
-        ompl_version = "unknown"
-    return (
-        f"Machine: {os.cpu_count()} cores ({platform.machine()}, {platform.system()} "
-        f"{platform.release()}), Python {platform.python_version()}, ompl {ompl_version}; "
-        f"load average (1, 5, 15 min) {load_before} at the start, {load_average()} at the end "
-        "(the machine is shared: other work may have run).  "
-    )
-
-
 def param_text(value: Any) -> str:
     """A parameter value as the planner texts write it (``on``/``off``, ``a/b/c``, ``%g``)."""
     if isinstance(value, bool):
@@ -307,6 +290,12 @@ class Study:
 
     def header(self) -> list[str]:
         """The report's first lines: title, command, machine, date and wall time."""
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            ompl = version("ompl")
+        except PackageNotFoundError:
+            ompl = "unknown"
         args = " ".join(sys.argv[1:] if self.argv is None else self.argv)
         now = datetime.datetime.now(datetime.timezone.utc)
         seconds = time.monotonic() - self.started
@@ -314,7 +303,10 @@ class Study:
             f"# {self.spec.title} (`compare.{self.spec.name}`)",
             "",
             f"Command: `{f'python -m compare.{self.spec.name} {args}'.strip()}`  ",
-            machine_line(self.load_before),
+            f"Machine: {os.cpu_count()} cores ({platform.machine()}, {platform.system()} "
+            f"{platform.release()}), Python {platform.python_version()}, ompl {ompl}; load "
+            f"average (1, 5, 15 min) {self.load_before} at the start, {load_average()} at the "
+            "end (the machine is shared: other work may have run).  ",
             f"Date: {now:%Y-%m-%d %H:%M} UTC; wall time {seconds:.0f} s; parts ran in "
             f"{self.executor.where}.  ",
         ]

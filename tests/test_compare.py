@@ -411,6 +411,129 @@ def test_plot_writes_every_figure(bench: tuple[Path, str], tmp_path: Path) -> No
         assert png.stat().st_size > 5000, kind
 
 
+def _copy_of(db: Path, tmp_path: Path, *, sidecar: bool, world_file: str | None = None) -> Path:
+    """``db`` copied into ``tmp_path`` (with its best-path sidecar or without it), its
+    experiments' world file replaced by ``world_file`` when given."""
+    import shutil
+
+    copy = Path(shutil.copy(db, tmp_path / "copy.db"))
+    if sidecar:
+        shutil.copy(db.with_name("benchmark.paths.json"), tmp_path / "copy.paths.json")
+    if world_file is not None:
+        conn = sqlite3.connect(copy)
+        conn.execute("UPDATE experiments SET world_file = ?", (world_file,))
+        conn.commit()
+        conn.close()
+    return copy
+
+
+@pytest.mark.parametrize(
+    ("sidecar", "world", "needle"),
+    [
+        (False, None, "copy.paths.json beside the database, which is missing"),
+        (True, "/nowhere/tiny.toml", "world file /nowhere/tiny.toml not found"),
+    ],
+)
+def test_plot_names_the_figures_it_cannot_draw(
+    bench: tuple[Path, str],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    sidecar: bool,
+    world: str | None,
+    needle: str,
+) -> None:
+    from compare import plot
+
+    db = _copy_of(bench[0], tmp_path, sidecar=sidecar, world_file=world)
+    out = tmp_path / "plots"
+    assert plot.main([str(db), "--out", str(out), "--formats", "png", "--dpi", "40"]) == 0
+    (warning,) = capsys.readouterr().err.splitlines()  # one line, naming the figure and why
+    assert warning.startswith("warning: not drawn: tiny_paths: ") and needle in warning
+    kinds = ("time", "success", "length", "gap", "turning", "convergence")
+    assert sorted(p.name for p in out.iterdir()) == sorted(f"tiny_{k}.png" for k in kinds)
+
+
+def _unwritable(tmp_path: Path) -> Path:
+    """A directory this process cannot write in: a read-only one, or (root writes in any) a
+    directory of the read-only /sys."""
+    import tempfile
+
+    read_only = tmp_path / "read-only"
+    read_only.mkdir()
+    read_only.chmod(0o555)
+    for candidate in (read_only, Path("/sys")):
+        try:
+            with tempfile.TemporaryFile(dir=candidate):
+                pass
+        except OSError:
+            return candidate
+    pytest.skip("no directory here that this process cannot write in")
+
+
+#: Every compare script that writes into a directory: (module, arguments before --out).
+OUT_SCRIPTS = [
+    ("bench", ["tiny.toml"]),
+    ("paper", []),
+    ("ablation", []),
+    ("plot", ["benchmark.db"]),
+    ("make_worlds", []),
+    ("navigate", []),
+    ("executor_targets", []),
+]
+
+
+@pytest.mark.parametrize(("script", "before"), OUT_SCRIPTS, ids=[s for s, _b in OUT_SCRIPTS])
+@pytest.mark.parametrize(
+    ("case", "needle"),
+    [
+        ("a file", "is a file, not a directory"),
+        ("under a file", "is a file, not a directory"),
+        ("unwritable", "cannot write in"),
+    ],
+)
+def test_an_unusable_out_exits_2_with_one_line(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    script: str,
+    before: list[str],
+    case: str,
+    needle: str,
+) -> None:
+    import importlib
+
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    out = {
+        "a file": a_file,
+        "under a file": a_file / "sub",
+        "unwritable": _unwritable(tmp_path) / "out",
+    }[case]
+    main = importlib.import_module(f"compare.{script}").main
+    with pytest.raises(SystemExit) as info:
+        main([*before, "--out", str(out)])
+    assert info.value.code == 2
+    (line,) = capsys.readouterr().err.splitlines()  # one line, no usage block, no traceback
+    assert f"error: argument --out: {str(out)!r}" in line and needle in line, line
+
+
+@pytest.mark.parametrize(
+    ("value", "needle"),
+    [("dir", "is a directory, not a file"), ("file/x.csv", "is a file, not a directory")],
+)
+def test_an_unusable_stress_csv_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], value: str, needle: str
+) -> None:
+    from compare import stress
+
+    (tmp_path / "dir").mkdir()
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(SystemExit) as info:
+        stress.main(["--solves", "1", "--csv", str(tmp_path / value)])
+    assert info.value.code == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert "error: argument --csv:" in line and needle in line, line
+
+
 # -- units ----------------------------------------------------------------------------------
 
 
