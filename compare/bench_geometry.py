@@ -31,7 +31,6 @@ loaded machine still slows everything (print ``uptime`` with the numbers).
 
 from __future__ import annotations
 
-import argparse
 import inspect
 import math
 import statistics
@@ -44,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from compare.options import Parser
 from impso_ompl import geometry
 from impso_ompl.geometry import BatchChecker, Obstacles
 from impso_ompl.world import Rectangle, World, load_world
@@ -491,7 +491,7 @@ def print_profile(world: World) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m compare.bench_geometry", description=__doc__.splitlines()[0])
     parser.add_argument("--part", choices=PARTS, action="append", help="default: all")
     parser.add_argument(
         "--sizes",

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from compare.options import Parser
 from impso_ompl.world import Rectangle, World, load_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -400,7 +401,7 @@ def cases(kinds: Sequence[str], sizes: Sequence[int]) -> list[str]:
 
 
 def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m compare.bench_optimal", description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default=",".join(map(str, SIZES)))
     parser.add_argument("--kinds", default=",".join(KINDS))
     parser.add_argument("--impl", default="new")
