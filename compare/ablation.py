@@ -155,15 +155,15 @@ class Comparison:
         return self.wins + self.losses
 
 
-def compare_paired(a: FloatArray, b: FloatArray, tol: float = 0.0) -> Comparison:
+def compare_paired(a: FloatArray, b: FloatArray) -> Comparison:
     """Compare paired (n,) arrays where lower is better; NaN is a failure (worse than any
-    number; two failures tie); differences within ``tol`` (absolute) tie."""
+    number; two failures tie); equal values tie."""
     if a.shape != b.shape:
         raise ValueError(f"compare_paired: shapes differ, {a.shape} vs {b.shape}")
     fa = np.where(np.isnan(a), np.inf, a)
     fb = np.where(np.isnan(b), np.inf, b)
-    wins = int(np.sum(fa < fb - tol))  # inf - tol stays inf: two failures tie
-    losses = int(np.sum(fb < fa - tol))
+    wins = int(np.sum(fa < fb))  # inf < inf is false: two failures tie
+    losses = int(np.sum(fb < fa))
     p_better, p_worse = sign_test(wins, losses), sign_test(losses, wins)
     return Comparison(a.size, study.median(a), study.median(b), wins, losses, p_better, p_worse)
 
