@@ -70,7 +70,8 @@ class WorldTask:
 
 @dataclass(frozen=True)
 class SolveRecord:
-    """Outcome of one solve (``gap`` in percent, ``seconds`` of planning)."""
+    """Outcome of one solve (``gap`` in percent, ``seconds`` of planning); the defaults are
+    those of a solve without an exact solution."""
 
     world: str
     kind: str
@@ -78,14 +79,14 @@ class SolveRecord:
     n_obstacles: int
     planner_seed: int
     status: str
-    exact: bool
-    approximate: bool
-    length: float
-    gap: float  # NaN without an exact solution or an optimum
-    seconds: float
-    verify_ok: bool  # verify.py accepts the path (True when there is no exact path)
-    ompl_ok: bool  # PathGeometric.check() accepts it (likewise)
-    min_clearance: float
+    exact: bool = False
+    approximate: bool = False
+    length: float = math.nan
+    gap: float = math.nan  # NaN without an exact solution or an optimum
+    seconds: float = math.nan
+    verify_ok: bool = True  # verify.py accepts the path (True when there is no exact path)
+    ompl_ok: bool = True  # PathGeometric.check() accepts it (likewise)
+    min_clearance: float = math.nan
     error: str = ""
 
 
@@ -159,31 +160,28 @@ def run_world(task: WorldTask, world: Any = None) -> list[SolveRecord]:
         try:
             status = ss.solve(task.time_limit)
         except Exception as exc:  # a solve that raises is a failure worth reporting
-            records.append(_failed(record, "EXCEPTION", f"{type(exc).__name__}: {exc}"))
+            records.append(record("EXCEPTION", error=f"{type(exc).__name__}: {exc}"))
             continue
         code = status.getStatus()
-        exact = bool(ss.haveExactSolutionPath())
-        length = gap = clearance = math.nan
-        verify_ok = ompl_ok = True
-        if exact:
+        found: dict[str, Any] = {}
+        if ss.haveExactSolutionPath():
             path = ss.getSolutionPath()
             m = measure_solution(path, world=world, si=si, smoother="none", optimum=optimum)
-            length, gap = m.raw_length, m.raw_gap_percent
-            verify_ok, clearance = m.verified, m.verdict.min_clearance
-            ompl_ok = bool(path.check())
-        crashed = "planner returned CRASH" if code == ob.PlannerStatus.CRASH else ""
-        approximate = code == ob.PlannerStatus.APPROXIMATE_SOLUTION
-        seconds = float(ss.getLastPlanComputationTime())
-        outcome = (status.asString(), exact, bool(approximate), length, gap, seconds)
-        records.append(record(*outcome, verify_ok, ompl_ok, clearance, crashed))
+            found = {"exact": True, "length": m.raw_length, "gap": m.raw_gap_percent}
+            found |= {"verify_ok": m.verified, "min_clearance": m.verdict.min_clearance}
+            found["ompl_ok"] = bool(path.check())
+        records.append(
+            record(
+                status.asString(),
+                approximate=code == ob.PlannerStatus.APPROXIMATE_SOLUTION,
+                seconds=float(ss.getLastPlanComputationTime()),
+                error="planner returned CRASH" if code == ob.PlannerStatus.CRASH else "",
+                **found,
+            )
+        )
     ss.clear()
     del ss, si
     return records
-
-
-def _failed(record: partial[SolveRecord], status: str, error: str) -> SolveRecord:
-    nan = math.nan
-    return record(status, False, False, nan, nan, nan, True, True, nan, error)
 
 
 def run_stress(
@@ -216,8 +214,8 @@ def run_stress(
         status = "CRASH" if outcome.crashed else "EXCEPTION"
         for j in range(task.solves):
             seed_j = task.first_planner_seed + j
-            record = partial(SolveRecord, outcome.part.key, task.kind, task.size, 0, seed_j)
-            records.append(_failed(record, status, outcome.error))
+            args = (outcome.part.key, task.kind, task.size, 0, seed_j, status)
+            records.append(SolveRecord(*args, error=outcome.error))
     return records
 
 
