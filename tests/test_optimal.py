@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from impso_ompl.collision import FCLWorld
@@ -493,6 +493,12 @@ def random_case(rects: list, radius: float) -> tuple[World, float] | None:
 
 
 @settings(max_examples=40, deadline=None)
+@example(  # regression: the margin-free retry path (tangent, uncertified) replaced the
+    # certified one that was only ~1e-8 longer, and grazed a box by 2e-16
+    boxes=[(2.0, 2.0, 0.5, 0.5, 0.0)] * 3
+    + [(3.203125, 9.25, 5.625, 7.0, 0.0), (10.59375, 3.5, 5.15625, 4.0, 0.0)],
+    radius=1.0078125,
+)
 @given(
     boxes=st.lists(
         st.tuples(

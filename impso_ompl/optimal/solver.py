@@ -24,6 +24,9 @@ _REL_OFFSET = 1e-8
 _MIN_ARC = 1e-6
 #: Relative gap above which the upper problem is solved again without the offset.
 _RETRY_GAP = 1e-3
+#: The margin-free upper path must be shorter than the margin's by this (relative) to
+#: replace it: a passage the margin closed, not the margin's own ~1e-8 cost.
+_MARGIN_GAIN = 1e-6
 #: Numerical tolerance of the polygon tests (interior depth, bounds), relative likewise.
 _REL_TOL = 1e-11
 #: Segments per exact clearance call (bounds the (S, M) distance block).
@@ -167,7 +170,10 @@ def _solve_upper(
 ) -> tuple[float, Solution] | None:
     """The upper problem with the safety margin, and again without it when no path keeps
     the margin or the gap to ``lower`` exceeds :data:`_RETRY_GAP`: ``(margin, solution)``
-    of the shorter, or None."""
+    of the shorter, or None. The margin-free path replaces the margin's only when it is
+    shorter by more than :data:`_MARGIN_GAIN` (relative): the margin itself costs about
+    ``offset`` times the path's turning (~1e-8 relative), so a path that is shorter only by
+    that is the same route, uncertified; the certified one is kept."""
     offset, tol = offset_tol
     best: tuple[float, Solution] | None = None
     for margin in (offset, 0.0):
@@ -176,7 +182,7 @@ def _solve_upper(
         rho = radius + margin
         upper_set = PolygonSet.build(obs, "circumscribed", rho, chords(rho), tol)
         found = solve_polygons(upper_set, start, goal, bounds, 0.0, (obs, radius), exhaustive)
-        if found.found and (best is None or found.length < best[1].length):
+        if found.found and (best is None or found.length < best[1].length * (1.0 - _MARGIN_GAIN)):
             best = (margin, found)
     return best
 
