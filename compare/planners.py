@@ -6,8 +6,8 @@ A planner is named on the command line as
   case-insensitive), or
 * ``IMPSO`` optionally followed by a configuration, ``IMPSO:N=80`` or
   ``IMPSO:N=40,vrs=off,eta1=2.05``. Keys are the names in ``IMPSO.PARAMS`` plus the short
-  aliases of :data:`ALIASES`; values are parsed by the type of the parameter's default
-  (``on``/``off`` for switches, ``a/b/c/d`` for 4-tuples) and validated by ``IMPSOParams``.
+  aliases of :data:`ALIASES`; values are read and checked by the parameter's row of
+  ``IMPSOParams`` (``on``/``off`` for switches, ``a/b/c/d`` for 4-tuples).
 
 A list of planners is comma separated; a ``key=value`` item belongs to the IMPSO
 configuration before it, so ``IMPSO:N=40,vrs=off,RRT`` is two planners. Every problem raises
@@ -18,19 +18,18 @@ Python planners (IMPSO, the test planners) are wrapped so that an exception esca
 ``ompl.tools.Benchmark`` (a Python exception is no ``std::runtime_error``; see
 ``OMPL_NOTES.md``). The last such error is kept on the planner as ``last_error``.
 
-Setting the environment variable :data:`TEST_PLANNERS_ENV` to ``1`` registers two planners that
-exist only to test the benchmark machinery: ``TestRaise`` (``solve`` raises) and
-``TestSegfault`` (``solve`` kills its process with SIGSEGV).
+Setting the environment variable :data:`TEST_PLANNERS_ENV` to ``1`` registers three planners
+that exist only to test the benchmark machinery: ``TestRaise`` (``solve`` raises),
+``TestSegfault`` (``solve`` kills its process with SIGSEGV) and ``TestExit`` (``os._exit``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import os
 import signal
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ompl import base as ob
@@ -53,11 +52,8 @@ ALIASES: Mapping[str, str] = {"N": "swarm_size", "K": "waypoints", "it": "iterat
 #: Environment variable that registers the test-only planners when set to ``1``.
 TEST_PLANNERS_ENV = "IMPSO_COMPARE_TEST_PLANNERS"
 
-#: IMPSO parameters the benchmark sets itself (per run, from ``--seed``).
-RESERVED_PARAMS: Mapping[str, str] = {"seed": "set per run from the benchmark's --seed"}
-
-_TRUE = {"on", "true", "yes", "1"}
-_FALSE = {"off", "false", "no", "0"}
+#: Base name of :meth:`PlannerSpec.stand_in` planners (not a name users can give).
+STAND_IN = "crashed stand-in"
 
 
 class PlannerSpecError(ValueError):
@@ -82,27 +78,27 @@ class PlannerSpec:
     def is_impso(self) -> bool:
         return self.base == "IMPSO"
 
-    @property
-    def key(self) -> tuple[str, tuple[tuple[str, str], ...]]:
-        """Identity of the configuration (two specs with equal keys are duplicates)."""
-        return self.base, tuple(sorted((k, repr(v)) for k, v in self.params.items()))
-
     def create(self, si: ob.SpaceInformation) -> ob.Planner:
         """A new planner on ``si``. Python planners come wrapped (see the module docstring)."""
-        return _factories()[self.base](si, dict(self.params))
+        if self.base == STAND_IN:
+            return _StandIn(si, self.params["name"])
+        cls = _classes()[self.base]
+        return cls(si, **self.params) if self.is_impso else cls(si)
+
+    @property
+    def db_name(self) -> str:
+        """The planner's name in a benchmark database (``geometric_IMPSO[N=80]``); it names the
+        configuration (equal names are the same planner)."""
+        planner = self.create(ob.SpaceInformation(ob.RealVectorStateSpace(2)))
+        return f"geometric_{planner.getName()}"
+
+    def stand_in(self) -> PlannerSpec:
+        """A planner of the same name whose runs all end with status CRASH at once."""
+        return PlannerSpec(self.text, STAND_IN, {"name": self.db_name.removeprefix("geometric_")})
 
 
 # ---------------------------------------------------------------------------------------------
 # Registry.
-
-
-def _ompl_planner_names() -> tuple[str, ...]:
-    names = []
-    for name in dir(og):
-        cls = getattr(og, name)
-        if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner:
-            names.append(name)
-    return tuple(sorted(names))
 
 
 def _guarded(cls: type) -> type:
@@ -119,143 +115,90 @@ def _guarded(cls: type) -> type:
     return type(cls.__name__, (cls,), {"solve": solve, "last_error": None, "__doc__": cls.__doc__})
 
 
-def _impso_factory(si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
-    return _guarded_impso()(si, **params)
-
-
-_GUARDED_CACHE: dict[str, type] = {}
-
-
+@functools.cache
 def _guarded_impso() -> type:
-    if "IMPSO" not in _GUARDED_CACHE:
-        from impso_ompl.planner import IMPSO
+    from impso_ompl.planner import IMPSO
 
-        _GUARDED_CACHE["IMPSO"] = _guarded(IMPSO)
-    return _GUARDED_CACHE["IMPSO"]
+    return _guarded(IMPSO)
 
 
-class _TestRaise(ob.Planner):
-    """Test-only planner: every ``solve`` raises ``RuntimeError``."""
+class _TestPlanner(ob.Planner):
+    """Test-only planners: ``solve`` raises (``TestRaise``), kills its own process with SIGSEGV
+    (``TestSegfault``) or ends it with ``os._exit(70)`` (``TestExit``)."""
 
     def __init__(self, si: ob.SpaceInformation) -> None:
-        super().__init__(si, "TestRaise")
+        super().__init__(si, type(self).__name__)
 
     def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
-        raise RuntimeError("TestRaise fails on purpose")
+        if self.getName() == "TestSegfault":
+            os.kill(os.getpid(), signal.SIGSEGV)
+        if self.getName() == "TestExit":
+            os._exit(70)
+        raise RuntimeError(f"{self.getName()} fails on purpose")
 
     def clear(self) -> None:
         ob.Planner.clear(self)
 
 
-class _TestSegfault(ob.Planner):
-    """Test-only planner: ``solve`` kills its own process with SIGSEGV."""
-
-    def __init__(self, si: ob.SpaceInformation) -> None:
-        super().__init__(si, "TestSegfault")
+class _StandIn(ob.Planner):
+    """Stands in for a planner whose part crashed (its worker died): every run ends at once
+    with status CRASH, so that the database records the part's runs as crashed."""
 
     def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
-        os.kill(os.getpid(), signal.SIGSEGV)
-        return ob.PlannerStatus(ob.PlannerStatus.CRASH)  # not reached
+        return ob.PlannerStatus(ob.PlannerStatus.CRASH)
 
     def clear(self) -> None:
         ob.Planner.clear(self)
 
 
-Factory = Callable[[ob.SpaceInformation, dict[str, Any]], ob.Planner]
-
-
-def _plain_factory(cls: type, si: ob.SpaceInformation, params: dict[str, Any]) -> ob.Planner:
-    return cls(si)
-
-
-def _factories() -> dict[str, Factory]:
-    table: dict[str, Factory] = {}
-    for name in _ompl_planner_names():
-        table[name] = functools.partial(_plain_factory, getattr(og, name))
-    table["IMPSO"] = _impso_factory
+def _classes() -> dict[str, type]:
+    """Planner name -> class: OMPL's geometric planners (sorted), IMPSO (guarded), and the test
+    planners when :data:`TEST_PLANNERS_ENV` is ``1``."""
+    table = {
+        name: cls
+        for name, cls in sorted(vars(og).items())
+        if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner
+    }
+    table["IMPSO"] = _guarded_impso()
     if os.environ.get(TEST_PLANNERS_ENV) == "1":
-        for cls in (_TestRaise, _TestSegfault):
-            table[cls.__name__.lstrip("_")] = functools.partial(_plain_factory, _guarded(cls))
+        for name in ("TestRaise", "TestSegfault", "TestExit"):
+            table[name] = _guarded(type(name, (_TestPlanner,), {}))
     return table
 
 
 def available_planners() -> tuple[str, ...]:
     """Names accepted by :func:`parse_planner` (IMPSO first, then OMPL's planners)."""
-    return ("IMPSO", *(name for name in _factories() if name != "IMPSO"))
+    return ("IMPSO", *(name for name in _classes() if name != "IMPSO"))
 
 
 # ---------------------------------------------------------------------------------------------
 # Parsing.
 
 
-def _impso_table() -> Mapping[str, Any]:
-    from impso_ompl.planner import IMPSO
-
-    return {row.name: row for row in IMPSO.PARAMS}
-
-
-def _parse_value(planner: str, key: str, default: Any, text: str) -> Any:
-    def bad(why: str) -> PlannerSpecError:
-        return PlannerSpecError(f"planner {planner!r}: parameter {key!r}: {why}, got {text!r}")
-
-    if isinstance(default, bool):
-        low = text.lower()
-        if low in _TRUE:
-            return True
-        if low in _FALSE:
-            return False
-        raise bad("expected on/off")
-    if isinstance(default, int):
-        try:
-            return int(text)
-        except ValueError:
-            raise bad("expected an integer") from None
-    if isinstance(default, float):
-        try:
-            value = float(text)
-        except ValueError:
-            raise bad("expected a number") from None
-        if not math.isfinite(value):
-            raise bad("expected a finite number")
-        return value
-    if isinstance(default, tuple):
-        items = text.split("/")
-        if len(items) != len(default):
-            raise bad(f"expected {len(default)} numbers separated by '/'")
-        try:
-            return tuple(float(item) for item in items)
-        except ValueError:
-            raise bad(f"expected {len(default)} numbers separated by '/'") from None
-    return text
-
-
 def _parse_impso(text: str, config: str) -> PlannerSpec:
-    table = _impso_table()
-    params: dict[str, Any] = {}
-    if config.strip():
-        for item in config.split(","):
-            key, eq, value = (part.strip() for part in item.partition("="))
-            if not eq or not key or not value:
-                raise PlannerSpecError(f"planner {text!r}: expected key=value, got {item!r}")
-            name = ALIASES.get(key, key)
-            if name in RESERVED_PARAMS:
-                raise PlannerSpecError(
-                    f"planner {text!r}: parameter {key!r} is {RESERVED_PARAMS[name]}"
-                )
-            if name not in table:
-                known = ", ".join([*ALIASES, *sorted(set(table) - set(RESERVED_PARAMS))])
-                raise PlannerSpecError(
-                    f"planner {text!r}: unknown IMPSO parameter {key!r} (known: {known})"
-                )
-            if name in params:
-                raise PlannerSpecError(f"planner {text!r}: parameter {name!r} given twice")
-            params[name] = _parse_value(text, key, table[name].default, value)
-    from impso_ompl.swarm.params import IMPSOParams
+    from impso_ompl.swarm.params import BY_NAME
 
-    try:
-        IMPSOParams(**params)
-    except (ValueError, TypeError) as exc:
-        raise PlannerSpecError(f"planner {text!r}: {exc}") from None
+    params: dict[str, Any] = {}
+    for item in config.split(",") if config.strip() else ():
+        key, eq, value = (part.strip() for part in item.partition("="))
+        if not eq or not key or not value:
+            raise PlannerSpecError(f"planner {text!r}: expected key=value, got {item!r}")
+        name = ALIASES.get(key, key)
+        if name == "seed":
+            raise PlannerSpecError(
+                f"planner {text!r}: parameter {key!r} is set per run from --seed"
+            )
+        if name not in BY_NAME:
+            known = ", ".join([*ALIASES, *(n for n in BY_NAME if n != "seed")])
+            raise PlannerSpecError(
+                f"planner {text!r}: unknown IMPSO parameter {key!r} (known: {known})"
+            )
+        if name in params:
+            raise PlannerSpecError(f"planner {text!r}: parameter {name!r} given twice")
+        try:  # a tuple's numbers are separated by '/' here (',' separates the planners)
+            params[name] = BY_NAME[name].parse(value.replace("/", ","))
+        except ValueError as exc:
+            raise PlannerSpecError(f"planner {text!r}: {exc}") from None
     return PlannerSpec(text=text, base="IMPSO", params=params)
 
 
@@ -308,9 +251,9 @@ def parse_planner_list(texts: str | Sequence[str]) -> list[PlannerSpec]:
     if not items:
         raise PlannerSpecError("no planner given")
     specs = [parse_planner(item) for item in items]
-    seen: dict[Any, str] = {}
+    seen: dict[str, str] = {}
     for spec in specs:
-        if spec.key in seen:
-            raise PlannerSpecError(f"planner {spec.text!r} repeats {seen[spec.key]!r}")
-        seen[spec.key] = spec.text
+        if spec.db_name in seen:
+            raise PlannerSpecError(f"planner {spec.text!r} repeats {seen[spec.db_name]!r}")
+        seen[spec.db_name] = spec.text
     return specs

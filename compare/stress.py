@@ -1,6 +1,6 @@
 """Stress run: many IMPSO solves on random worlds, every exact solution re-verified.
 
-    python -m compare.stress --solves 10000 --seed 0 --jobs 2
+    python -m compare.stress --solves 10000 --seed 0 [--jobs J] [--scheduler ADDRESS]
 
 Worlds cycle through :data:`SPECS` (kinds ``clutter``, ``corridor``, ``maze-like`` at several
 sizes and densities, from :func:`impso_ompl.world_gen.random_world`) after the four terrain
@@ -17,9 +17,7 @@ time, and a per-kind breakdown; exits 1 if any exact solution collides (or a sol
 
 from __future__ import annotations
 
-import argparse
 import math
-import multiprocessing
 import statistics
 import sys
 import time
@@ -29,6 +27,10 @@ from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
+
+from compare import executor
+from compare.options import Parser, at_least, impso_params, out_file, seconds
+from compare.study import write_runs_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 TERRAINS = tuple(ROOT / "worlds" / f"terrain{i}.toml" for i in range(1, 5))
@@ -68,7 +70,8 @@ class WorldTask:
 
 @dataclass(frozen=True)
 class SolveRecord:
-    """Outcome of one solve (``gap`` in percent, ``seconds`` of planning)."""
+    """Outcome of one solve (``gap`` in percent, ``seconds`` of planning); the defaults are
+    those of a solve without an exact solution."""
 
     world: str
     kind: str
@@ -76,14 +79,14 @@ class SolveRecord:
     n_obstacles: int
     planner_seed: int
     status: str
-    exact: bool
-    approximate: bool
-    length: float
-    gap: float  # NaN without an exact solution or an optimum
-    seconds: float
-    verify_ok: bool  # verify.py accepts the path (True when there is no exact path)
-    ompl_ok: bool  # PathGeometric.check() accepts it (likewise)
-    min_clearance: float
+    exact: bool = False
+    approximate: bool = False
+    length: float = math.nan
+    gap: float = math.nan  # NaN without an exact solution or an optimum
+    seconds: float = math.nan
+    verify_ok: bool = True  # verify.py accepts the path (True when there is no exact path)
+    ompl_ok: bool = True  # PathGeometric.check() accepts it (likewise)
+    min_clearance: float = math.nan
     error: str = ""
 
 
@@ -106,113 +109,74 @@ def make_tasks(
     if solves < 1 or per_world < 1:
         raise ValueError(f"solves and per_world must be >= 1, got {solves!r}, {per_world!r}")
     tasks: list[WorldTask] = []
-    left, k = solves, 0
     planner_seed = seed * 100_000_007
     files = [p for p in TERRAINS if p.exists()] if terrains else []
-    while left > 0:
-        n = min(per_world, left)
+    settings = (time_limit, tuple(sorted((params or {}).items())))
+    for k, first in enumerate(range(0, solves, per_world)):
+        n = min(per_world, solves - first)
         if k < len(files):
             kind, size, n_obs, file = "terrain", 0.0, 0, str(files[k])
         else:
             kind, size, n_obs = specs[(k - len(files)) % len(specs)]
             file = None
-        tasks.append(
-            WorldTask(
-                k,
-                kind,
-                size,
-                n_obs,
-                seed * 1_000_003 + k,
-                file,
-                n,
-                planner_seed,
-                time_limit,
-                tuple(sorted((params or {}).items())),
-            )
-        )
+        world_seed = seed * 1_000_003 + k
+        tasks.append(WorldTask(k, kind, size, n_obs, world_seed, file, n, planner_seed, *settings))
         planner_seed += n
-        left -= n
-        k += 1
     return tasks
 
 
-def _world_of(task: WorldTask) -> Any:
-    if task.file is not None:
-        from impso_ompl.world import load_world
-
-        return load_world(task.file)
-    from impso_ompl.world_gen import random_world
-
-    return random_world(
-        task.world_seed, size=task.size, n_obstacles=task.n_obstacles, kind=task.kind
-    )
-
-
-def run_world(task: WorldTask) -> list[SolveRecord]:
-    """Generate the world of ``task``, compute its optimum once, and solve it ``task.solves``
-    times with fresh IMPSO planners (``ss.clear()`` between solves)."""
+def run_world(task: WorldTask, world: Any = None) -> list[SolveRecord]:
+    """The part function: the world of ``task`` (``world``, loaded by the client from
+    ``task.file``, or generated here), its optimum computed once, and ``task.solves`` solves
+    with fresh IMPSO planners (``ss.clear()`` between solves); each exact solution is measured
+    unsmoothed (:func:`impso_ompl.measure.measure_solution`, which runs the independent
+    verifier) and checked by OMPL's ``PathGeometric.check()``."""
     from ompl import base as ob
-    from ompl import geometric as og
     from ompl import util as ou
 
-    from impso_ompl.optimal import NoPathError, gap_percent, shortest_path
+    from impso_ompl.measure import measure_solution
+    from impso_ompl.optimal import NoPathError, shortest_path
     from impso_ompl.planner import IMPSO
-    from impso_ompl.problem import make_setup, path_to_array
-    from impso_ompl.verify import verify_path
+    from impso_ompl.problem import make_setup
 
     ou.setLogLevel(ou.LOG_ERROR)
-    world = _world_of(task)
+    if world is None:
+        from impso_ompl.world_gen import random_world
+
+        world = random_world(task.world_seed, task.size, task.n_obstacles, task.kind)
     try:
         optimum = shortest_path(world)
     except NoPathError:
         optimum = None
-    kind = task.kind
     size = float(world.bounds[2] - world.bounds[0])
-    n_obs = len(world.rectangles)
     ss = make_setup(world)
     si = ss.getSpaceInformation()
     records: list[SolveRecord] = []
     for j in range(task.solves):
         pseed = task.first_planner_seed + j
+        record = partial(SolveRecord, world.name, task.kind, size, len(world.rectangles), pseed)
         ss.clear()
-        planner = IMPSO(si, seed=pseed, **dict(task.params))
-        ss.setPlanner(planner)
-        record = partial(SolveRecord, world.name, kind, size, n_obs, pseed)
+        ss.setPlanner(IMPSO(si, seed=pseed, **dict(task.params)))
         try:
             status = ss.solve(task.time_limit)
         except Exception as exc:  # a solve that raises is a failure worth reporting
-            nan = math.nan
-            error = f"{type(exc).__name__}: {exc}"
-            records.append(record("EXCEPTION", False, False, nan, nan, nan, True, True, nan, error))
+            records.append(record("EXCEPTION", error=f"{type(exc).__name__}: {exc}"))
             continue
-        seconds = float(ss.getLastPlanComputationTime())
         code = status.getStatus()
-        exact = bool(ss.haveExactSolutionPath())
-        approx = code == ob.PlannerStatus.APPROXIMATE_SOLUTION
-        length, gap, verify_ok, ompl_ok, clearance = math.nan, math.nan, True, True, math.nan
-        if exact:
-            path = og.PathGeometric(ss.getSolutionPath())
-            xy = path_to_array(path)
-            verdict = verify_path(xy, world)
-            verify_ok, clearance = verdict.valid, verdict.min_clearance
-            ompl_ok = bool(path.check())
-            length = float(path.length())
-            if optimum is not None:
-                gap = gap_percent(length, optimum)
-            del path
-        crashed = "planner returned CRASH" if code == ob.PlannerStatus.CRASH else ""
+        found: dict[str, Any] = {}
+        if ss.haveExactSolutionPath():
+            path = ss.getSolutionPath()
+            m = measure_solution(path, world=world, si=si, smoother="none", optimum=optimum)
+            found = {"exact": True, "length": m.raw_length, "gap": m.raw_gap_percent}
+            found |= {"verify_ok": m.verified, "min_clearance": m.verdict.min_clearance}
+            found["ompl_ok"] = bool(path.check())
         records.append(
             record(
                 status.asString(),
-                exact,
-                bool(approx),
-                length,
-                gap,
-                seconds,
-                verify_ok,
-                ompl_ok,
-                clearance,
-                crashed,
+                approximate=code == ob.PlannerStatus.APPROXIMATE_SOLUTION,
+                seconds=float(ss.getLastPlanComputationTime()),
+                error="planner returned CRASH" if code == ob.PlannerStatus.CRASH else "",
+                **found,
             )
         )
     ss.clear()
@@ -221,28 +185,37 @@ def run_world(task: WorldTask) -> list[SolveRecord]:
 
 
 def run_stress(
-    tasks: Sequence[WorldTask], jobs: int = 1, progress: bool = False
+    tasks: Sequence[WorldTask],
+    jobs: int = 0,
+    scheduler: str | None = None,
+    progress: bool = False,
+    seed: int = 0,
 ) -> list[SolveRecord]:
-    """Run every task, in ``jobs`` worker processes when ``jobs > 1``."""
+    """Run every task as a part on :class:`compare.executor.Executor` (``jobs`` workers of an
+    embedded cluster, ``scheduler`` an existing one, ``jobs == 0`` this process; ``seed`` seeds
+    OMPL per part). A part that fails or whose worker dies counts as failed solves with the
+    error."""
+    from compare.progress import ProgressBar
+    from impso_ompl.world import load_world
+
+    parts = [  # the terrains travel with their parts: workers need no world files
+        executor.Part(f"world {t.index}", run_world, (t, t.file and load_world(t.file)), t.solves)
+        for t in tasks
+    ]
+    bar = ProgressBar(sum(t.solves for t in tasks), enabled=progress, unit="solves")
+    with executor.Executor(jobs, scheduler) as ex:
+        outcomes = ex.run(parts, seed, lambda o: bar.advance(o.part.weight, note=o.part.key))
+    bar.close()
     records: list[SolveRecord] = []
-    done, total, t0 = 0, sum(t.solves for t in tasks), time.perf_counter()
-
-    def note(batch: list[SolveRecord]) -> None:
-        nonlocal done
-        records.extend(batch)
-        done += len(batch)
-        if progress:
-            rate = done / max(time.perf_counter() - t0, 1e-9)
-            print(f"  {done}/{total} solves, {rate:.1f}/s", file=sys.stderr, flush=True)
-
-    if jobs <= 1:
-        for task in tasks:
-            note(run_world(task))
-    else:
-        ctx = multiprocessing.get_context("spawn")  # no OMPL state is forked
-        with ctx.Pool(jobs, maxtasksperchild=50) as pool:
-            for batch in pool.imap_unordered(run_world, tasks, chunksize=1):
-                note(batch)
+    for task, outcome in zip(tasks, outcomes, strict=True):
+        if outcome.ok:
+            records.extend(outcome.value)
+            continue
+        status = "CRASH" if outcome.crashed else "EXCEPTION"
+        for j in range(task.solves):
+            seed_j = task.first_planner_seed + j
+            args = (outcome.part.key, task.kind, task.size, 0, seed_j, status)
+            records.append(SolveRecord(*args, error=outcome.error))
     return records
 
 
@@ -324,30 +297,17 @@ def report(records: Sequence[SolveRecord], wall: float | None = None) -> str:
     return "\n".join(lines)
 
 
-def write_csv(records: Sequence[SolveRecord], out: Path) -> None:
-    """One row per solve."""
-    import csv
-
-    with out.open("w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(SolveRecord.__dataclass_fields__))
-        writer.writeheader()
-        for r in records:
-            writer.writerow(asdict(r))
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line; returns 1 if any exact solution collides or a solve raised."""
-    parser = argparse.ArgumentParser(
-        prog="python -m compare.stress", description=__doc__.split("\n")[0]
-    )
-    parser.add_argument("--solves", type=int, default=10_000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
-    parser.add_argument("--per-world", type=int, default=10, help="solves per world")
-    parser.add_argument("--time", type=float, default=10.0, help="time limit per solve, seconds")
+    parser = Parser(prog="python -m compare.stress", description=__doc__.split("\n")[0])
+    parser.add_argument("--solves", type=at_least(1), default=10_000)
+    parser.add_argument("--seed", type=at_least(0), default=0)
+    parser.add_argument("--per-world", type=at_least(1), default=10, help="solves per world")
+    parser.add_argument("--time", type=seconds, default=10.0, help="time limit per solve, s")
     parser.add_argument("--no-terrains", action="store_true", help="random worlds only")
-    parser.add_argument("--csv", type=Path, default=None, help="write one row per solve")
-    parser.add_argument("--progress", action="store_true", help="progress lines on stderr")
+    parser.add_argument("--csv", type=out_file, default=None, help="write one row per solve")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    executor.add_arguments(parser)
     parser.add_argument(
         "--param",
         action="append",
@@ -356,34 +316,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="IMPSO parameter (default: IMPSO's defaults, what users get)",
     )
     args = parser.parse_args(argv)
-    from impso_ompl.cli import UsageError, parse_params
-
-    try:
-        params = parse_params(args.param)
-        tasks = make_tasks(
-            args.solves,
-            args.seed,
-            args.per_world,
-            args.time,
-            terrains=not args.no_terrains,
-            params=params,
-        )
-    except (UsageError, ValueError) as exc:
-        parser.error(str(exc))
+    params = impso_params(parser, args.param)
+    tasks = make_tasks(
+        args.solves,
+        args.seed,
+        args.per_world,
+        args.time,
+        terrains=not args.no_terrains,
+        params=params,
+    )
+    where = executor.Executor(args.jobs, args.scheduler).where
     print(
         f"IMPSO parameters: {params or 'defaults'}; {len(tasks)} worlds, "
-        f"{args.per_world} solves each, time limit {args.time:g} s, jobs {args.jobs}"
+        f"{args.per_world} solves each, time limit {args.time:g} s; parts run in {where}"
     )
     t0 = time.perf_counter()
-    records = run_stress(tasks, jobs=args.jobs, progress=args.progress)
-    wall = time.perf_counter() - t0
-    print(report(records, wall))
+    records = run_stress(tasks, args.jobs, args.scheduler, not args.no_progress, args.seed)
+    print(report(records, time.perf_counter() - t0))
     if args.csv is not None:
-        write_csv(records, args.csv)
-    total = summarize(records)
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        write_runs_csv(args.csv, [asdict(r) for r in records])
     for r in records:
         if r.error:
             print(f"error: {r.world} seed {r.planner_seed}: {r.error}", file=sys.stderr)
+    total = summarize(records)
     return 1 if (total.colliding or total.ompl_rejected or total.errors) else 0
 
 

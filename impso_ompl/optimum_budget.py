@@ -36,6 +36,8 @@ __all__ = [
 DEFAULT_MEMORY_FRACTION = 0.5
 #: The child never gets less than this, whatever the machine reports (bytes).
 _MIN_MEMORY = 1 << 30
+#: Thread-count variables of the BLAS libraries numpy may load, set to 1 in the child.
+_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 STATUSES = ("ok", "no path", "timeout", "memory", "failed", "skipped", "interrupted")
 
@@ -111,9 +113,12 @@ def bounded_optimum(
     except Exception as exc:  # a world that cannot travel: report, do not raise
         return outcome("failed", f"cannot hand the world to the optimum process: {exc}")
     command = [sys.executable, "-m", "impso_ompl.optimum_budget", str(limit)]
+    # One BLAS thread: the optimum does not use BLAS, and per-thread buffers would take
+    # address space from the limit (OpenBLAS aborts when they cannot be allocated).
+    env = {**os.environ, **dict.fromkeys(_THREAD_VARIABLES, "1")}
     try:
         child = subprocess.Popen(
-            command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+            command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env
         )
     except OSError as exc:
         return outcome("failed", f"cannot start the optimum process: {exc}")
@@ -129,10 +134,13 @@ def bounded_optimum(
         child.communicate()
         return outcome("interrupted", "interrupted")
     if child.returncode != 0 or not out:
+        last = err.decode("utf-8", "replace").strip().splitlines()
+        if any(_looks_like_memory(line) for line in last[-3:]):  # a native allocation failed
+            why = f"needs more than the {limit / 2**30:.3g} GiB memory limit ({last[-1]})"
+            return outcome("memory", why)
         if child.returncode and child.returncode < 0:
             why = f"the optimum process died of signal {-child.returncode}"
         else:
-            last = err.decode("utf-8", "replace").strip().splitlines()
             why = f"the optimum process failed: {last[-1] if last else child.returncode}"
         return outcome("failed", why)
     try:
@@ -144,6 +152,13 @@ def bounded_optimum(
     if status == "memory":
         value = f"needs more than the {limit / 2**30:.3g} GiB memory limit ({value})"
     return outcome(status, value)
+
+
+def _looks_like_memory(line: str) -> bool:
+    """Whether a line of the child's stderr reports a failed allocation (MemoryError, or a
+    native library's own message such as OpenBLAS's "Memory allocation still failed")."""
+    low = line.lower()
+    return "memoryerror" in low or "memory allocation" in low or "out of memory" in low
 
 
 def _child(limit: int) -> int:

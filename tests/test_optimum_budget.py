@@ -37,10 +37,11 @@ def test_no_path_timeout_memory_and_failure_are_one_line() -> None:
     late = bounded_optimum(lattice_world(), seconds=0.01)
     assert late.status == "timeout" and late.optimum is None
     assert late.reason == "not computed within the 0.01 s budget"
-    # 300 rectangles ask for arrays beyond 250 MiB of address space: a MemoryError in the
-    # child, reported; the caller is untouched.
-    big = bounded_optimum(lattice_world(), seconds=120.0, memory_bytes=250 << 20)
-    assert big.status == "memory" and big.reason.startswith("needs more than the 0.244 GiB")
+    # 300 rectangles need about 200 MiB of address space (measured: 250 MiB suffice), the
+    # child's imports about 60-100 MiB: with 120 MiB the optimum's allocations fail (numpy's
+    # MemoryError or OpenBLAS's own message), reported; the caller is untouched.
+    big = bounded_optimum(lattice_world(), seconds=120.0, memory_bytes=120 << 20)
+    assert big.status == "memory" and big.reason.startswith("needs more than the 0.117 GiB")
     broken = bounded_optimum("not a world", seconds=60.0)
     assert broken.status == "failed" and "AttributeError" in broken.reason
     for outcome in (closed, late, big, broken):

@@ -555,7 +555,7 @@ def test_seed_parameter_seeds_the_core_without_an_rng() -> None:
     world = small_world()
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
-    params = IMPSOParams(swarm_size=12, iterations=10, seed=21)
+    params = IMPSOParams(swarm_size=12, iterations=10, seed=21, anytime=False)
     a = SwarmOptimizer(obj, world.start, world.goal, b[:2], b[2:], params).run()
     c = SwarmOptimizer(obj, world.start, world.goal, b[:2], b[2:], params.replace(seed=None))
     b2 = SwarmOptimizer(
