@@ -21,8 +21,10 @@ rectangles, i.e. 30-60) from ``--seed-base`` on (9000: held out, never used for 
 worlds), so each kind gets its count.
 
 The sweep is a list of independent :class:`Task` s (one world x planner x run, all budgets)
-and one function, :func:`run_task`, each task in a fresh worker process (OMPL's global seed
-can only be set before anything draws from it); ``--jobs`` workers at a time. Written to
+and one function, :func:`run_task`, run as parts on :class:`compare.executor.Executor`
+(``--jobs`` workers of an embedded Dask cluster, ``--scheduler`` an existing one, ``--jobs 0``
+this process), which seeds OMPL per part; a part whose worker dies is reported and left out.
+Written to
 ``--out``: ``runs.csv`` (one row per solve), ``summary.md`` (median and 95th-percentile gap per
 world kind, budget and planner: the table of ``docs/results.md``), ``gap_budget.png|pdf``
 (gap against budget per world kind) and ``progress.png|pdf`` (median best cost against time
@@ -42,13 +44,15 @@ import math
 import sys
 import time
 import zlib
-from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from multiprocessing import get_context
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from compare import executor
+from compare.options import Parser, at_least, out_dir
 
 __all__ = ["ABLATIONS", "Task", "WorldSpec", "main", "run_sweep", "run_task", "summary", "tasks"]
 
@@ -182,24 +186,38 @@ def tasks(
 
 
 def _seed(task: Task) -> int:
-    """The task's seed: IMPSO's, and OMPL's global seed in the worker (>= 1)."""
+    """IMPSO's seed of the task (>= 1): the same at every budget of a run."""
     name = zlib.crc32(f"{task.world.name}|{task.planner}".encode())
     state = np.random.SeedSequence([task.run, name])
     return int(state.generate_state(1, dtype=np.uint32)[0] >> 1) or 1
 
 
-def _apply_variant(name: str) -> dict[str, Any]:
-    """Set the module constants of ablation ``name``; returns its IMPSO parameters."""
+def key(task: Task) -> str:
+    """The task's part key (its OMPL seed derives from it)."""
+    return f"{task.world.name}/{task.label}/run {task.run}"
+
+
+@contextmanager
+def _variant(name: str) -> Iterator[dict[str, Any]]:
+    """Ablation ``name``'s module constants set for the duration (workers are reused: they
+    are put back), yielding its IMPSO parameters."""
     import importlib
 
     params: dict[str, Any] = {}
-    for key, value in ABLATIONS.get(name, {}).items():
-        if "." not in key:
-            params[key] = value
-            continue
-        module, _, attr = key.rpartition(".")
-        setattr(importlib.import_module(module), attr, value)
-    return params
+    saved: list[tuple[Any, str, Any]] = []
+    try:
+        for k, value in ABLATIONS.get(name, {}).items():
+            if "." not in k:
+                params[k] = value
+                continue
+            module, _, attr = k.rpartition(".")
+            mod = importlib.import_module(module)
+            saved.append((mod, attr, getattr(mod, attr)))
+            setattr(mod, attr, value)
+        yield params
+    finally:
+        for mod, attr, value in saved:
+            setattr(mod, attr, value)
 
 
 def _planner(task: Task, si: Any, params: Mapping[str, Any]) -> Any:
@@ -213,16 +231,19 @@ def _planner(task: Task, si: Any, params: Mapping[str, Any]) -> Any:
 
 
 def run_task(task: Task) -> list[dict[str, Any]]:
-    """Solve ``task`` at each of its budgets; one row (a dict) per solve. Seeds OMPL's RNG
-    first, so run it in a fresh process (:func:`run_sweep` does)."""
+    """Solve ``task`` at each of its budgets; one row (a dict) per solve (an executor part:
+    OMPL's seed is set by the executor before it runs)."""
+    with _variant(task.variant) as params:
+        return _solves(task, params)
+
+
+def _solves(task: Task, params: Mapping[str, Any]) -> list[dict[str, Any]]:
     from ompl import util as ou
 
-    ou.RNG.setSeed(_seed(task))
     ou.setLogLevel(ou.LOG_ERROR)
     from impso_ompl.optimal import gap_percent
     from impso_ompl.problem import collision_checks, make_setup
 
-    params = _apply_variant(task.variant)
     world = task.world.load()
     rows = []
     for budget in task.budgets:
@@ -271,30 +292,26 @@ class _Bound:
         return self.lower
 
 
-def run_sweep(todo: Sequence[Task], jobs: int, log: Any = sys.stderr) -> list[dict[str, Any]]:
-    """Every task's rows, ``jobs`` fresh worker processes at a time (0: in this process,
-    which only gives OMPL's planners reproducible seeds for the first task)."""
-    rows: list[dict[str, Any]] = []
+def run_sweep(
+    todo: Sequence[Task], jobs: int, scheduler: str | None = None, seed: int = 1
+) -> tuple[list[dict[str, Any]], list[str]]:
+    """Every task's rows (a part each on :class:`compare.executor.Executor`), and a line per
+    part that failed (its rows are missing)."""
+    parts = [executor.Part(key(t), run_task, (t,), len(t.budgets)) for t in todo]
     start = time.monotonic()
-    if jobs == 0:
-        for k, task in enumerate(todo):
-            rows.extend(run_task(task))
-            print(f"[{k + 1}/{len(todo)}] {task.world.name} {task.label}", file=log, flush=True)
-        return rows
-    ctx = get_context("spawn")
-    with ProcessPoolExecutor(jobs, mp_context=ctx, max_tasks_per_child=1) as pool:
-        futures = {pool.submit(run_task, task): task for task in todo}
-        for k, future in enumerate(as_completed(futures)):
-            task = futures[future]
-            rows.extend(future.result())
-            elapsed = time.monotonic() - start
-            print(
-                f"[{k + 1}/{len(todo)} {elapsed:6.0f}s] {task.world.name} {task.label} "
-                f"run {task.run}",
-                file=log,
-                flush=True,
-            )
-    return rows
+    done = [0]
+
+    def on_done(outcome: executor.Outcome) -> None:
+        done[0] += 1
+        state = "ok" if outcome.ok else f"FAILED: {outcome.error}"
+        elapsed = time.monotonic() - start
+        print(f"[{done[0]}/{len(parts)} {elapsed:6.0f}s] {outcome.part.key} {state}",
+              file=sys.stderr, flush=True)  # fmt: skip
+
+    with executor.Executor(jobs, scheduler) as ex:
+        outcomes = ex.run(parts, seed, on_done)
+    rows = [row for o in outcomes if o.ok for row in o.value]
+    return rows, [f"{o.part.key}: {o.error}" for o in outcomes if not o.ok]
 
 
 def quantile(values: Sequence[float], q: float) -> float:
@@ -557,18 +574,17 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="python -m compare.anytime", description=__doc__.split("\n\n")[0]
-    )
+    parser = Parser(prog="python -m compare.anytime", description=__doc__.split("\n\n")[0])
     parser.add_argument("--budgets", default=",".join(f"{b:g}" for b in BUDGETS))
     parser.add_argument("--planners", default=",".join(PLANNERS))
     parser.add_argument("--kinds", default=",".join(KINDS))
-    parser.add_argument("--per-kind", type=int, default=4, help="random worlds per kind")
-    parser.add_argument("--seed-base", type=int, default=HELD_OUT_SEEDS)
-    parser.add_argument("--runs", type=int, default=3, help="runs per world and planner")
+    parser.add_argument("--per-kind", type=at_least(0), default=4, help="random worlds per kind")
+    parser.add_argument("--seed-base", type=at_least(0), default=HELD_OUT_SEEDS)
+    parser.add_argument("--runs", type=at_least(1), default=3, help="runs per world, planner")
+    parser.add_argument("--seed", type=at_least(1), default=1, help="the sweep's seed (OMPL)")
     parser.add_argument("--ablate", default="", help=f"IMPSO variants: {', '.join(ABLATIONS)}")
-    parser.add_argument("--jobs", type=int, default=2, help="worker processes (0: in process)")
-    parser.add_argument("--out", type=Path, default=Path("results/anytime"))
+    executor.add_arguments(parser)
+    parser.add_argument("--out", type=out_dir, default=Path("results/anytime"))
     parser.add_argument("--quick", action="store_true", help="one world per kind, one run")
     parser.add_argument("--replot", action="store_true", help="only redo tables and figures")
     parser.add_argument(
@@ -622,11 +638,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         specs = world_specs(kinds, per_kind, args.seed_base)
         lowers = [optimum_lower(s) for s in specs]
         todo = tasks(specs, lowers, planners, runs, budgets, variants)
-        print(
-            f"{len(todo)} tasks, {sum(sum(t.budgets) for t in todo):.0f} s of budgets",
-            file=sys.stderr,
-        )
-        rows = run_sweep(todo, args.jobs)
+        total = sum(sum(t.budgets) for t in todo)
+        print(f"{len(todo)} tasks, {total:.0f} s of budgets", file=sys.stderr)
+        rows, failed = run_sweep(todo, args.jobs, args.scheduler, args.seed)
+        for line in failed:
+            print(f"error: part {line}", file=sys.stderr)
+        if not rows:
+            print("error: no part produced rows", file=sys.stderr)
+            return 1
         write_rows(rows, out / "runs.csv")
     rows = read_rows(out / "runs.csv")
     text = summary_markdown(summary(rows))
