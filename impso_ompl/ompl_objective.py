@@ -141,6 +141,13 @@ class SpaceInformationViolation:
             values[u] = value
         return values[inverse.reshape(-1)]
 
+    def known_free(self, a: FloatArray, b: FloatArray) -> bool:
+        """Whether segment ``a -> b`` ((D,) ends, these exact numbers) was checked by this
+        object and accepted (``si.checkMotion`` and ``b``'s bounds and validity): a path
+        re-verified through OMPL may skip it."""
+        key = np.concatenate((a, b)).astype(np.float64).tobytes()
+        return self._cache.get(key) == 0.0
+
     def segments(self, segs: FloatArray) -> FloatArray:
         """(S,) violation of (S, 2, D) segments (:meth:`segment_violation` of their ends)."""
         segs = np.asarray(segs, dtype=np.float64)

@@ -540,10 +540,18 @@ class IMPSO(ob.Planner):
                 s[i] = rows[k][i]
             return s
 
+        # the fallback objective's memo: segments OMPL accepted in the search are not asked
+        # again (the same checker's verdict on the same numbers)
+        violation = getattr(getattr(self._optimizer, "objective", None), "violation_fn", None)
+        known = getattr(violation, "known_free", None)
         solution = og.PathGeometric(si)
         valid = 0
         for k in range(path.shape[0]):
             s = load(k)
+            if k > 0 and known is not None and known(path[k - 1], path[k]):
+                solution.append(s)
+                valid = k + 1
+                continue
             if not (si.satisfiesBounds(s) and si.isValid(s)):
                 break
             if k > 0 and not si.checkMotion(load(k - 1), s):

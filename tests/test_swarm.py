@@ -695,17 +695,27 @@ def test_interrupted_initialisation_stops_promptly_and_leaves_a_swarm(fixed_chun
         assert opt.iteration == 1
 
 
-def test_roadmap_paths_fall_back_to_the_shortest_when_stopped() -> None:
+def test_roadmap_paths_fall_back_to_the_shortest_when_stopped(fixed_chunks: None) -> None:
     world = small_world()
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
-    rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(3))
-    complete(rm.grow(150))
-    assert complete(rm.connected())
-    complete(rm.tree(1))  # both trees cached: paths() then checks 3 times before shortcutting
-    assert drive(rm.paths(8), StopAfter(3)) == (None, True)
-    (paths, _), stopped = drive(rm.paths(8), StopAfter(4))  # stopped in the batch shortcut
-    full, _ = complete(rm.paths(8))
+
+    def roadmap() -> Roadmap:  # the same roadmap, trees and chunk sizes for every attempt
+        rm = Roadmap(
+            obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(3)
+        )
+        complete(rm.grow(150))
+        assert complete(rm.connected())
+        complete(rm.tree(1))  # both trees cached: paths() checks twice before shortcutting
+        return rm
+
+    assert drive(roadmap().paths(8), StopAfter(2)) == (None, True)
+    assert drive(roadmap().paths(8), StopAfter(3)) == (None, True)  # in the first's shortcut
+    calls = 4
+    while (result := drive(roadmap().paths(8), StopAfter(calls)))[0] is None:
+        calls += 1  # until the first path is shortcut: then the stop is in the batch's
+    (paths, _), stopped = result
+    full, _ = complete(roadmap().paths(8))
     assert stopped and paths.shape[0] == 1 and full.shape[0] == 8
     assert obj.path_violation(paths)[0] == 0.0
     assert np.array_equal(paths[0, 0], obj.start) and np.array_equal(paths[0, -1], obj.goal)
@@ -969,6 +979,7 @@ def small_roadmaps(monkeypatch: pytest.MonkeyPatch) -> None:
     """Anytime roadmaps of at most 2400 draws (150 at first), so that a run without a stop
     condition (until its rounds go stale) takes a second, not a minute."""
     monkeypatch.setattr(roadmap_module, "ROADMAP_SAMPLES", 150)
+    monkeypatch.setattr(optimizer_module, "ANYTIME_INIT_SAMPLES", 150)
     monkeypatch.setattr(optimizer_module, "ANYTIME_MAX_SAMPLES", 2400)
 
 

@@ -67,6 +67,12 @@ SCREEN_SWEEPS = 3
 REFINE_TOP = 4
 REFINE_SWEEPS = 40
 
+#: Anytime: sample draws of the initial roadmap, twice the paper protocol's 600. Measured on
+#: the tuning worlds (seeds 1000.., 3 swarm seeds, core at 0.1 / 0.3 / 1 s): worst terrain
+#: gap 5.4 / 0.97 / 0.14 % with 600, 0.91 / 0.10 / 0.08 % with 1200; corridors solved by 1 s
+#: in 6 of 6 runs (600: 5 of 6); medians within 0.005 points; maze worst 0.06 -> 0.35 % at
+#: 0.1 s (all far below the other planners' 1-3 %).
+ANYTIME_INIT_SAMPLES = 1200
 #: Anytime: improvement rounds without a gain after which a run without a stop condition
 #: returns (with ``should_stop`` the rounds go on until it fires).
 UNSTOPPED_IMPROVE = 3
@@ -483,7 +489,8 @@ class SwarmOptimizer:
         classes (fewer if the roadmap has fewer), instead of vias spread at random."""
         rm = self._new_roadmap()
         for _ in range(ROADMAP_ATTEMPTS):
-            yield from rm.grow()
+            more = self.params.anytime and not self._expensive  # (a slow checker: 600)
+            yield from rm.grow(ANYTIME_INIT_SAMPLES if more else None)
             if (yield from rm.connected()):
                 if not (self.params.anytime and self._marks is not None):
                     return (yield from rm.paths(n))

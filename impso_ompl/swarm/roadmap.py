@@ -670,10 +670,13 @@ class Roadmap:
         return self.nodes[seq]
 
     def _simplified(self, polys: FloatArray) -> Work[tuple[FloatArray, BoolArray]]:
-        """:func:`simplify`; under a stop, the first polyline simplified alone (done first)."""
+        """:func:`simplify`: the first polyline alone first (a stop there unwinds), then the
+        batch; a stop in the batch returns the first polyline simplified."""
         yield
         check, lazy = self._check["simplify"], self.lazy
-        first = complete(simplify(polys[:1], check, lazy))
+        first = yield from simplify(polys[:1], check, lazy)
+        if polys.shape[0] == 1:
+            return first
         try:
             return (yield from simplify(polys, check, lazy))
         except Stop:
