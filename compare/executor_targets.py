@@ -11,8 +11,13 @@
 2. The README benchmark: ``python -m compare.bench`` on the four terrains with IMPSO, PRM, RRT,
    RRTstar, ``--runs`` runs of ``--time`` s, with ``--jobs 0`` and then ``--jobs J`` in this
    session. Printed: both wall times, their ratio (target <= 0.55 with 2 workers on 2 cores)
-   and whether the planners that do not depend on the machine's speed (IMPSO, RRT) gave the
-   same rows; the load average before and after each step.
+   and the load average before and after each step.
+3. Identical results: the same bench with the planners whose results do not depend on the
+   machine's speed, :data:`DETERMINISTIC` (RRT, which stops at its first solution, and IMPSO
+   with the paper protocol, ``anytime=off``; the default IMPSO, like PRM and RRT*, uses its
+   whole time limit), with ``--jobs 0`` and ``--jobs J``, ``--runs`` runs under a time limit
+   that never fires (:data:`IDENTITY_TIME`). Printed: whether every row (raw and smoothed
+   length, planner seed) of the two databases is the same.
 """
 
 from __future__ import annotations
@@ -30,6 +35,17 @@ from compare.executor import Executor, Part
 from compare.options import Parser, out_dir
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: The README benchmark's planners (``compare.bench``'s default).
+README_PLANNERS = "IMPSO,PRM,RRT,RRTstar"
+
+#: Planners that stop by themselves, so that their rows do not depend on the machine's speed.
+DETERMINISTIC = "IMPSO:anytime=off,RRT"
+
+#: The identity check's time limit (s): far above what the :data:`DETERMINISTIC` planners
+#: need (IMPSO's paper protocol takes about 0.2 s a run), so that it never fires, even on a
+#: loaded machine; a run it cut short would end where the machine's speed says.
+IDENTITY_TIME = 30.0
 
 
 def empty_part() -> None:
@@ -71,9 +87,10 @@ def overhead(jobs: int, parts: int) -> None:
     print(f"load {_load()}")
 
 
-def _bench(jobs: int, runs: int, seconds: float, out: Path) -> float:
+def _bench(planners: str, jobs: int, runs: int, seconds: float, out: Path) -> float:
     worlds = [str(ROOT / "worlds" / f"terrain{k}.toml") for k in range(1, 5)]
-    command = [sys.executable, "-m", "compare.bench", *worlds, "--runs", str(runs)]
+    command = [sys.executable, "-m", "compare.bench", *worlds, "--planners", planners]
+    command += ["--runs", str(runs)]
     command += ["--time", str(seconds), "--jobs", str(jobs), "--out", str(out)]
     command += ["--no-plot", "--no-progress"]
     start = time.perf_counter()
@@ -86,8 +103,7 @@ def _rows(db: Path) -> list[tuple[object, ...]]:
         return conn.execute(
             "SELECT e.name, p.name, r.raw_length, r.smoothed_length, r.planner_seed FROM runs r "
             "JOIN plannerConfigs p ON p.id = r.plannerid JOIN experiments e ON "
-            "e.id = r.experimentid WHERE p.name IN ('geometric_IMPSO', 'geometric_RRT') "
-            "ORDER BY e.name, p.name, r.id"
+            "e.id = r.experimentid ORDER BY e.name, p.name, r.id"
         ).fetchall()
 
 
@@ -97,14 +113,26 @@ def speedup(jobs: int, runs: int, seconds: float, out: Path) -> None:
     walls = {}
     for j in (0, jobs):
         before = _load()
-        walls[j] = _bench(j, runs, seconds, out / f"jobs{j}")
+        walls[j] = _bench(README_PLANNERS, j, runs, seconds, out / f"jobs{j}")
         print(f"--jobs {j}: {walls[j]:.1f} s wall (load {before} -> {_load()})")
-    same = _rows(out / "jobs0" / "benchmark.db") == _rows(out / f"jobs{jobs}" / "benchmark.db")
-    ratio = walls[jobs] / walls[0]
-    print(
-        f"ratio --jobs {jobs} / --jobs 0: {ratio:.3f} (target <= 0.55); IMPSO and RRT rows "
-        f"identical: {same}"
-    )
+    print(f"ratio --jobs {jobs} / --jobs 0: {walls[jobs] / walls[0]:.3f} (target <= 0.55)")
+
+
+def identity(jobs: int, runs: int, out: Path) -> None:
+    """Print whether the :data:`DETERMINISTIC` planners give the same rows in this process and
+    on ``jobs`` workers (time limit :data:`IDENTITY_TIME`)."""
+    limit = IDENTITY_TIME
+    print(f"\n# Identical results: {DETERMINISTIC} on 4 terrains x {runs} runs x {limit:g} s")
+    rows = {}
+    for j in (0, jobs):
+        before = _load()
+        wall = _bench(DETERMINISTIC, j, runs, limit, out / f"same{j}")
+        rows[j] = _rows(out / f"same{j}" / "benchmark.db")
+        print(f"--jobs {j}: {wall:.1f} s wall (load {before} -> {_load()})")
+    differ = sum(a != b for a, b in zip(rows[0], rows[jobs], strict=False))
+    differ += abs(len(rows[0]) - len(rows[jobs]))
+    print(f"{len(rows[0])} rows with --jobs 0, {len(rows[jobs])} with --jobs {jobs}: ", end="")
+    print("identical" if differ == 0 else f"{differ} differ")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -124,7 +152,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     overhead(args.jobs, args.parts)
     if not args.skip_bench:
         with tempfile.TemporaryDirectory() as tmp:
-            speedup(args.jobs, args.runs, args.time, args.out or Path(tmp))
+            out = args.out or Path(tmp)
+            speedup(args.jobs, args.runs, args.time, out)
+            identity(args.jobs, args.runs, out)
     return 0
 
 
