@@ -1,18 +1,19 @@
 """One ``ompl.tools.Benchmark`` experiment: a world, some planners, the same smoother for all.
 
-:func:`run_world` builds the problem (:func:`impso_ompl.problem.make_setup`), adds the planners
-and runs OMPL's benchmark. Before each run it gives IMPSO its seed, :func:`impso_seed` ``(--seed,
-run index)`` (run i is paired across planners); after each run it measures the exact solution
-with :func:`impso_ompl.measure.measure_solution` (the smoother applied to every planner alike)
-and keeps IMPSO's history. OMPL hands the post-run event a copy of its run record, so the
+:func:`run_world` builds the problem (:func:`impso_ompl.problem.make_setup`), adds the planners,
+runs OMPL's benchmark and returns its log as text (a :class:`PartResult`). Before each run it
+gives IMPSO its seed, :func:`impso_seed` ``(--seed, run index)`` (run i is paired across
+planners); after each run it measures the exact solution with
+:func:`impso_ompl.measure.measure_solution` (the smoother applied to every planner alike) and
+keeps IMPSO's history. OMPL hands the post-run event a copy of its run record, so the
 measurements are written into ``getRecordedExperimentData()`` after the benchmark, as the run
 columns of :data:`compare.benchdb.EXTRA_RUN_COLUMNS` (empty without an exact solution) and
 progress rows (:data:`compare.benchdb.IMPSO_PROGRESS_COLUMNS`). The events never raise (that
 would abort the whole benchmark): a failed measurement leaves its columns empty and becomes a
 problem of the outcome.
 
-:func:`benchmark_part` is the part function of :mod:`compare.sweep`: a block of runs returned as
-text and data, so that it may run on another machine.
+:func:`benchmark_part` is the part function of :mod:`compare.sweep` (planners by their text, so
+that a part may run on another machine).
 """
 
 from __future__ import annotations
@@ -113,7 +114,7 @@ class WorldInfo:
 
 @dataclasses.dataclass(frozen=True)
 class PartResult:
-    """What :func:`benchmark_part` returns.
+    """What :func:`run_world` (and :func:`benchmark_part`) returns.
 
     Attributes:
         log: the OMPL benchmark log (text).
@@ -336,18 +337,16 @@ def run_world(
     info: WorldInfo,
     specs: Sequence[PlannerSpec],
     settings: BenchSettings,
-    log_path: str | Path,
     *,
     first_run: int = 0,
     runs: int | None = None,
-) -> tuple[list[str], dict[str, dict[str, Any]], str]:
+) -> PartResult:
     """Benchmark ``specs`` on ``world`` (``runs`` runs each, default ``settings.runs``, numbered
-    from ``first_run``) and write OMPL's log to ``log_path``; OMPL's RNG is seeded by the caller
-    (:func:`compare.executor.call_part`). Returns (problems, best runs by planner database name,
-    OMPL's messages during the runs).
+    from ``first_run``); OMPL's RNG is seeded by the caller (:func:`compare.executor.call_part`).
 
     Raises:
         ValueError: two planners with the same name.
+        OSError: OMPL could not write its log.
     """
     from ompl import tools as ot
 
@@ -384,9 +383,11 @@ def run_world(
             os.chdir(previous)
         consoles = sorted(Path(workdir).glob("*.console"))
         console = "".join(f.read_text(encoding="utf-8", errors="replace") for f in consoles)
-    recorder.write_back(bench)
-    if not bench.saveResultsToFile(str(log_path)):
-        raise OSError(f"{log_path}: OMPL could not write the benchmark log")
+        recorder.write_back(bench)
+        log = Path(workdir) / "part.log"
+        if not bench.saveResultsToFile(str(log)):
+            raise OSError(f"{info.name}: OMPL could not write the benchmark log")
+        text = log.read_text(encoding="utf-8")
     best = {f"geometric_{names[i]}": entry for i, entry in recorder.best.items()}
     # Break the Benchmark -> event -> recorder cycle and drop the C++ objects in dependency
     # order (the benchmark refers to the setup) before the interpreter exits.
@@ -395,7 +396,7 @@ def run_world(
     del bench
     recorder.ss, recorder.planners = None, []
     del planners, ss
-    return recorder.problems, best, console
+    return PartResult(text, console, best, recorder.problems)
 
 
 def benchmark_part(
@@ -409,9 +410,4 @@ def benchmark_part(
     """The part function of a benchmark sweep: runs ``first_run .. first_run + runs - 1`` of
     ``planners`` (planner texts) on ``world``."""
     specs = parse_planner_list(list(planners))
-    with tempfile.TemporaryDirectory(prefix="impso-part-") as tmp:
-        log = Path(tmp) / "part.log"
-        problems, best, console = run_world(
-            world, info, specs, settings, log, first_run=first_run, runs=runs
-        )
-        return PartResult(log.read_text(encoding="utf-8"), console, best, problems)
+    return run_world(world, info, specs, settings, first_run=first_run, runs=runs)

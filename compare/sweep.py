@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -95,10 +94,7 @@ def _stand_in(exp: Experiment, part: Part) -> str:
     """The log of a crashed part: its runs, each with status CRASH (run in this process)."""
     planner, first, runs = part.args[2][0], part.args[4], part.args[5]
     spec = parse_planner(planner).stand_in()
-    with tempfile.TemporaryDirectory(prefix="impso-crashed-") as tmp:
-        log = Path(tmp) / "crashed.log"
-        run_world(exp.world, exp.info, [spec], exp.settings, log, first_run=first, runs=runs)
-        return log.read_text(encoding="utf-8")
+    return run_world(exp.world, exp.info, [spec], exp.settings, first_run=first, runs=runs).log
 
 
 def _keep_best(sweep: Sweep, name: str, best: dict[str, dict[str, Any]]) -> None:
