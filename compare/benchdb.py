@@ -257,10 +257,7 @@ def _as_float(value: Any) -> float:
 
 
 def _numeric(values: Sequence[Any]) -> FloatArray:
-    out = np.full(len(values), np.nan)
-    for i, v in enumerate(values):
-        out[i] = _as_float(v)
-    return out
+    return np.array([_as_float(v) for v in values], dtype=np.float64).reshape(-1)
 
 
 def read_results(db: str | Path) -> list[ExperimentResults]:
@@ -283,9 +280,7 @@ def read_results(db: str | Path) -> list[ExperimentResults]:
                 raise ValueError(f"{path}: not an OMPL benchmark database (no table {table!r})")
         conn.row_factory = sqlite3.Row
         experiments = [dict(r) for r in conn.execute("SELECT * FROM experiments ORDER BY id")]
-        planner_names = {
-            r["id"]: r["name"] for r in conn.execute("SELECT id, name FROM plannerConfigs")
-        }
+        planner_names = dict(conn.execute("SELECT id, name FROM plannerConfigs").fetchall())
         runs = [dict(r) for r in conn.execute("SELECT * FROM runs ORDER BY id")]
         progress: dict[int, list[dict[str, Any]]] = {}
         if "progress" in tables:
@@ -294,33 +289,22 @@ def read_results(db: str | Path) -> list[ExperimentResults]:
     finally:
         conn.close()
     best = read_sidecar(path)
-
-    by_name: dict[str, ExperimentResults] = {}
-    exp_name = {}
-    for e in experiments:
-        exp_name[e["id"]] = e["name"]
-        if e["name"] not in by_name:
-            by_name[e["name"]] = ExperimentResults(e["name"], e, [])
-    grouped: dict[tuple[str, str], list[dict[str, Any]]] = {}
-    order: list[tuple[str, str]] = []
+    exp_name = {e["id"]: e["name"] for e in experiments}
+    by_name = {name: ExperimentResults(name, {}, []) for name in exp_name.values()}
+    for e in reversed(experiments):  # an experiment's parameters: its first row's
+        by_name[e["name"]].parameters = e
+    grouped: dict[tuple[str, str], list[dict[str, Any]]] = {}  # in the order of the runs
     for r in runs:
         key = (exp_name.get(r["experimentid"], "?"), planner_names.get(r["plannerid"], "?"))
-        if key not in grouped:
-            grouped[key] = []
-            order.append(key)
-        grouped[key].append(r)
-    skip = {"id", "experimentid", "plannerid"}
-    for key in order:
-        exp, planner = key
-        rows = grouped[key]
-        columns = [c for c in rows[0] if c not in skip]
+        grouped.setdefault(key, []).append(r)
+    for (exp, planner), rows in grouped.items():
+        columns = [c for c in rows[0] if c not in ("id", "experimentid", "plannerid")]
         arrays = {c: _numeric([row[c] for row in rows]) for c in columns}
-        series = []
-        for row in rows:
-            points = progress.get(row["id"], [])
-            if points:
-                cols = [c for c in points[0] if c != "runid"]
-                series.append({c: _numeric([p[c] for p in points]) for c in cols})
+        series = [
+            {c: _numeric([p[c] for p in points]) for c in points[0] if c != "runid"}
+            for row in rows
+            if (points := progress.get(row["id"]))
+        ]
         entry = PlannerResults(planner, arrays, series, best.get(exp, {}).get(planner))
         by_name.setdefault(exp, ExperimentResults(exp, {}, [])).planners.append(entry)
     return list(by_name.values())
