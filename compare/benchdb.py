@@ -27,21 +27,6 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-__all__ = [
-    "EXPERIMENT_PARAMETERS",
-    "EXTRA_RUN_COLUMNS",
-    "IMPSO_PROGRESS_COLUMNS",
-    "OMPL_TABLES",
-    "ExperimentResults",
-    "PlannerResults",
-    "build_database",
-    "planner_label",
-    "read_results",
-    "read_sidecar",
-    "sidecar_path",
-    "write_sidecar",
-]
-
 #: Tables every OMPL benchmark database has.
 OMPL_TABLES = ("experiments", "plannerConfigs", "enums", "runs", "progress")
 

@@ -32,8 +32,6 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SCHEDULER_ENV", "Executor", "Outcome", "Part", "add_arguments", "part_seed"]
-
 #: Environment variable naming the scheduler to connect to (``--scheduler`` wins).
 SCHEDULER_ENV = "IMPSO_DASK_SCHEDULER"
 #: Attempts of a part whose worker dies (Dask's ``allowed-failures`` + 1).

@@ -32,17 +32,6 @@ import numpy as np
 from compare import benchdb
 from compare.planners import STAND_IN, PlannerSpec, parse_planner_list
 
-__all__ = [
-    "BenchSettings",
-    "PartResult",
-    "WorldInfo",
-    "benchmark_part",
-    "experiment_properties",
-    "impso_seed",
-    "run_world",
-    "world_info",
-]
-
 #: Log name of each measured column (``raw_length`` -> ``"raw length REAL"``).
 _LOG_NAMES = {benchdb.column_name(log): log for log in benchdb.EXTRA_RUN_COLUMNS}
 

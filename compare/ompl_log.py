@@ -12,8 +12,6 @@ import dataclasses
 import re
 from collections.abc import Sequence
 
-__all__ = ["merge_logs"]
-
 _SETUP_PLANNERS = "Properties of benchmarked planners:"
 _HEADER_LINES = {  # header line -> its new text, given (total seconds, runs, seed)
     re.compile(r"\S+ seconds spent to collect the data"): "{0!r} seconds spent to collect the data",

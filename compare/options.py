@@ -17,8 +17,6 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-__all__ = ["Parser", "at_least", "impso_params", "out_dir", "out_file", "seconds"]
-
 
 class Parser(argparse.ArgumentParser):
     """``argparse.ArgumentParser`` with one-line errors (exit status 2)."""

@@ -36,16 +36,6 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-__all__ = [
-    "ALIASES",
-    "TEST_PLANNERS_ENV",
-    "PlannerSpec",
-    "PlannerSpecError",
-    "available_planners",
-    "parse_planner",
-    "parse_planner_list",
-]
-
 #: Short names accepted in IMPSO configurations.
 ALIASES: Mapping[str, str] = {"N": "swarm_size", "K": "waypoints", "it": "iterations"}
 

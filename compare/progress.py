@@ -10,8 +10,6 @@ import sys
 import time
 from typing import TextIO
 
-__all__ = ["ProgressBar"]
-
 #: Characters of the bar.
 WIDTH = 24
 

@@ -24,8 +24,6 @@ from compare.ompl_log import merge_logs
 from compare.planners import parse_planner
 from compare.progress import ProgressBar
 
-__all__ = ["DEFAULT_BLOCK", "Experiment", "Sweep", "run_experiments"]
-
 #: Runs per part (a planner's runs are split into blocks of at most this many).
 DEFAULT_BLOCK = 5
 
