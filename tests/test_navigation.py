@@ -312,11 +312,17 @@ def test_known_world_is_the_discovered_subset_with_the_robot_as_start() -> None:
 # --------------------------------------------------------------------------- replanners
 
 
+#: IMPSO's paper protocol (a fixed amount of work per plan): the anytime default works until
+#: its time limit, so its plans depend on the machine's speed.
+PAPER = {"anytime": False}
+
+
 def test_same_seed_same_run_and_seeds_per_plan() -> None:
     world = random_world(1, size=50.0, n_obstacles=10, kind="maze-like")
-    for planner in ("IMPSO-cold", "RRTConnect"):
-        a = navigate(world, sensor_range=5.0, planner=planner, seed=7)
-        b = navigate(world, sensor_range=5.0, planner=planner, seed=7)
+    for planner in ("IMPSO-cold", "RRTConnect"):  # IMPSO's paper protocol: no time in it
+        params = PAPER if planner.startswith("IMPSO") else None
+        a = navigate(world, sensor_range=5.0, planner=planner, seed=7, params=params)
+        b = navigate(world, sensor_range=5.0, planner=planner, seed=7, params=params)
         assert np.array_equal(a.trajectory, b.trajectory), planner
         assert a.replans >= 1
     c = navigate(world, sensor_range=5.0, planner="RRTConnect", seed=8)
@@ -327,8 +333,8 @@ def test_same_seed_same_run_and_seeds_per_plan() -> None:
 def test_impso_is_the_cold_planner_until_phase_2() -> None:
     assert not WARM_START_AVAILABLE
     world = random_world(2, size=40.0, n_obstacles=8, kind="clutter")
-    warm = navigate(world, sensor_range=4.0, planner="IMPSO", seed=3)
-    cold = navigate(world, sensor_range=4.0, planner="IMPSO-cold", seed=3)
+    warm = navigate(world, sensor_range=4.0, planner="IMPSO", seed=3, params=PAPER)
+    cold = navigate(world, sensor_range=4.0, planner="IMPSO-cold", seed=3, params=PAPER)
     assert warm.planner == "IMPSO" and cold.planner == "IMPSO-cold"
     assert np.array_equal(warm.trajectory, cold.trajectory)
 
