@@ -170,6 +170,10 @@ class Executor:
         config = {
             "distributed.scheduler.allowed-failures": ATTEMPTS - 1,
             "distributed.worker.profile.enabled": False,  # no stack sampling under the GIL
+            # one part per worker thread at a time (Dask's 1.1 queues two on a 1-thread
+            # worker): a worker that dies takes down only the part it was running, so a
+            # crash is not charged to a part that merely waited behind it
+            "distributed.scheduler.worker-saturation": 1.0,
         }
         with dask.config.set(config):
             if self.scheduler:
