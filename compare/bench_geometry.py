@@ -19,11 +19,12 @@ Parts:
   box test; identical results) and with the grid; and FCL's ``state_valid`` /
   ``segment_valid`` per query, and its ``clearance`` of a colliding disc before (a loop over
   every box, the old code) and after (the broadphase).
-* ``impso`` -- median CPU time of ``ss.solve`` (``impso_ompl.planner.IMPSO`` with its defaults
-  on ``impso_ompl.problem.make_setup``) over ``--solves`` seeds, interleaved, on terrain #1,
-  on terrain #1 rasterised into 1,920 cells of 1 x 1.5 m (the same free space, as an
-  occupancy-grid map), and on 2,000 random rectangles with a carved corridor; with the grid
-  and with the dense pre-filter; then, with ``--profile``, where the time of one solve goes.
+* ``impso`` -- median CPU time of ``ss.solve`` (``impso_ompl.planner.IMPSO``, paper protocol
+  ``anytime=False``, on ``impso_ompl.problem.make_setup``) over ``--solves`` seeds,
+  interleaved, on terrain #1, on terrain #1 rasterised into 1,920 cells of 1 x 1.5 m (the
+  same free space, as an occupancy-grid map), and on 2,000 random rectangles with a carved
+  corridor; with the grid and with the dense pre-filter; then, with ``--profile``, where the
+  time of one solve goes.
 
 CPU times (``time.process_time``) are less sensitive to other jobs than wall times, but a
 loaded machine still slows everything (print ``uptime`` with the numbers).
@@ -337,12 +338,13 @@ def corridor_clutter(rng: np.random.Generator, m: int = 2100) -> World:
 
 
 def solve_cpu(world: World, seed: int) -> tuple[float, float]:
-    """CPU seconds of one ``ss.solve`` of IMPSO (defaults) on ``world``, and the length."""
+    """CPU seconds of one ``ss.solve`` of IMPSO (the paper protocol, ``anytime=False``: the
+    anytime default would use the whole time limit) on ``world``, and the length."""
     from impso_ompl.planner import IMPSO
     from impso_ompl.problem import make_setup
 
     ss = make_setup(world)
-    ss.setPlanner(IMPSO(ss.getSpaceInformation(), seed=seed))
+    ss.setPlanner(IMPSO(ss.getSpaceInformation(), seed=seed, anytime=False))
     t0 = time.process_time()
     ss.solve(30.0)
     seconds = time.process_time() - t0

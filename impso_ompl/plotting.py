@@ -547,3 +547,86 @@ def animate_navigation(
     anim = FuncAnimation(fig, draw, frames=frames, blit=False, repeat=False)
     anim.save(str(out), writer=writer, dpi=dpi)
     return out
+
+
+# --------------------------------------------------------------------------- scaling
+
+
+def _scaling_panel(
+    ax: Axes,
+    x: FloatArray,
+    series: Mapping[str, ArrayLike],
+    is_map: NDArray[np.bool_],
+    labels: Sequence[str] | None,
+    ylabel: str,
+) -> None:
+    """One log-log panel: each series against ``x``, the generated worlds (``~is_map``)
+    joined in order of ``x``, the maps as open markers (annotated with ``labels``)."""
+    order = np.argsort(np.where(is_map, np.inf, x), kind="stable")
+    order = order[~is_map[order]]
+    for k, (name, values) in enumerate(series.items()):
+        y = np.asarray(values, dtype=np.float64)
+        if y.shape != x.shape:
+            raise ValueError(f"series {name!r}: expected {x.shape[0]} values, got {y.shape}")
+        style = _PATH_STYLES[k % len(_PATH_STYLES)]
+        ok = np.isfinite(y) & (y > 0)
+        line = order[ok[order]]
+        ax.plot(x[line], y[line], marker="o", ms=4, label=name, **style)
+        maps = np.flatnonzero(is_map & ok)
+        ax.plot(x[maps], y[maps], ls="none", marker="s", ms=6, mfc="none", color=style["color"])
+        for i in maps if labels is not None and k == 0 else ():
+            ax.annotate(labels[i], (x[i], y[i]), xytext=(4, 2), textcoords="offset points",
+                        fontsize="x-small", color=style["color"])  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("rectangles")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def plot_scaling(
+    rectangles: ArrayLike,
+    times: Mapping[str, ArrayLike],
+    per_segment: Mapping[str, ArrayLike],
+    out_path: str | os.PathLike[str],
+    *,
+    is_map: ArrayLike | None = None,
+    labels: Sequence[str] | None = None,
+    title: str = "Scaling with the number of rectangles",
+    dpi: int = 200,
+) -> Path:
+    """Write the log-log scaling figure: times against rectangle count (left) and the
+    checker's time per segment against it (right).
+
+    Args:
+        rectangles: (W,) rectangle count of each world.
+        times: label -> (W,) seconds per world (NaN or <= 0: not drawn).
+        per_segment: label -> (W,) microseconds per segment per world.
+        out_path: .png, .svg or .pdf.
+        is_map: (W,) True for a map world (drawn as an open square, not joined); default
+            all False (every world joined in order of its count).
+        labels: (W,) names, written beside the map worlds' markers.
+        title: the figure's title; dpi: raster resolution (>= 150).
+
+    Returns:
+        The path written (parent directories are created).
+    """
+    x = np.asarray(rectangles, dtype=np.float64).reshape(-1)
+    if x.size == 0 or not np.all(np.isfinite(x) & (x > 0)):
+        raise ValueError(f"rectangles: expected counts > 0, got {x.tolist()}")
+    maps = np.zeros(x.shape, bool) if is_map is None else np.asarray(is_map, dtype=bool)
+    if maps.shape != x.shape:
+        raise ValueError(f"is_map: expected {x.shape[0]} flags, got shape {maps.shape}")
+    if labels is not None and len(labels) != x.size:
+        raise ValueError(f"labels: expected {x.size} names, got {len(labels)}")
+    fig = Figure(figsize=(11.0, 4.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    left, right = fig.subplots(1, 2)
+    _scaling_panel(left, x, times, maps, labels, "CPU seconds")
+    _scaling_panel(right, x, per_segment, maps, labels, "checker CPU us per segment")
+    left.set_title("solve times", fontsize="medium")
+    right.set_title("BatchChecker per segment", fontsize="medium")
+    for ax in (left, right):
+        ax.legend(fontsize="small", frameon=False)
+    fig.suptitle(f"{title} (squares: maps)")
+    return save_figure(fig, out_path, dpi=dpi)
