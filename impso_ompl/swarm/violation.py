@@ -23,6 +23,12 @@ from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
+#: The terms of every candidate pair are computed (and the non-colliding ones zeroed) when
+#: at least 1 / GATHER_SHARE of the pairs collide, else the colliding pairs are gathered
+#: first. Measured on IMPSO's batches on 1,500-2,000-rectangle maps (90 % of the grid's
+#: candidates collide): the gathers took 40 % of the graded violation's own time.
+GATHER_SHARE = 2
+
 
 class PenetrationViolation:
     """``(N, L, 2) paths -> (N,)``: bounds excess + sum over colliding pairs of
@@ -46,8 +52,17 @@ class PenetrationViolation:
         out = (np.maximum(lo - v, 0.0) + np.maximum(v - hi, 0.0)).sum(axis=(1, 2))
         near = self.checker.near_pairs(v)
         hit = near.dist < self.radius
-        if not hit.any():
+        hits = np.count_nonzero(hit)
+        if not hits:
             return out
+        if hits * GATHER_SHARE >= hit.size:
+            # Most candidates collide (the grid's usual case): the terms of every pair, the
+            # others zeroed, cost less than gathering the hits. Same sums bit for bit: a bin
+            # adds the same terms in the same order, plus exact zeros.
+            term = penetration(near.a, near.b, near.h + self.radius)
+            term += self.radius - near.dist
+            term[~hit] = 0.0
+            return out + np.bincount(near.segment % n, weights=term, minlength=n)
         a, b, h = near.a[:, hit], near.b[:, hit], near.h[:, hit] + self.radius
         term = (self.radius - near.dist[hit]) + penetration(a, b, h)
         return out + np.bincount(near.segment[hit] % n, weights=term, minlength=n)
@@ -63,13 +78,27 @@ def penetration(a: FloatArray, b: FloatArray, g: FloatArray) -> FloatArray:
         (C,) the least separating-axis overlap over the box's two axes and the segment's
         normal, >= 0 (0 when they are apart or touch).
     """
-    lo = np.minimum(a, b)
     hi = np.maximum(a, b)
-    over = np.minimum(hi + g, g - lo).min(axis=0)  # box axes
+    hi += g
+    lo = np.minimum(a, b)
+    np.subtract(g, lo, out=lo)
+    np.minimum(hi, lo, out=hi)
+    over = np.minimum(hi[0], hi[1])  # box axes
     d = b - a
     length = np.hypot(d[0], d[1])
-    safe = np.where(length > 0.0, length, 1.0)
-    nx, ny = -d[1] / safe, d[0] / safe
-    over_n = g[0] * np.abs(nx) + g[1] * np.abs(ny) - np.abs(nx * a[0] + ny * a[1])
-    over = np.where(length > 0.0, np.minimum(over, over_n), over)
-    return np.maximum(over, 0.0)
+    moving = length > 0.0
+    safe = np.where(moving, length, 1.0)
+    nx = np.negative(d[1])
+    nx /= safe
+    ny = np.divide(d[0], safe, out=safe)
+    proj = nx * a[0]
+    proj += ny * a[1]
+    np.abs(proj, out=proj)
+    np.abs(nx, out=nx)
+    nx *= g[0]
+    np.abs(ny, out=ny)
+    ny *= g[1]
+    nx += ny
+    nx -= proj  # the overlap along the segment's normal
+    np.minimum(over, nx, out=over, where=moving)
+    return np.maximum(over, 0.0, out=over)
