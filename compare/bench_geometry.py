@@ -47,7 +47,7 @@ import numpy as np
 from compare.options import Parser
 from impso_ompl import geometry
 from impso_ompl.geometry import BatchChecker, Obstacles
-from impso_ompl.world import Rectangle, World, load_world
+from impso_ompl.world import Rectangle, World, WorldError, load_world
 
 WORLDS = Path(__file__).resolve().parents[1] / "worlds"
 PARTS = ("batches", "map-size", "impso")
@@ -363,16 +363,31 @@ def dense_checker() -> Iterator[None]:
         geometry.AUTO_DENSE_RECTANGLES = saved
 
 
-def part_impso(rng: np.random.Generator, solves: int, profile: bool) -> None:
+def first_exact_cpu(world: World, seed: int) -> float:
+    """CPU seconds of IMPSO's anytime mode (the default) to its first exact solution
+    (``compare.scaling``'s definition: ``ss.solve`` until the problem holds one)."""
+    from compare.scaling import _impso
+
+    return _impso(world, seed, 30.0, anytime=True).cpu
+
+
+def part_impso(
+    rng: np.random.Generator, solves: int, profile: bool, extra: Sequence[World] = ()
+) -> None:
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_WARN)  # no "Solution found" line per solve
     t1 = load_world(WORLDS / "terrain1.toml")
-    worlds = [t1, rasterised(t1), corridor_clutter(rng)]
+    worlds = [t1, rasterised(t1), corridor_clutter(rng), *extra]
     for label, ctx in (("grid (auto)", None), ("dense (before)", dense_checker)):
         times: dict[str, list[float]] = {w.name: [] for w in worlds}
         lengths: dict[str, list[float]] = {w.name: [] for w in worlds}
+        first: dict[str, list[float]] = {w.name: [] for w in worlds}
         for seed in range(solves):
             for w in worlds:
                 if ctx is None:
                     s, length = solve_cpu(w, seed)
+                    first[w.name].append(first_exact_cpu(w, seed))
                 else:
                     with ctx():
                         s, length = solve_cpu(w, seed)
@@ -382,10 +397,14 @@ def part_impso(rng: np.random.Generator, solves: int, profile: bool) -> None:
         print(f"IMPSO, checker {label}: median CPU s of ss.solve over {solves} seeds")
         for w in worlds:
             med = statistics.median(times[w.name])
-            print(
+            line = (
                 f"  {w.name:16s} M = {len(w.rectangles):5d}  {med:.3f} s  ({med / base:.2f}x "
                 f"terrain1)  median length {statistics.median(lengths[w.name]):.2f}"
             )
+            if first[w.name]:
+                fmed, fbase = statistics.median(first[w.name]), statistics.median(first[t1.name])
+                line += f"  anytime, first exact: {fmed:.3f} s ({fmed / fbase:.2f}x)"
+            print(line, flush=True)
     if profile:
         for w in worlds:
             print_profile(w)
@@ -502,6 +521,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="rectangle counts of the map-size part (comma-separated)",
     )
     parser.add_argument("--solves", type=int, default=7, help="IMPSO solves per world")
+    parser.add_argument(
+        "--world",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="impso part: another world file to compare with terrain #1 (repeatable)",
+    )
     parser.add_argument("--profile", action="store_true", help="IMPSO: time per phase")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (development)")
     parser.add_argument("--seed", type=int, default=0)
@@ -516,7 +542,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if "map-size" in parts:
         part_map_size(rng("map-size"), args.sizes, args.quick)
     if "impso" in parts:
-        part_impso(rng("impso"), args.solves, args.profile)
+        try:
+            extra = [load_world(path) for path in args.world]
+        except (OSError, WorldError) as exc:
+            parser.error(f"--world: {' '.join(str(exc).split())}")
+        part_impso(rng("impso"), args.solves, args.profile, extra)
     return 0
 
 

@@ -11,8 +11,9 @@ Worlds: ``lattice-N``, about N rectangles on a jittered lattice of 3 m cells
 those split into two touching halves, 30 % rotated; the map grows with N, so the covered
 fraction stays about 20 % and every rectangle has the same size distribution; lanes of at
 least ``2 r + 0.3`` m between the cells connect start (lower-left cell) and goal (upper-right),
-so every world is solvable), for N in ``--sizes``; and the world files of ``--maps`` (the
-shipped ROS maps ``worlds/warehouse.toml`` and ``worlds/office.toml`` by default).
+so every world is solvable), for N in ``--sizes``; and the world files of ``--maps``: by
+default terrain #1 (the reference of issue #9's targets) and the shipped ROS maps
+``worlds/warehouse.toml`` and ``worlds/office.toml``.
 
 Per world (one part of :class:`compare.executor.Executor`, which seeds OMPL's RNG from
 ``--seed`` and the world's name; ``--jobs 1`` by default so that the timed solves do not
@@ -78,8 +79,8 @@ __all__ = [
 ]
 
 ROOT = Path(__file__).resolve().parents[1]
-SIZES = (30, 100, 300, 1000, 3000, 10000)
-MAPS = ("worlds/warehouse.toml", "worlds/office.toml")
+SIZES = (30, 100, 300, 1000, 2000, 3000, 10000)
+MAPS = ("worlds/terrain1.toml", "worlds/warehouse.toml", "worlds/office.toml")
 PLANNERS = ("BITstar", "RRTstar")
 #: Longest step of the checker's random walks and edges (m): one lattice cell, at any size.
 STEP = 3.0
@@ -496,7 +497,7 @@ def figure(rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
         times,
         checker,
         path,
-        is_map=[r["kind"] == "map" for r in rows],
+        is_map=[r["kind"] == "file" for r in rows],
         labels=[str(r["world"]) for r in rows],
     )
 
@@ -563,14 +564,14 @@ def build_parser() -> Parser:
 
 
 def _worlds(parser: Parser, sizes: Sequence[int], maps: str, seed: int) -> list[tuple[Any, str]]:
-    """The lattice worlds and the map worlds (a bad file: one-line error, exit 2)."""
+    """The lattice worlds and the world files (a bad file: one-line error, exit 2)."""
     from impso_ompl.world import WorldError, load_world
 
     worlds = [(lattice_world(n, seed), "lattice") for n in sizes]
     for text in (m.strip() for m in maps.split(",")):
         if text:
             try:
-                worlds.append((load_world(text), "map"))
+                worlds.append((load_world(text), "file"))
             except (OSError, WorldError) as exc:
                 parser.error(f"--maps: {' '.join(str(exc).split())}")
     return worlds

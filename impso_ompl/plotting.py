@@ -628,5 +628,5 @@ def plot_scaling(
     right.set_title("BatchChecker per segment", fontsize="medium")
     for ax in (left, right):
         ax.legend(fontsize="small", frameon=False)
-    fig.suptitle(f"{title} (squares: maps)")
+    fig.suptitle(f"{title} (open squares: world files)")
     return save_figure(fig, out_path, dpi=dpi)
