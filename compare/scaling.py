@@ -26,9 +26,9 @@ compete for the cores), ``--solves`` seeds, interleaved in this order per seed:
   problem definition holds an exact solution (IMPSO publishes every better path it has
   verified with OMPL's checkers at once, the first one included), and that solution's
   length;
-* **BIT\\* and RRT\\*** (``--planners``; OMPL's, on the same ``make_setup``) with a time
-  limit equal to IMPSO's paper-protocol wall time of the same seed: their raw length when
-  they end with an exact solution.
+* **IMPSO anytime, BIT\\* and RRT\\*** (``--planners``; OMPL's, on the same
+  ``make_setup``) with a time limit equal to IMPSO's paper-protocol wall time of the same
+  seed: their raw length when they end with an exact solution.
 
 Then, once per world: the checker's cost (``geometry.BatchChecker.from_world``, CPU time,
 best of ``--repeat``) per segment of a swarm-like batch (40 random walks of 12 vertices whose
@@ -96,10 +96,11 @@ COLUMNS = (
     "checker_swarm_us", "checker_edges_us", "pairs_per_segment",
     "impso_s", "impso_cpu_s", "impso_exact", "impso_length",
     "first_s", "first_cpu_s", "first_exact", "first_length",
+    "anytime_exact", "anytime_length",
     "bitstar_limit_s", "bitstar_exact", "bitstar_length",
     "rrtstar_limit_s", "rrtstar_exact", "rrtstar_length",
     "optimum_status", "optimum_s", "optimum_cpu_s", "optimum_peak_mb", "lower", "upper",
-    "impso_gap_pct", "first_gap_pct", "bitstar_gap_pct", "rrtstar_gap_pct",
+    "impso_gap_pct", "first_gap_pct", "anytime_gap_pct", "bitstar_gap_pct", "rrtstar_gap_pct",
 )  # fmt: skip
 
 
@@ -299,9 +300,9 @@ def _timed_solve(ss: Any, limit: Any) -> _Solve:
     return _Solve(wall, cpu, exact, length)
 
 
-def _impso(world: Any, seed: int, limit: float, anytime: bool) -> _Solve:
-    """One IMPSO solve: the paper protocol to its end, or anytime until the first exact
-    solution (or ``limit``)."""
+def _impso(world: Any, seed: int, limit: float, anytime: bool, first: bool = True) -> _Solve:
+    """One IMPSO solve: the paper protocol to its end (``anytime=False``), or anytime until
+    its first exact solution (``first``) or for the whole ``limit`` s (``first=False``)."""
     from ompl import base as ob
 
     from impso_ompl.planner import IMPSO
@@ -309,7 +310,7 @@ def _impso(world: Any, seed: int, limit: float, anytime: bool) -> _Solve:
 
     ss = make_setup(world)
     ss.setPlanner(IMPSO(ss.getSpaceInformation(), seed=seed, anytime=anytime))
-    if not anytime:
+    if not (anytime and first):
         return _timed_solve(ss, limit)
     pdef = ss.getProblemDefinition()
     deadline = time.perf_counter() + limit
@@ -347,21 +348,25 @@ def _summary(prefix: str, runs: Sequence[_Solve], times: bool = True) -> dict[st
 
 
 def planner_rows(world: Any, settings: Settings) -> dict[str, Any]:
-    """IMPSO (paper protocol, anytime's first solution) and the OMPL planners at IMPSO's
-    time, ``settings.solves`` seeds interleaved; medians (lengths over exact solutions)."""
+    """IMPSO (paper protocol, anytime's first solution), then IMPSO anytime and the OMPL
+    planners at IMPSO's paper-protocol time, ``settings.solves`` seeds interleaved; medians
+    (lengths over exact solutions)."""
     paper: list[_Solve] = []
     first: list[_Solve] = []
+    budget: list[_Solve] = []
     others: dict[str, list[_Solve]] = {name: [] for name in settings.planners}
     limits: dict[str, list[float]] = {name: [] for name in settings.planners}
     for i in range(settings.solves):
         seed = settings.seed + i
         paper.append(_impso(world, seed, settings.time_limit, anytime=False))
         first.append(_impso(world, seed, settings.time_limit, anytime=True))
+        limit = max(paper[-1].wall, 1e-3)
+        budget.append(_impso(world, seed, limit, anytime=True, first=False))
         for name in settings.planners:
-            limit = max(paper[-1].wall, 1e-3)
             limits[name].append(limit)
             others[name].append(_ompl(world, name, limit))
     row = _summary("impso", paper) | _summary("first", first)
+    row |= _summary("anytime", budget, times=False)
     for name, runs in others.items():
         key = name.lower()
         row |= _summary(key, runs, times=False)
@@ -388,7 +393,7 @@ def measure_world(world: Any, kind: str, settings: Settings) -> dict[str, Any]:
     row |= checker_costs(world, settings.seed, settings.repeat)
     row |= optimum_row(world, settings.optimum_seconds, settings.optimum_memory_gb)
     lower = row.get("lower")
-    for key in ("impso", "first", *(n.lower() for n in settings.planners)):
+    for key in ("impso", "first", "anytime", *(n.lower() for n in settings.planners)):
         length = row.get(f"{key}_length", math.nan)
         gap = 100.0 * (length - lower) / lower if lower and math.isfinite(length) else math.nan
         row[f"{key}_gap_pct"] = gap
@@ -432,7 +437,7 @@ def markdown(rows: Sequence[Mapping[str, Any]], planners: Sequence[str] = PLANNE
         "| world | M | covered | checker us/segment: swarm batch / edges | colliding pairs "
         "per segment | IMPSO paper protocol: s (CPU s) | anytime, first exact: s (CPU s) | "
         "optimum: time, peak | optimum lower / upper | IMPSO length (gap) | "
-        "first exact length (gap) |"
+        "first exact length (gap) | IMPSO anytime at IMPSO's time |"
         + "".join(f" {names.get(p, p)} at IMPSO's time |" for p in planners)
     )
     lines = [head, "|---|" + "---:|" * (head.count("|") - 2)]
@@ -444,7 +449,8 @@ def markdown(rows: Sequence[Mapping[str, Any]], planners: Sequence[str] = PLANNE
             f" | {_num(r.get('pairs_per_segment'), '.2f')} | "
             f"{_num(r.get('impso_s'), '.3f')} ({_num(r.get('impso_cpu_s'), '.3f')}) | "
             f"{_num(r.get('first_s'), '.3f')} ({_num(r.get('first_cpu_s'), '.3f')}) | "
-            f"{cost} | {bounds} | {_length(r, 'impso')} | {_length(r, 'first')} |"
+            f"{cost} | {bounds} | {_length(r, 'impso')} | {_length(r, 'first')} | "
+            f"{_length(r, 'anytime')} |"
         )
         line += "".join(f" {_length(r, p.lower())} |" for p in planners)
         lines.append(line)

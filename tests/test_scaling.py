@@ -71,8 +71,9 @@ def test_quick_sweep_writes_csv_table_and_figure(tmp_path: Path) -> None:
             gap = 100 * (value[f"{key}_length"] - value["lower"]) / value["lower"]
             assert value[f"{key}_gap_pct"] == pytest.approx(gap)
             assert 0 < value[f"{key}_cpu_s"] and 0 < value[f"{key}_s"] < 60
-        for key in ("bitstar", "rrtstar"):  # given IMPSO's (one) paper-protocol wall time
-            assert value[f"{key}_limit_s"] == value["impso_s"]
+        for key in ("anytime", "bitstar", "rrtstar"):  # at IMPSO's paper-protocol wall time
+            if key != "anytime":
+                assert value[f"{key}_limit_s"] == value["impso_s"]
             if value[f"{key}_exact"]:
                 assert value[f"{key}_length"] >= value["lower"] * (1 - 1e-9)
             else:
