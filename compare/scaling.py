@@ -37,7 +37,7 @@ steps are up to 3 m long: the length of the segments does not grow with the map)
 ``segments_valid``, with the colliding (segment, rectangle) pairs per segment of the batch;
 and the exact optimum (``impso_ompl.optimal.shortest_path``) in a child process under an
 address-space limit (``--optimum-memory-gb``) and a timeout (``--optimum-time``): its wall
-and CPU time, the child's peak resident memory (``ru_maxrss``, imports included) and the
+and CPU time, the child's peak resident memory (``VmHWM``, imports included) and the
 bounds. Gaps are ``100 (L - lower) / lower`` (``impso_ompl.optimal.gap_percent``).
 
 Written to ``--out``: ``scaling.csv`` (one row per world), ``scaling.md`` (the table) and the
@@ -273,9 +273,23 @@ def _optimum_child(limit: int) -> int:
     usage = resource.getrusage(resource.RUSAGE_SELF)
     row["optimum_s"] = time.perf_counter() - t0
     row["optimum_cpu_s"] = usage.ru_utime + usage.ru_stime - cpu0
-    row["optimum_peak_mb"] = usage.ru_maxrss / 1024.0
+    row["optimum_peak_mb"] = _peak_mb(usage)
     print(_TAG + json.dumps(row), flush=True)
     return 0
+
+
+def _peak_mb(usage: Any) -> float:
+    """This process's peak resident memory (MB): Linux's ``VmHWM``, the high-water mark of
+    this program alone (``ru_maxrss`` also counts the pages of the process that forked it,
+    e.g. a Dask worker that has solved big maps); ``ru_maxrss`` elsewhere."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    return usage.ru_maxrss / 1024.0
 
 
 # --------------------------------------------------------------------------- the planners
