@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -133,18 +134,10 @@ def lattice_world(n: int, seed: int = 0) -> Any:
     """``lattice-N``: about ``n`` rectangles on the jittered 3 m lattice of
     :func:`compare.bench_optimal.scatter_world` (solvable, about 20 % covered at any n)."""
     from compare.bench_optimal import scatter_world
-    from impso_ompl.world import World
 
     w = scatter_world(n, seed)
-    return World(
-        name=f"lattice-{n}",
-        description=f"{len(w.rectangles)} rectangles: {w.description}",
-        bounds=w.bounds,
-        robot_radius=w.robot_radius,
-        start=w.start,
-        goal=w.goal,
-        rectangles=w.rectangles,
-    )
+    text = f"{len(w.rectangles)} rectangles: {w.description}"
+    return dataclasses.replace(w, name=f"lattice-{n}", description=text)
 
 
 def covered_fraction(world: Any) -> float:
