@@ -175,8 +175,7 @@ def checker_batches(world: Any, rng: np.random.Generator) -> tuple[np.ndarray, n
 
 def _best_cpu(fn: Callable[[], object], repeat: int) -> float:
     """Best-of-``repeat`` CPU seconds of ``fn()`` (each repeat calls it enough times to
-    last about 20 ms)."""
-    calls = 1
+    last about 20 ms; a first call, untimed in the result, warms up and sizes them)."""
     t0 = time.process_time()
     fn()
     once = max(time.process_time() - t0, 1e-6)
