@@ -19,11 +19,12 @@ Parts:
   box test; identical results) and with the grid; and FCL's ``state_valid`` /
   ``segment_valid`` per query, and its ``clearance`` of a colliding disc before (a loop over
   every box, the old code) and after (the broadphase).
-* ``impso`` -- median CPU time of ``ss.solve`` (``impso_ompl.planner.IMPSO`` with its defaults
-  on ``impso_ompl.problem.make_setup``) over ``--solves`` seeds, interleaved, on terrain #1,
-  on terrain #1 rasterised into 1,920 cells of 1 x 1.5 m (the same free space, as an
-  occupancy-grid map), and on 2,000 random rectangles with a carved corridor; with the grid
-  and with the dense pre-filter; then, with ``--profile``, where the time of one solve goes.
+* ``impso`` -- median CPU time of ``ss.solve`` (``impso_ompl.planner.IMPSO``, paper protocol
+  ``anytime=False``, on ``impso_ompl.problem.make_setup``) over ``--solves`` seeds,
+  interleaved, on terrain #1, on terrain #1 rasterised into 1,920 cells of 1 x 1.5 m (the
+  same free space, as an occupancy-grid map), and on 2,000 random rectangles with a carved
+  corridor; with the grid and with the dense pre-filter; then, with ``--profile``, where the
+  time of one solve goes.
 
 CPU times (``time.process_time``) are less sensitive to other jobs than wall times, but a
 loaded machine still slows everything (print ``uptime`` with the numbers).
@@ -46,7 +47,7 @@ import numpy as np
 from compare.options import Parser
 from impso_ompl import geometry
 from impso_ompl.geometry import BatchChecker, Obstacles
-from impso_ompl.world import Rectangle, World, load_world
+from impso_ompl.world import Rectangle, World, WorldError, load_world
 
 WORLDS = Path(__file__).resolve().parents[1] / "worlds"
 PARTS = ("batches", "map-size", "impso")
@@ -337,12 +338,13 @@ def corridor_clutter(rng: np.random.Generator, m: int = 2100) -> World:
 
 
 def solve_cpu(world: World, seed: int) -> tuple[float, float]:
-    """CPU seconds of one ``ss.solve`` of IMPSO (defaults) on ``world``, and the length."""
+    """CPU seconds of one ``ss.solve`` of IMPSO (the paper protocol, ``anytime=False``: the
+    anytime default would use the whole time limit) on ``world``, and the length."""
     from impso_ompl.planner import IMPSO
     from impso_ompl.problem import make_setup
 
     ss = make_setup(world)
-    ss.setPlanner(IMPSO(ss.getSpaceInformation(), seed=seed))
+    ss.setPlanner(IMPSO(ss.getSpaceInformation(), seed=seed, anytime=False))
     t0 = time.process_time()
     ss.solve(30.0)
     seconds = time.process_time() - t0
@@ -361,16 +363,31 @@ def dense_checker() -> Iterator[None]:
         geometry.AUTO_DENSE_RECTANGLES = saved
 
 
-def part_impso(rng: np.random.Generator, solves: int, profile: bool) -> None:
+def first_exact_cpu(world: World, seed: int) -> float:
+    """CPU seconds of IMPSO's anytime mode (the default) to its first exact solution
+    (``compare.scaling``'s definition: ``ss.solve`` until the problem holds one)."""
+    from compare.scaling import _impso
+
+    return _impso(world, seed, 30.0, anytime=True).cpu
+
+
+def part_impso(
+    rng: np.random.Generator, solves: int, profile: bool, extra: Sequence[World] = ()
+) -> None:
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LOG_WARN)  # no "Solution found" line per solve
     t1 = load_world(WORLDS / "terrain1.toml")
-    worlds = [t1, rasterised(t1), corridor_clutter(rng)]
+    worlds = [t1, rasterised(t1), corridor_clutter(rng), *extra]
     for label, ctx in (("grid (auto)", None), ("dense (before)", dense_checker)):
         times: dict[str, list[float]] = {w.name: [] for w in worlds}
         lengths: dict[str, list[float]] = {w.name: [] for w in worlds}
+        first: dict[str, list[float]] = {w.name: [] for w in worlds}
         for seed in range(solves):
             for w in worlds:
                 if ctx is None:
                     s, length = solve_cpu(w, seed)
+                    first[w.name].append(first_exact_cpu(w, seed))
                 else:
                     with ctx():
                         s, length = solve_cpu(w, seed)
@@ -380,10 +397,14 @@ def part_impso(rng: np.random.Generator, solves: int, profile: bool) -> None:
         print(f"IMPSO, checker {label}: median CPU s of ss.solve over {solves} seeds")
         for w in worlds:
             med = statistics.median(times[w.name])
-            print(
+            line = (
                 f"  {w.name:16s} M = {len(w.rectangles):5d}  {med:.3f} s  ({med / base:.2f}x "
                 f"terrain1)  median length {statistics.median(lengths[w.name]):.2f}"
             )
+            if first[w.name]:
+                fmed, fbase = statistics.median(first[w.name]), statistics.median(first[t1.name])
+                line += f"  anytime, first exact: {fmed:.3f} s ({fmed / fbase:.2f}x)"
+            print(line, flush=True)
     if profile:
         for w in worlds:
             print_profile(w)
@@ -500,6 +521,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="rectangle counts of the map-size part (comma-separated)",
     )
     parser.add_argument("--solves", type=int, default=7, help="IMPSO solves per world")
+    parser.add_argument(
+        "--world",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="impso part: another world file to compare with terrain #1 (repeatable)",
+    )
     parser.add_argument("--profile", action="store_true", help="IMPSO: time per phase")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (development)")
     parser.add_argument("--seed", type=int, default=0)
@@ -514,7 +542,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if "map-size" in parts:
         part_map_size(rng("map-size"), args.sizes, args.quick)
     if "impso" in parts:
-        part_impso(rng("impso"), args.solves, args.profile)
+        try:
+            extra = [load_world(path) for path in args.world]
+        except (OSError, WorldError) as exc:
+            parser.error(f"--world: {' '.join(str(exc).split())}")
+        part_impso(rng("impso"), args.solves, args.profile, extra)
     return 0
 
 
