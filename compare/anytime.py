@@ -496,7 +496,15 @@ def generic_setup(seed: int) -> tuple[Any, list[int]]:
 def run_generic(
     seed: int, planner: str, budgets: Sequence[float] = GENERIC_BUDGETS
 ) -> list[dict[str, Any]]:
-    """Solve the generic 6-D setup of ``seed`` with ``planner`` at each budget."""
+    """Solve the generic 6-D setup of ``seed`` with ``planner`` at each budget.
+
+    The stop condition is OMPL's plain ``timedPlannerTerminationCondition(budget)`` (checked
+    at every call), not the one ``SimpleSetup.solve(budget)`` builds: from 1 s on, that one
+    is evaluated by a thread every ``min(budget / 100, 0.1)`` s, so it fires up to 10 ms
+    (1 s) to 100 ms (10 s) late for every planner; the overshoot here is the planner's own
+    latency. ``cpu_share`` is the process's CPU time over the wall time of the solve (below
+    1: the machine was shared, and every figure of the row is from that much CPU)."""
+    from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
@@ -511,9 +519,10 @@ def run_generic(
         ss.setPlanner(p)
         ss.setup()
         calls[0] = 0
-        t0 = time.perf_counter()
-        status = ss.solve(budget)
-        wall = time.perf_counter() - t0
+        ptc = ob.timedPlannerTerminationCondition(budget)
+        t0, c0 = time.perf_counter(), time.process_time()
+        status = ss.solve(ptc)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         exact = bool(ss.haveExactSolutionPath())
         opt = getattr(p, "optimizer", None)
         rows.append(
@@ -524,29 +533,35 @@ def run_generic(
                 "status": str(status),
                 "length": float(ss.getSolutionPath().length()) if exact else math.inf,
                 "overshoot_ms": 1000.0 * (wall - budget),
+                "cpu_share": cpu / wall,
                 "isValid_calls": calls[0],
                 "iterations": int(opt.iteration) if opt is not None else 0,
             }
         )
-        del p, ss
+        del p, ss, ptc
     return rows
 
 
 def generic_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Per budget and planner: median length, worst overshoot, median iterations, calls."""
+    """Per budget and planner: median and worst length, median and worst overshoot, the
+    fewest and the median iterations, median isValid calls, median CPU share."""
     lines = [
-        "| budget | planner | median length | worst overshoot (ms) | median iterations "
-        "| median isValid calls |",
-        "|---|---|---|---|---|---|",
+        "| budget | planner | length: median / worst | overshoot (ms): median / worst "
+        "| iterations: fewest / median | median isValid calls | median CPU share |",
+        "|---|---|---|---|---|---|---|",
     ]
     keys = sorted({(float(r["budget"]), r["planner"]) for r in rows})
     for budget, planner in keys:
         g = [r for r in rows if float(r["budget"]) == budget and r["planner"] == planner]
+        lengths = [r["length"] for r in g]
+        over = [r["overshoot_ms"] for r in g]
+        its = [r["iterations"] for r in g]
         lines.append(
-            f"| {budget:g} s | {planner} | {quantile([r['length'] for r in g], 0.5):.4f} | "
-            f"{max(r['overshoot_ms'] for r in g):.1f} | "
-            f"{int(np.median([r['iterations'] for r in g]))} | "
-            f"{int(np.median([r['isValid_calls'] for r in g]))} |"
+            f"| {budget:g} s | {planner} | {quantile(lengths, 0.5):.4f} / "
+            f"{quantile(lengths, 1.0):.4f} | {quantile(over, 0.5):.1f} / {max(over):.1f} | "
+            f"{min(its)} / {int(np.median(its))} | "
+            f"{int(np.median([r['isValid_calls'] for r in g]))} | "
+            f"{np.median([r['cpu_share'] for r in g]):.2f} |"
         )
     return "\n".join(lines) + "\n"
 
