@@ -8,7 +8,10 @@ For every world, planner, run and budget (default 0.1, 0.3, 1, 3, 10 s) one fres
 ``SimpleSetup.solve(budget)`` (the planner created anew, ``setup()`` outside the budget),
 exactly what a user who gives a planner that budget gets. Recorded per solve: the status,
 the solution's length and its gap to the world's exact optimum (``impso_ompl.optimal``,
-``100 (L - lower) / lower``; unsolved = inf), the wall time and its overshoot of the budget,
+``100 (L - lower) / lower``; unsolved = inf), the wall time and its overshoot of the budget
+(from 1 s on, ``SimpleSetup.solve(budget)``'s stop condition is polled by a thread every
+``budget / 100`` s, up to 0.1 s: every planner may overshoot by that much), the share of
+the wall time the process got on the CPU (``cpu_share``: below 1 on a shared machine),
 and the collision checks (``isValid`` + ``checkMotion`` calls through the project's
 checkers, plus IMPSO's segments checked in numpy batches). IMPSO gets the same seed at every
 budget of a run (its trajectory does not depend on time, so a longer budget may only end
@@ -252,9 +255,9 @@ def _solves(task: Task, params: Mapping[str, Any]) -> list[dict[str, Any]]:
         ss.setPlanner(planner)
         ss.setup()
         collision_checks(ss, reset=True)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         status = ss.solve(budget)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         exact = bool(ss.haveExactSolutionPath())
         length = float(ss.getSolutionPath().length()) if exact else math.inf
         optimum = _Bound(task.lower)
@@ -273,6 +276,7 @@ def _solves(task: Task, params: Mapping[str, Any]) -> list[dict[str, Any]]:
                 "gap": gap_percent(length, optimum) if exact else math.inf,
                 "wall": wall,
                 "overshoot": wall - budget,
+                "cpu_share": cpu / wall,
                 "checks": collision_checks(ss) + int(getattr(planner, "batch_checks", 0)),
                 "iterations": int(getattr(getattr(planner, "optimizer", None), "iteration", 0)),
             }
@@ -580,8 +584,9 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     with path.open(encoding="utf-8") as f:
         for r in csv.DictReader(f):
             row: dict[str, Any] = dict(r)
-            for key in ("budget", "length", "gap", "wall", "overshoot", "checks"):
-                row[key] = float(row[key])
+            for key in ("budget", "length", "gap", "wall", "overshoot", "checks", "cpu_share"):
+                if key in row:  # (cpu_share: not in runs.csv files of before it was recorded)
+                    row[key] = float(row[key])
             row["run"] = int(row["run"])
             row["solved"] = row["solved"] == "True"
             out.append(row)

@@ -100,6 +100,7 @@ def test_a_task_gives_one_row_per_budget_with_gaps_to_the_optimum() -> None:
         assert [r["budget"] for r in rows] == [0.05, 0.15]
         for r in rows:
             assert r["planner"] == planner and r["kind"] == "terrain" and r["checks"] > 0
+            assert 0.0 < r["cpu_share"] <= 1.5  # (OMPL may use a second thread: at most 2)
             if r["solved"]:  # the gap is to the exact optimum's lower bound
                 assert r["length"] >= lower * (1 - 1e-9)
                 assert r["gap"] == pytest.approx(100 * (r["length"] - lower) / lower)
