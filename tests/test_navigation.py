@@ -315,8 +315,11 @@ def test_known_world_is_the_discovered_subset_with_the_robot_as_start() -> None:
 def test_same_seed_same_run_and_seeds_per_plan() -> None:
     world = random_world(1, size=50.0, n_obstacles=10, kind="maze-like")
     for planner in ("IMPSO-cold", "RRTConnect"):
-        a = navigate(world, sensor_range=5.0, planner=planner, seed=7)
-        b = navigate(world, sensor_range=5.0, planner=planner, seed=7)
+        # IMPSO's paper protocol (a fixed iteration budget) repeats exactly; its anytime
+        # default works until the time limit, so where it stops depends on the machine
+        params = {"anytime": False} if planner.startswith("IMPSO") else None
+        a = navigate(world, sensor_range=5.0, planner=planner, seed=7, params=params)
+        b = navigate(world, sensor_range=5.0, planner=planner, seed=7, params=params)
         assert np.array_equal(a.trajectory, b.trajectory), planner
         assert a.replans >= 1
     c = navigate(world, sensor_range=5.0, planner="RRTConnect", seed=8)
