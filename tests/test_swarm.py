@@ -930,6 +930,23 @@ def test_grid_neighbours_agree_with_the_exact_search() -> None:
     assert np.array_equal(complete(nearest_pairs(pts, 20)), grid)  # the switch above it
 
 
+def test_certified_grid_neighbours_are_the_exact_ones() -> None:
+    rng = np.random.default_rng(7)
+    uniform = rng.uniform(0.0, 100.0, (1200, 2))
+    # a dense cluster in a sparse field and a walled-off band: the approximate grid search
+    # misses neighbours there, the certificate sends those nodes to the search over all
+    clustered = np.concatenate((rng.normal(50.0, 1.0, (600, 2)), rng.uniform(0, 100, (300, 2))))
+    band = uniform[(uniform[:, 0] < 40.0) | (uniform[:, 0] > 60.0)]
+    for pts in (uniform, clustered, band):
+        every = np.arange(pts.shape[0])
+        for k in (5, 20, 29):
+            brute = complete(roadmap_module._brute_pairs(pts, every, k))
+            assert np.array_equal(complete(grid_nearest_pairs(pts, k, exact=True)), brute)
+            assert np.array_equal(complete(nearest_pairs(pts, k)), brute)
+    approx = complete(grid_nearest_pairs(clustered, 20))
+    assert not np.array_equal(approx, complete(nearest_pairs(clustered, 20)))
+
+
 # ------------------------------------------------------------------ geometry's public API
 
 

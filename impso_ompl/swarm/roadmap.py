@@ -74,6 +74,10 @@ CODE_BASE = 1 << 32
 #: Above this many nodes (2-D) the nearest neighbours are searched on a grid (linear time,
 #: approximate); initial roadmaps (about 600-1300 nodes by default) keep the exact search.
 GRID_MIN_NODES = 2048
+#: From this many nodes (2-D) up to GRID_MIN_NODES, the exact search goes through the grid
+#: with a certificate (the same pairs; measured 23 -> 7.6 ms at 1,100 uniform nodes, 10.7
+#: -> 4.7 at 700: the initial anytime roadmap's search was half of its first answer's time).
+EXACT_GRID_MIN_NODES = 256
 #: Candidate pairs gathered per block of the grid search (stop latency about 2-5 ms).
 GRID_BLOCK_PAIRS = 1 << 15
 #: Most (start component x goal component) distances :meth:`Roadmap.gap_paths` computes;
@@ -258,33 +262,42 @@ def unique_rows(pts: FloatArray) -> FloatArray:
 def nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
     """Sorted distinct codes ``i * CODE_BASE + j`` (i < j) of every node's k nearest others.
 
-    Exact, computed in row blocks of at most :data:`KNN_BLOCK_ENTRIES` distances (memory
-    bound; one unit of work each), for up to :data:`GRID_MIN_NODES` nodes or D != 2;
-    beyond, the grid search of :func:`grid_nearest_pairs`.
+    Exact for up to :data:`GRID_MIN_NODES` nodes or D != 2: in 2-D from
+    :data:`EXACT_GRID_MIN_NODES` nodes on through the grid with a certificate
+    (:func:`grid_nearest_pairs` ``exact=True``, the same pairs 3-5 times faster), else in row
+    blocks of at most :data:`KNN_BLOCK_ENTRIES` distances (memory bound; one unit of work
+    each). Beyond :data:`GRID_MIN_NODES` nodes in 2-D, the approximate grid search.
     """
     v_n = nodes.shape[0]
     nb = min(k, v_n - 1)
     if nb < 1:
         return np.zeros(0, dtype=np.int64)
-    if v_n > GRID_MIN_NODES and nodes.shape[1] == 2:
-        return (yield from grid_nearest_pairs(nodes, nb))
-    rows = max(1, KNN_BLOCK_ENTRIES // v_n)
-    codes = []
-    for r0 in range(0, v_n, rows):
+    if nodes.shape[1] == 2 and v_n > EXACT_GRID_MIN_NODES:
+        return (yield from grid_nearest_pairs(nodes, nb, exact=v_n <= GRID_MIN_NODES))
+    return (yield from _brute_pairs(nodes, np.arange(v_n), nb))
+
+
+def _brute_pairs(nodes: FloatArray, rows: IntArray, k: int) -> Work[IntArray]:
+    """Sorted distinct codes of the k nearest others of the nodes ``rows`` (all distances,
+    in blocks of at most :data:`KNN_BLOCK_ENTRIES`; one unit of work each)."""
+    v_n = nodes.shape[0]
+    step = max(1, KNN_BLOCK_ENTRIES // v_n)
+    codes = [np.zeros(0, dtype=np.int64)]
+    for b0 in range(0, rows.size, step):
         yield
-        r1 = min(v_n, r0 + rows)
-        diff = nodes[r0:r1, None, :] - nodes[None, :, :]
+        blk = rows[b0 : b0 + step]
+        diff = nodes[blk, None, :] - nodes[None, :, :]
         dist2 = np.einsum("ijk,ijk->ij", diff, diff)
-        dist2[np.arange(r1 - r0), np.arange(r0, r1)] = np.inf
-        near = np.argpartition(dist2, nb - 1, axis=1)[:, :nb]  # (B, nb)
-        eu = np.repeat(np.arange(r0, r1), nb)
+        dist2[np.arange(blk.size), blk] = np.inf
+        near = np.argpartition(dist2, k - 1, axis=1)[:, :k]  # (B, k)
+        eu = np.repeat(blk, k)
         ev = near.reshape(-1)
         lo, hi = np.minimum(eu, ev), np.maximum(eu, ev)
         codes.append((lo * CODE_BASE + hi)[lo != hi])
     return sorted_unique(np.concatenate(codes))
 
 
-def grid_nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
+def grid_nearest_pairs(nodes: FloatArray, k: int, exact: bool = False) -> Work[IntArray]:
     """Approximate k nearest neighbours of (V, 2) nodes in linear time; codes as
     :func:`nearest_pairs`.
 
@@ -293,6 +306,13 @@ def grid_nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
     candidates are kept (exact whenever its k-th nearest neighbour lies within one cell
     side; a node in a sparse region may get fewer). Blocks of nodes with about
     :data:`GRID_BLOCK_PAIRS` candidate pairs, one unit of work each.
+
+    ``exact``: a node's k nearest candidates are its k nearest nodes when there are k of
+    them and the k-th is nearer than any point outside its 3 x 3 cells (a side on the
+    grid's border has nothing beyond); the other nodes (sparse regions, the corners of
+    obstacles) are searched against all nodes. So the pairs are exactly those of the
+    search over all distances (but for exact ties at a k-th distance, which either may
+    break differently).
     """
     v_n = nodes.shape[0]
     lo = nodes.min(axis=0)
@@ -310,6 +330,7 @@ def grid_nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
     xs, ys = nodes[:, 0], nodes[:, 1]
     per_node = max(1, GRID_BLOCK_PAIRS // (len(offsets) * max(k, 1)))
     codes = []
+    unsure: list[IntArray] = []  # (exact) nodes whose candidates may miss a neighbour
     for b0 in range(0, v_n, per_node):
         yield
         blk = np.arange(b0, min(v_n, b0 + per_node))
@@ -332,12 +353,45 @@ def grid_nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
         if width > k:
             near = np.argpartition(d2, k - 1, axis=1)[:, :k]
             cj = np.take_along_axis(cj, near, axis=1)
-            valid = np.isfinite(np.take_along_axis(d2, near, axis=1))
+            d2 = np.take_along_axis(d2, near, axis=1)
+            valid = np.isfinite(d2)
+        if exact:
+            sure = _certified(nodes[blk], cell[blk], lo, side, g, d2, k)
+            unsure.append(blk[~sure])
+            cj, valid = cj[sure], valid[sure]
+            blk = blk[sure]
         i = np.broadcast_to(blk[:, None], cj.shape)[valid]
         j = cj[valid]
         lo_, hi_ = np.minimum(i, j), np.maximum(i, j)
         codes.append(lo_ * CODE_BASE + hi_)
+    if unsure:
+        rest = np.concatenate(unsure)
+        if rest.size:
+            codes.append((yield from _brute_pairs(nodes, rest, k)))
     return sorted_unique(np.concatenate(codes))
+
+
+def _certified(
+    pts: FloatArray,
+    cell: IntArray,
+    lo: FloatArray,
+    side: float,
+    g: IntArray,
+    d2: FloatArray,
+    k: int,
+) -> NDArray[np.bool_]:
+    """(B,) whether each of the (B, 2) points ``pts`` (grid cells ``cell`` (B, 2)) has k
+    finite candidate distances ``d2`` (B, >= k; its k nearest candidates' squared
+    distances, inf for none) all shorter than its distance to the outside of its 3 x 3
+    cells (less a relative margin of 1e-9 for the cells' rounding), so that no other node
+    can be nearer."""
+    if d2.shape[1] < k:
+        return np.zeros(pts.shape[0], dtype=bool)
+    low = np.where(cell > 0, pts - (lo + (cell - 1) * side), np.inf)  # (B, 2)
+    high = np.where(cell < g - 1, lo + (cell + 2) * side - pts, np.inf)
+    margin = np.minimum(low, high).min(axis=1) - 1e-9 * side
+    kth = d2.max(axis=1)  # inf when fewer than k candidates
+    return np.isfinite(kth) & (margin > 0) & (kth < margin * margin)
 
 
 class Roadmap:
