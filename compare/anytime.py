@@ -370,6 +370,58 @@ def summary_markdown(table: Mapping[tuple[str, float, str], Mapping[str, float]]
     return "\n".join(lines) + "\n"
 
 
+def _ordered(planners: Any) -> list[str]:
+    return sorted(set(planners), key=lambda p: (not p.startswith("IMPSO"), p))
+
+
+def clock_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Per budget x planner, over every world: median collision checks, and the median /
+    worst overshoot of the budget (ms); then the median CPU share per planner."""
+    planners = _ordered(r["planner"] for r in rows)
+    budgets = sorted({float(r["budget"]) for r in rows})
+    head = "| budget | " + " | ".join(planners) + " |\n" + "|---" * (len(planners) + 1) + "|"
+    checks, over = [head], [head]
+    for b in budgets:
+        c_cells, o_cells = [], []
+        for p in planners:
+            g = [r for r in rows if r["planner"] == p and float(r["budget"]) == b]
+            ms = [1000.0 * float(r["overshoot"]) for r in g]
+            c_cells.append(f"{np.median([float(r['checks']) for r in g]):,.0f}" if g else "-")
+            o_cells.append(f"{np.median(ms):.1f} / {max(ms):.0f}" if g else "-")
+        checks.append(f"| {b:g} s | " + " | ".join(c_cells) + " |")
+        over.append(f"| {b:g} s | " + " | ".join(o_cells) + " |")
+    shares = [
+        f"{p} {np.median([float(r['cpu_share']) for r in rows if r['planner'] == p]):.2f}"
+        for p in planners
+        if all("cpu_share" in r for r in rows)
+    ]
+    text = "\nMedian collision checks per solve (all worlds):\n\n" + "\n".join(checks)
+    text += "\n\nOvershoot of the budget, median / worst (ms):\n\n" + "\n".join(over) + "\n"
+    if shares:
+        text += "\nMedian CPU share of the solves: " + ", ".join(shares) + ".\n"
+    return text
+
+
+def target_cells(rows: Sequence[Mapping[str, Any]], planner: str = "IMPSO") -> list[str]:
+    """The (kind, budget) cells where ``planner``'s median or p95 gap is worse than the best
+    of the other planners' (ablation variants of IMPSO are not counted as others)."""
+    table = summary(rows)
+    others = {p for _, _, p in table if not p.startswith("IMPSO")}
+    bad = []
+    for kind, budget in sorted({(k, b) for k, b, p in table if p == planner}):
+        mine = table[(kind, budget, planner)]
+        rival = [table[(kind, budget, p)] for p in others if (kind, budget, p) in table]
+        if not rival:
+            continue
+        best_med, best_p95 = min(v["median"] for v in rival), min(v["p95"] for v in rival)
+        if mine["median"] > best_med or mine["p95"] > best_p95:
+            bad.append(
+                f"{kind} {budget:g} s: {_cell(mine['median'])} / {_cell(mine['p95'])} "
+                f"against {_cell(best_med)} / {_cell(best_p95)}"
+            )
+    return bad
+
+
 def monotone_violations(rows: Sequence[Mapping[str, Any]], planner: str = "IMPSO") -> list[str]:
     """World/run pairs where ``planner``'s gap grew with the budget (same seed)."""
     runs: dict[tuple[str, int], list[tuple[float, float]]] = {}
@@ -673,6 +725,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     text += f"\nIMPSO gap grew with the budget (same seed) in {len(bad)} runs" + (
         ":\n" + "\n".join(f"- {b}" for b in bad) + "\n" if bad else ".\n"
     )
+    worse = target_cells(rows)
+    text += f"\nCells where IMPSO's median or p95 gap is worse than the best other's: {len(worse)}"
+    text += ("\n" + "\n".join(f"- {w}" for w in worse) + "\n") if worse else ".\n"
+    text += clock_markdown(rows)
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(text)
     for path in figures(rows, out):

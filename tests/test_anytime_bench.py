@@ -66,6 +66,21 @@ def test_monotone_violations_name_the_runs_whose_gap_grew() -> None:
     assert anytime.monotone_violations(rows, "RRTstar") == ["b run 0: 9.00, 12.00"]
 
 
+def test_target_cells_and_the_clock_table_by_hand() -> None:
+    rows = [_row("a", 1.0, g, run=i) for i, g in enumerate((0.1, 0.2))]  # IMPSO: 0.1 / 0.2
+    rows += [_row("a", 1.0, g, run=i, planner="RRTstar") for i, g in enumerate((0.3, 0.15))]
+    rows += [_row("a", 1.0, 9.0, planner="IMPSO[no-polish]")]  # a variant is no rival
+    # IMPSO's median 0.1 <= RRT*'s 0.15 and p95 0.2 <= 0.3: no cell is worse
+    assert anytime.target_cells(rows) == []
+    rows.append(_row("a", 1.0, 0.01, run=2, planner="BITstar"))
+    assert anytime.target_cells(rows) == ["clutter 1 s: 0.10 / 0.20 against 0.01 / 0.01"]
+    for r in rows:
+        r["cpu_share"] = 0.5
+    text = anytime.clock_markdown(rows)
+    assert "| 1 s | 10 | 10 | 10 | 10 |" in text  # median checks (10 per second of budget)
+    assert "| 1 s | 1.0 / 1 |" in text and "IMPSO 0.50" in text
+
+
 def test_world_specs_give_each_kind_its_count_of_distinct_worlds() -> None:
     specs = anytime.world_specs(("terrain", "clutter", "maze-like"), 2, anytime.TUNING_SEEDS)
     kinds = [s.kind for s in specs]
