@@ -10,6 +10,7 @@ import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -1042,6 +1043,33 @@ def test_anytime_improvements_do_not_depend_on_where_it_stops(
         finals.append(opt.best_cost if opt.feasible else math.inf)  # feasibility first
     assert all(b <= a + 1e-12 for a, b in itertools.pairwise(finals)), finals
     assert finals[-1] == full.best_cost
+
+
+def test_the_first_answer_is_there_before_the_class_search(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The roadmap's shortest path is the incumbent as soon as the roadmap connects: a stop
+    # during the search for other classes keeps it (before, it kept nothing).
+    world = small_world()
+    searched: list[bool] = []
+    real = roadmap_module.Roadmap.class_paths
+
+    def class_paths(self: Any, *args: Any) -> Any:
+        searched.append(True)
+        return (yield from real(self, *args))
+
+    monkeypatch.setattr(roadmap_module.Roadmap, "class_paths", class_paths)
+    opt, obj = anytime(world, seed=3)
+    opt.run(lambda: bool(searched))  # stops at the class search's first unit of work
+    assert searched and opt.feasible and opt.improvements["cost"].size == 1
+    assert opt._archive[0].shape[0] == 0  # (the archive was never built)
+    assert obj.path_violation(opt.best_path()[None])[0] == 0.0
+    assert opt.roadmap is not None  # the answer is the roadmap's shortest path, as drawn
+    polys, corners = complete(opt.roadmap.paths(1))
+    line = polys[0][corners[0]]
+    assert opt.best_cost == pytest.approx(
+        float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+    )
 
 
 def test_lazy_evaluation_leaves_every_personal_best_as_an_eager_one() -> None:

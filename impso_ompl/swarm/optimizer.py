@@ -486,7 +486,9 @@ class SwarmOptimizer:
     def _roadmap_paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """``n`` paths of a new roadmap (doubled once if disconnected); none if it stays so.
         Anytime with class signatures: the shortest path of each of the ``n`` shortest
-        classes (fewer if the roadmap has fewer), instead of vias spread at random."""
+        classes (fewer if the roadmap has fewer), instead of vias spread at random; the
+        shortest path is the incumbent before the classes are searched (the first answer
+        comes ~10 ms sooner, and a stop during the search keeps it)."""
         rm = self._new_roadmap()
         for _ in range(ROADMAP_ATTEMPTS):
             more = self.params.anytime and not self._expensive  # (a slow checker: 600)
@@ -496,6 +498,10 @@ class SwarmOptimizer:
                     return (yield from rm.paths(n))
                 polys, corners = yield from rm.paths(1)  # the shortest: the reference class
                 self._know(polys)
+                # the first answer now, not after the class search (a stop there keeps it)
+                self._set_line(polys[0][corners[0]])
+                self._update_gbest()
+                yield  # (a stop check: the answer can be published)
                 more, more_c, keys = yield from rm.class_paths(
                     n - 1, self._marks, self._reference, self._classes
                 )
