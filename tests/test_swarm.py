@@ -1072,6 +1072,20 @@ def test_the_first_answer_is_there_before_the_class_search(
     )
 
 
+def test_anytime_rounds_without_the_swarm_still_improve_and_stop(
+    monkeypatch: pytest.MonkeyPatch, small_roadmaps: None
+) -> None:
+    # The ablation without swarm iterations: the rounds (polish, growth, new classes) run
+    # and every round asks the stop condition, even one with nothing to do (it used to
+    # spin without one: a hang).
+    monkeypatch.setattr(optimizer_module, "IMPROVE_ITERATIONS", 0)
+    opt, obj = anytime(small_world(), seed=2)
+    stop = StopAfter(400)
+    opt.run(stop)
+    assert stop.count == 400 and opt.iteration == 0 and opt.improve_rounds > 1
+    assert opt.feasible and obj.path_violation(opt.best_path()[None])[0] == 0.0
+
+
 def test_lazy_evaluation_leaves_every_personal_best_as_an_eager_one() -> None:
     # An objective without lengths() is evaluated eagerly (every row checked); the lazy one
     # skips rows that cannot beat their personal best, and no personal best differs.

@@ -17,6 +17,7 @@ addition and what the ablation measured.
 
 from __future__ import annotations
 
+import itertools
 import time
 from typing import Any
 
@@ -301,17 +302,21 @@ class SwarmOptimizer:
             yield from self._paper_protocol(unstopped)
             return
         stale = rounds = 0  # anytime: rounds until the stop condition
-        while not (unstopped and (stale >= UNSTOPPED_IMPROVE or rounds >= UNSTOPPED_ROUNDS)):
+        for turn in itertools.count():
+            if unstopped and (stale >= UNSTOPPED_IMPROVE or rounds >= UNSTOPPED_ROUNDS):
+                return
             before = (self.best_violation, self.best_cost)
             if not self.feasible:
                 yield from self._persist_round()  # no path yet: more roadmap, new seeds
                 rounds += 1
-            elif self.iteration > 0:  # (the initialisation has just polished and refined)
+            elif self.iteration > 0 or self.improve_rounds > 0 or turn > 0:
                 yield from self._improve()  # polish, grow the roadmap, new classes
+            # (not right after the initialisation, which has just polished and refined)
             for _ in range(IMPROVE_ITERATIONS):
                 yield from self._iteration()  # lines 2-17: the paper's loop, in blocks
             yield from self._refine(fresh_only=True)  # the new candidates shortened
             stale = 0 if (self.best_violation, self.best_cost) < before else stale + 1
+            yield  # a stop check every round, even one that found nothing to do
 
     def _paper_protocol(self, unstopped: bool) -> Work[None]:
         """``params.iterations`` iterations (0: until stopped, persisting), persistence
