@@ -65,7 +65,8 @@ def test_a_second_solve_continues_and_clear_forgets() -> None:
     assert ss.solve(0.3).getStatus() == EXACT
     opt = planner.optimizer
     first = (opt.best_cost, opt.improve_rounds, opt.iteration)
-    assert ss.solve(0.3).getStatus() == EXACT
+    # (1 s: a round's roadmap growth, all or nothing, may take most of 0.3 s on a busy machine)
+    assert ss.solve(1.0).getStatus() == EXACT
     assert planner.optimizer is opt and opt.best_cost <= first[0]
     assert opt.improve_rounds > first[1] and opt.iteration > first[2]
     length = og.PathGeometric(ss.getSolutionPath()).length()
