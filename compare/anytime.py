@@ -1,7 +1,7 @@
 """The anytime benchmark: optimality gap against the time budget, for IMPSO and OMPL's
 optimizing planners, on the terrains and on held-out random worlds.
 
-    python -m compare.anytime --out results/anytime            # the full sweep (~1 h, 2 cores)
+    python -m compare.anytime --out results/anytime            # the full sweep (~35 min, 2 cores)
     python -m compare.anytime --quick --out /tmp/anytime       # a minute: one world per kind
 
 For every world, planner, run and budget (default 0.1, 0.3, 1, 3, 10 s) one fresh
