@@ -2,7 +2,7 @@
 optimizing planners, on the terrains and on held-out random worlds.
 
     python -m compare.anytime --out results/anytime            # the full sweep (~35 min, 2 cores)
-    python -m compare.anytime --quick --out /tmp/anytime       # a minute: one world per kind
+    python -m compare.anytime --quick --out /tmp/anytime       # ~3 min: one world per kind, 1 run
 
 For every world, planner, run and budget (default 0.1, 0.3, 1, 3, 10 s) one fresh
 ``SimpleSetup.solve(budget)`` (the planner created anew, ``setup()`` outside the budget),
