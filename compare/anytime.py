@@ -1,14 +1,17 @@
 """The anytime benchmark: optimality gap against the time budget, for IMPSO and OMPL's
 optimizing planners, on the terrains and on held-out random worlds.
 
-    python -m compare.anytime --out results/anytime            # the full sweep (~1 h, 2 cores)
-    python -m compare.anytime --quick --out /tmp/anytime       # a minute: one world per kind
+    python -m compare.anytime --out results/anytime            # the full sweep (~35 min, 2 cores)
+    python -m compare.anytime --quick --out /tmp/anytime       # ~3 min: one world per kind, 1 run
 
 For every world, planner, run and budget (default 0.1, 0.3, 1, 3, 10 s) one fresh
 ``SimpleSetup.solve(budget)`` (the planner created anew, ``setup()`` outside the budget),
 exactly what a user who gives a planner that budget gets. Recorded per solve: the status,
 the solution's length and its gap to the world's exact optimum (``impso_ompl.optimal``,
-``100 (L - lower) / lower``; unsolved = inf), the wall time and its overshoot of the budget,
+``100 (L - lower) / lower``; unsolved = inf), the wall time and its overshoot of the budget
+(from 1 s on, ``SimpleSetup.solve(budget)``'s stop condition is polled by a thread every
+``budget / 100`` s, up to 0.1 s: every planner may overshoot by that much), the share of
+the wall time the process got on the CPU (``cpu_share``: below 1 on a shared machine),
 and the collision checks (``isValid`` + ``checkMotion`` calls through the project's
 checkers, plus IMPSO's segments checked in numpy batches). IMPSO gets the same seed at every
 budget of a run (its trajectory does not depend on time, so a longer budget may only end
@@ -252,9 +255,9 @@ def _solves(task: Task, params: Mapping[str, Any]) -> list[dict[str, Any]]:
         ss.setPlanner(planner)
         ss.setup()
         collision_checks(ss, reset=True)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         status = ss.solve(budget)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         exact = bool(ss.haveExactSolutionPath())
         length = float(ss.getSolutionPath().length()) if exact else math.inf
         optimum = _Bound(task.lower)
@@ -273,6 +276,7 @@ def _solves(task: Task, params: Mapping[str, Any]) -> list[dict[str, Any]]:
                 "gap": gap_percent(length, optimum) if exact else math.inf,
                 "wall": wall,
                 "overshoot": wall - budget,
+                "cpu_share": cpu / wall,
                 "checks": collision_checks(ss) + int(getattr(planner, "batch_checks", 0)),
                 "iterations": int(getattr(getattr(planner, "optimizer", None), "iteration", 0)),
             }
@@ -364,6 +368,58 @@ def summary_markdown(table: Mapping[tuple[str, float, str], Mapping[str, float]]
                 cells.append("-" if v is None else f"{_cell(v['median'])} / {_cell(v['p95'])}")
             lines.append(f"| {b:g} s | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _ordered(planners: Any) -> list[str]:
+    return sorted(set(planners), key=lambda p: (not p.startswith("IMPSO"), p))
+
+
+def clock_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Per budget x planner, over every world: median collision checks, and the median /
+    worst overshoot of the budget (ms); then the median CPU share per planner."""
+    planners = _ordered(r["planner"] for r in rows)
+    budgets = sorted({float(r["budget"]) for r in rows})
+    head = "| budget | " + " | ".join(planners) + " |\n" + "|---" * (len(planners) + 1) + "|"
+    checks, over = [head], [head]
+    for b in budgets:
+        c_cells, o_cells = [], []
+        for p in planners:
+            g = [r for r in rows if r["planner"] == p and float(r["budget"]) == b]
+            ms = [1000.0 * float(r["overshoot"]) for r in g]
+            c_cells.append(f"{np.median([float(r['checks']) for r in g]):,.0f}" if g else "-")
+            o_cells.append(f"{np.median(ms):.1f} / {max(ms):.0f}" if g else "-")
+        checks.append(f"| {b:g} s | " + " | ".join(c_cells) + " |")
+        over.append(f"| {b:g} s | " + " | ".join(o_cells) + " |")
+    shares = [
+        f"{p} {np.median([float(r['cpu_share']) for r in rows if r['planner'] == p]):.2f}"
+        for p in planners
+        if all("cpu_share" in r for r in rows)
+    ]
+    text = "\nMedian collision checks per solve (all worlds):\n\n" + "\n".join(checks)
+    text += "\n\nOvershoot of the budget, median / worst (ms):\n\n" + "\n".join(over) + "\n"
+    if shares:
+        text += "\nMedian CPU share of the solves: " + ", ".join(shares) + ".\n"
+    return text
+
+
+def target_cells(rows: Sequence[Mapping[str, Any]], planner: str = "IMPSO") -> list[str]:
+    """The (kind, budget) cells where ``planner``'s median or p95 gap is worse than the best
+    of the other planners' (ablation variants of IMPSO are not counted as others)."""
+    table = summary(rows)
+    others = {p for _, _, p in table if not p.startswith("IMPSO")}
+    bad = []
+    for kind, budget in sorted({(k, b) for k, b, p in table if p == planner}):
+        mine = table[(kind, budget, planner)]
+        rival = [table[(kind, budget, p)] for p in others if (kind, budget, p) in table]
+        if not rival:
+            continue
+        best_med, best_p95 = min(v["median"] for v in rival), min(v["p95"] for v in rival)
+        if mine["median"] > best_med or mine["p95"] > best_p95:
+            bad.append(
+                f"{kind} {budget:g} s: {_cell(mine['median'])} / {_cell(mine['p95'])} "
+                f"against {_cell(best_med)} / {_cell(best_p95)}"
+            )
+    return bad
 
 
 def monotone_violations(rows: Sequence[Mapping[str, Any]], planner: str = "IMPSO") -> list[str]:
@@ -496,7 +552,15 @@ def generic_setup(seed: int) -> tuple[Any, list[int]]:
 def run_generic(
     seed: int, planner: str, budgets: Sequence[float] = GENERIC_BUDGETS
 ) -> list[dict[str, Any]]:
-    """Solve the generic 6-D setup of ``seed`` with ``planner`` at each budget."""
+    """Solve the generic 6-D setup of ``seed`` with ``planner`` at each budget.
+
+    The stop condition is OMPL's plain ``timedPlannerTerminationCondition(budget)`` (checked
+    at every call), not the one ``SimpleSetup.solve(budget)`` builds: from 1 s on, that one
+    is evaluated by a thread every ``min(budget / 100, 0.1)`` s, so it fires up to 10 ms
+    (1 s) to 100 ms (10 s) late for every planner; the overshoot here is the planner's own
+    latency. ``cpu_share`` is the process's CPU time over the wall time of the solve (below
+    1: the machine was shared, and every figure of the row is from that much CPU)."""
+    from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
@@ -511,9 +575,10 @@ def run_generic(
         ss.setPlanner(p)
         ss.setup()
         calls[0] = 0
-        t0 = time.perf_counter()
-        status = ss.solve(budget)
-        wall = time.perf_counter() - t0
+        ptc = ob.timedPlannerTerminationCondition(budget)
+        t0, c0 = time.perf_counter(), time.process_time()
+        status = ss.solve(ptc)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         exact = bool(ss.haveExactSolutionPath())
         opt = getattr(p, "optimizer", None)
         rows.append(
@@ -524,29 +589,35 @@ def run_generic(
                 "status": str(status),
                 "length": float(ss.getSolutionPath().length()) if exact else math.inf,
                 "overshoot_ms": 1000.0 * (wall - budget),
+                "cpu_share": cpu / wall,
                 "isValid_calls": calls[0],
                 "iterations": int(opt.iteration) if opt is not None else 0,
             }
         )
-        del p, ss
+        del p, ss, ptc
     return rows
 
 
 def generic_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """Per budget and planner: median length, worst overshoot, median iterations, calls."""
+    """Per budget and planner: median and worst length, median and worst overshoot, the
+    fewest and the median iterations, median isValid calls, median CPU share."""
     lines = [
-        "| budget | planner | median length | worst overshoot (ms) | median iterations "
-        "| median isValid calls |",
-        "|---|---|---|---|---|---|",
+        "| budget | planner | length: median / worst | overshoot (ms): median / worst "
+        "| iterations: fewest / median | median isValid calls | median CPU share |",
+        "|---|---|---|---|---|---|---|",
     ]
     keys = sorted({(float(r["budget"]), r["planner"]) for r in rows})
     for budget, planner in keys:
         g = [r for r in rows if float(r["budget"]) == budget and r["planner"] == planner]
+        lengths = [r["length"] for r in g]
+        over = [r["overshoot_ms"] for r in g]
+        its = [r["iterations"] for r in g]
         lines.append(
-            f"| {budget:g} s | {planner} | {quantile([r['length'] for r in g], 0.5):.4f} | "
-            f"{max(r['overshoot_ms'] for r in g):.1f} | "
-            f"{int(np.median([r['iterations'] for r in g]))} | "
-            f"{int(np.median([r['isValid_calls'] for r in g]))} |"
+            f"| {budget:g} s | {planner} | {quantile(lengths, 0.5):.4f} / "
+            f"{quantile(lengths, 1.0):.4f} | {quantile(over, 0.5):.1f} / {max(over):.1f} | "
+            f"{min(its)} / {int(np.median(its))} | "
+            f"{int(np.median([r['isValid_calls'] for r in g]))} | "
+            f"{np.median([r['cpu_share'] for r in g]):.2f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -565,8 +636,9 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
     with path.open(encoding="utf-8") as f:
         for r in csv.DictReader(f):
             row: dict[str, Any] = dict(r)
-            for key in ("budget", "length", "gap", "wall", "overshoot", "checks"):
-                row[key] = float(row[key])
+            for key in ("budget", "length", "gap", "wall", "overshoot", "checks", "cpu_share"):
+                if key in row:  # (cpu_share: not in runs.csv files of before it was recorded)
+                    row[key] = float(row[key])
             row["run"] = int(row["run"])
             row["solved"] = row["solved"] == "True"
             out.append(row)
@@ -653,6 +725,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     text += f"\nIMPSO gap grew with the budget (same seed) in {len(bad)} runs" + (
         ":\n" + "\n".join(f"- {b}" for b in bad) + "\n" if bad else ".\n"
     )
+    worse = target_cells(rows)
+    text += f"\nCells where IMPSO's median or p95 gap is worse than the best other's: {len(worse)}"
+    text += ("\n" + "\n".join(f"- {w}" for w in worse) + "\n") if worse else ".\n"
+    text += clock_markdown(rows)
     (out / "summary.md").write_text(text, encoding="utf-8")
     print(text)
     for path in figures(rows, out):

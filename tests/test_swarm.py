@@ -10,6 +10,7 @@ import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -930,6 +931,23 @@ def test_grid_neighbours_agree_with_the_exact_search() -> None:
     assert np.array_equal(complete(nearest_pairs(pts, 20)), grid)  # the switch above it
 
 
+def test_certified_grid_neighbours_are_the_exact_ones() -> None:
+    rng = np.random.default_rng(7)
+    uniform = rng.uniform(0.0, 100.0, (1200, 2))
+    # a dense cluster in a sparse field and a walled-off band: the approximate grid search
+    # misses neighbours there, the certificate sends those nodes to the search over all
+    clustered = np.concatenate((rng.normal(50.0, 1.0, (600, 2)), rng.uniform(0, 100, (300, 2))))
+    band = uniform[(uniform[:, 0] < 40.0) | (uniform[:, 0] > 60.0)]
+    for pts in (uniform, clustered, band):
+        every = np.arange(pts.shape[0])
+        for k in (5, 20, 29):
+            brute = complete(roadmap_module._brute_pairs(pts, every, k))
+            assert np.array_equal(complete(grid_nearest_pairs(pts, k, exact=True)), brute)
+            assert np.array_equal(complete(nearest_pairs(pts, k)), brute)
+    approx = complete(grid_nearest_pairs(clustered, 20))
+    assert not np.array_equal(approx, complete(nearest_pairs(clustered, 20)))
+
+
 # ------------------------------------------------------------------ geometry's public API
 
 
@@ -1025,6 +1043,47 @@ def test_anytime_improvements_do_not_depend_on_where_it_stops(
         finals.append(opt.best_cost if opt.feasible else math.inf)  # feasibility first
     assert all(b <= a + 1e-12 for a, b in itertools.pairwise(finals)), finals
     assert finals[-1] == full.best_cost
+
+
+def test_the_first_answer_is_there_before_the_class_search(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The roadmap's shortest path is the incumbent as soon as the roadmap connects: a stop
+    # during the search for other classes keeps it (before, it kept nothing).
+    world = small_world()
+    searched: list[bool] = []
+    real = roadmap_module.Roadmap.class_paths
+
+    def class_paths(self: Any, *args: Any) -> Any:
+        searched.append(True)
+        return (yield from real(self, *args))
+
+    monkeypatch.setattr(roadmap_module.Roadmap, "class_paths", class_paths)
+    opt, obj = anytime(world, seed=3)
+    opt.run(lambda: bool(searched))  # stops at the class search's first unit of work
+    assert searched and opt.feasible and opt.improvements["cost"].size == 1
+    assert opt._archive[0].shape[0] == 0  # (the archive was never built)
+    assert obj.path_violation(opt.best_path()[None])[0] == 0.0
+    assert opt.roadmap is not None  # the answer is the roadmap's shortest path, as drawn
+    polys, corners = complete(opt.roadmap.paths(1))
+    line = polys[0][corners[0]]
+    assert opt.best_cost == pytest.approx(
+        float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+    )
+
+
+def test_anytime_rounds_without_the_swarm_still_improve_and_stop(
+    monkeypatch: pytest.MonkeyPatch, small_roadmaps: None
+) -> None:
+    # The ablation without swarm iterations: the rounds (polish, growth, new classes) run
+    # and every round asks the stop condition, even one with nothing to do (it used to
+    # spin without one: a hang).
+    monkeypatch.setattr(optimizer_module, "IMPROVE_ITERATIONS", 0)
+    opt, obj = anytime(small_world(), seed=2)
+    stop = StopAfter(400)
+    opt.run(stop)
+    assert stop.count == 400 and opt.iteration == 0 and opt.improve_rounds > 1
+    assert opt.feasible and obj.path_violation(opt.best_path()[None])[0] == 0.0
 
 
 def test_lazy_evaluation_leaves_every_personal_best_as_an_eager_one() -> None:

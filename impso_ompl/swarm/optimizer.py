@@ -17,6 +17,7 @@ addition and what the ablation measured.
 
 from __future__ import annotations
 
+import itertools
 import time
 from typing import Any
 
@@ -301,17 +302,21 @@ class SwarmOptimizer:
             yield from self._paper_protocol(unstopped)
             return
         stale = rounds = 0  # anytime: rounds until the stop condition
-        while not (unstopped and (stale >= UNSTOPPED_IMPROVE or rounds >= UNSTOPPED_ROUNDS)):
+        for turn in itertools.count():
+            if unstopped and (stale >= UNSTOPPED_IMPROVE or rounds >= UNSTOPPED_ROUNDS):
+                return
             before = (self.best_violation, self.best_cost)
             if not self.feasible:
                 yield from self._persist_round()  # no path yet: more roadmap, new seeds
                 rounds += 1
-            elif self.iteration > 0:  # (the initialisation has just polished and refined)
+            elif self.iteration > 0 or self.improve_rounds > 0 or turn > 0:
                 yield from self._improve()  # polish, grow the roadmap, new classes
+            # (not right after the initialisation, which has just polished and refined)
             for _ in range(IMPROVE_ITERATIONS):
                 yield from self._iteration()  # lines 2-17: the paper's loop, in blocks
             yield from self._refine(fresh_only=True)  # the new candidates shortened
             stale = 0 if (self.best_violation, self.best_cost) < before else stale + 1
+            yield  # a stop check every round, even one that found nothing to do
 
     def _paper_protocol(self, unstopped: bool) -> Work[None]:
         """``params.iterations`` iterations (0: until stopped, persisting), persistence
@@ -486,7 +491,9 @@ class SwarmOptimizer:
     def _roadmap_paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """``n`` paths of a new roadmap (doubled once if disconnected); none if it stays so.
         Anytime with class signatures: the shortest path of each of the ``n`` shortest
-        classes (fewer if the roadmap has fewer), instead of vias spread at random."""
+        classes (fewer if the roadmap has fewer), instead of vias spread at random; the
+        shortest path is the incumbent before the classes are searched (the first answer
+        comes ~10 ms sooner, and a stop during the search keeps it)."""
         rm = self._new_roadmap()
         for _ in range(ROADMAP_ATTEMPTS):
             more = self.params.anytime and not self._expensive  # (a slow checker: 600)
@@ -496,6 +503,10 @@ class SwarmOptimizer:
                     return (yield from rm.paths(n))
                 polys, corners = yield from rm.paths(1)  # the shortest: the reference class
                 self._know(polys)
+                # the first answer now, not after the class search (a stop there keeps it)
+                self._set_line(polys[0][corners[0]])
+                self._update_gbest()
+                yield  # (a stop check: the answer can be published)
                 more, more_c, keys = yield from rm.class_paths(
                     n - 1, self._marks, self._reference, self._classes
                 )
