@@ -5,11 +5,14 @@
 Every task is one navigation (:func:`impso_ompl.navigation.navigate`): a world x a sensor
 range x a planner x a seed. Worlds: the four terrains, one random world of each kind
 (``clutter``, ``corridor``, ``maze-like``; 100 x 100, 15 rectangles, seeds from
-``--world-seed``) and any world files given with ``--world`` (a map file works as soon as
-``load_world`` reads maps). Sensor ranges are percentages of the map's larger side
-(``--ranges 5,10,20``). The ``"optimal"`` navigator (the exact shortest path of the known map
-at every replan) is deterministic and runs once per world and range; every other planner
-runs ``--seeds`` times with plan seeds derived from the seed.
+``--world-seed``), the shipped warehouse map (``--maps``; ``worlds/warehouse.toml``, an
+occupancy grid read as 5,646 cell rectangles) and any world files given with ``--world``.
+Sensor ranges are percentages of the map's larger side (``--ranges 5,10,20``). The
+``"optimal"`` navigator (the exact shortest path of the known map at every replan) is
+deterministic and runs once per world and range; every other planner runs ``--seeds`` times
+with plan seeds derived from the seed. Planners by default: ``"optimal"``, ``"IMPSO"``
+(warm-started), ``"IMPSO-cold"`` (both stop at a refined path; the time per plan is their
+cap), RRT* and BIT* (which use their whole time per plan).
 
 Per task: reached, the status, travelled / the full-knowledge optimum (its lower bound, so
 the ratio never flatters), travelled / the ``"optimal"`` navigator's travelled, replans, the
@@ -17,10 +20,15 @@ first plan's time and the median and max time of the replans (the plans after th
 what a warm start speeds up), the largest turn of the executed path, and the executed steps
 the independent verifier (:func:`impso_ompl.verify.verify_path`) finds colliding (must be 0).
 
+Tasks run as parts on :class:`compare.executor.Executor` (``--jobs`` worker processes of an
+embedded Dask cluster, ``--scheduler`` an existing one, ``--jobs 0`` in this process), one
+navigation per part; a part whose worker fails is recorded as not reached with its error.
+Planning times are wall times inside the workers: with ``--jobs`` above the idle cores they
+include the contention, so compare planners within one run.
+
 Writes to ``--out``: ``navigate.json`` (settings and one record per task), ``navigate.md``
 (the summary tables) and ``plots/`` (ratio and replanning-time box plots, and each world's
-trajectories at the middle range). Tasks are plain picklable :class:`Task` values and
-:func:`run_tasks` is the only loop over them, so a distributed executor can replace it.
+trajectories at the middle range).
 """
 
 from __future__ import annotations
@@ -41,13 +49,16 @@ from typing import Any
 
 import numpy as np
 
-from compare.options import Parser, out_dir
+from compare import executor
+from compare.options import Parser, at_least, out_dir
 from compare.progress import ProgressBar
 
 ROOT = Path(__file__).resolve().parents[1]
 TERRAINS = tuple(f"terrain{i}" for i in range(1, 5))
 KINDS = ("clutter", "corridor", "maze-like")
-DEFAULT_PLANNERS = ("optimal", "IMPSO-cold", "RRTstar", "BITstar")
+#: Shipped map worlds (``worlds/<name>.toml``) the protocol includes.
+MAPS = ("warehouse",)
+DEFAULT_PLANNERS = ("optimal", "IMPSO", "IMPSO-cold", "RRTstar", "BITstar")
 DEFAULT_RANGES = (5.0, 10.0, 20.0)
 OPTIMAL = "optimal"
 
@@ -59,7 +70,8 @@ class Task:
     """One navigation to run.
 
     Attributes:
-        world: ``terrain1`` .. ``terrain4``, ``random:<kind>:<seed>`` or a world file path.
+        world: ``terrain1`` .. ``terrain4``, a shipped map's name (:data:`MAPS`),
+            ``random:<kind>:<seed>`` or a world file path.
         planner: a name :func:`impso_ompl.navigation.make_replanner` accepts.
         seed: the navigation's seed.
         range_percent: sensor range, percent of the map's larger side.
@@ -81,7 +93,7 @@ def load_task_world(key: str) -> Any:
     from impso_ompl.world import load_world
     from impso_ompl.world_gen import random_world
 
-    if key in TERRAINS:
+    if key in TERRAINS or key in MAPS:
         return load_world(ROOT / "worlds" / f"{key}.toml")
     if key.startswith("random:"):
         _, kind, seed = key.split(":")
@@ -160,19 +172,59 @@ def run_task(task: Task) -> Record:
     }
 
 
+def task_key(task: Task) -> str:
+    """The part key of a task (unique in a sweep)."""
+    sensor = ", occlusion" if task.occlusion else ""
+    return f"{task.world}/{task.planner}/{task.range_percent:g} %{sensor}/seed {task.seed}"
+
+
+def failed_record(task: Task, error: str) -> Record:
+    """The record of a task whose part failed (its worker died or it raised)."""
+    return {
+        **dataclasses.asdict(task),
+        "status": "part failed",
+        "detail": error,
+        "reached": False,
+        "travelled": None,
+        "ratio_optimum": None,
+        "replans": None,
+        "retries": 0,
+        "first_plan_time": None,
+        "replan_times": [],
+        "max_turn_deg": None,
+        "colliding_steps": 0,
+        "trajectory": [],
+    }
+
+
 def run_tasks(
-    tasks: Sequence[Task], fn: Callable[[Task], Record] = run_task, *, progress: bool = True
+    tasks: Sequence[Task],
+    *,
+    jobs: int = 0,
+    scheduler: str | None = None,
+    seed: int = 1,
+    progress: bool = True,
 ) -> list[Record]:
-    """Run every task in this process, in order, with a progress line on stderr. The one
-    place to swap for a parallel executor (tasks are independent)."""
-    bar = ProgressBar(len(tasks), enabled=progress)
-    records = []
-    for task in tasks:
-        bar.advance(0, note=f"{task.world} {task.planner} {task.range_percent:g}% #{task.seed}")
-        records.append(fn(task))
-        bar.advance(1)
+    """Every task's record, in task order: one part per task (:func:`run_task`) on
+    :class:`compare.executor.Executor` (``jobs`` workers, or ``scheduler``; ``jobs=0``: in
+    this process); ``seed`` is the sweep's (OMPL's seed per part, :func:`part_seed`; the
+    planners re-seed every plan from the task's seed anyway). A failed part gives
+    :func:`failed_record`."""
+    parts = [executor.Part(task_key(t), run_task, (t,)) for t in tasks]
+    bar = ProgressBar(len(parts), enabled=progress)
+
+    def done(outcome: executor.Outcome) -> None:
+        bar.advance(1, note=outcome.part.key)
+        if not outcome.ok:
+            bar.message(f"error: part {outcome.part.key}: {outcome.error}")
+
+    with executor.Executor(jobs, scheduler) as ex:
+        outcomes = ex.run(parts, seed, on_done=done)
     bar.close()
-    return records
+    return [
+        o.value if o.ok else failed_record(tasks[o.index], o.error)
+        for o in sorted(outcomes, key=lambda o: o.index)
+    ]
 
 
 def attach_navigator_ratio(records: list[Record]) -> None:
@@ -391,7 +443,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=DEFAULT_RANGES,
         help="sensor ranges, percent of the map's side (default: 5,10,20)",
     )
-    parser.add_argument("--seeds", type=int, default=10, help="seeds per planner (default 10)")
+    parser.add_argument(
+        "--seeds", type=at_least(1), default=10, help="seeds per planner (default 10)"
+    )
     parser.add_argument(
         "--time-per-plan",
         type=float,
@@ -405,8 +459,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="random world kinds, one world each ('' for none)",
     )
     parser.add_argument("--world-seed", type=int, default=0, help="seed of the random worlds")
+    parser.add_argument(
+        "--maps",
+        default=",".join(MAPS),
+        help="shipped map worlds (worlds/NAME.toml), comma-separated ('' for none; "
+        "default: %(default)s)",
+    )
     parser.add_argument("--world", action="append", default=[], help="extra world file")
     parser.add_argument("--occlusion", action="store_true", help="line-of-sight sensor")
+    executor.add_arguments(parser)
     parser.add_argument("--out", type=out_dir, default="results/navigate")
     parser.add_argument("--no-plot", action="store_true", help="skip the figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress line")
@@ -424,16 +485,20 @@ def _run(args: argparse.Namespace, planners: list[str]) -> dict[str, Any]:
     kinds = [k for k in args.random_kinds.split(",") if k]
     worlds = [] if args.no_terrains else list(TERRAINS)
     worlds += [f"random:{kind}:{args.world_seed + i}" for i, kind in enumerate(kinds)]
+    worlds += [m for m in args.maps.split(",") if m]
     worlds += list(args.world)
     tasks = make_tasks(
         worlds, planners, args.ranges, args.seeds, args.time_per_plan, args.occlusion
     )
     load_before = os.getloadavg()
     t0 = time.perf_counter()
-    records = run_tasks(tasks, progress=not args.no_progress)
+    records = run_tasks(
+        tasks, jobs=args.jobs, scheduler=args.scheduler, progress=not args.no_progress
+    )
     wall = time.perf_counter() - t0
     attach_navigator_ratio(records)
     settings = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    settings["where"] = executor.Executor(args.jobs, args.scheduler).where
     settings["planners"] = planners
     return {
         "settings": settings,

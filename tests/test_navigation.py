@@ -32,7 +32,9 @@ from impso_ompl.navigation import (
     plan_seed,
     sensor_rings,
 )
+from impso_ompl.navigation.swarm_replanner import WARM_ITERATIONS, IMPSOReplanner
 from impso_ompl.optimal import shortest_path
+from impso_ompl.swarm.objective import path_lengths
 from impso_ompl.verify import segment_rectangle_distances, verify_path
 from impso_ompl.world import Rectangle, World
 from impso_ompl.world_gen import random_world
@@ -324,13 +326,116 @@ def test_same_seed_same_run_and_seeds_per_plan() -> None:
     assert plan_seed(7, 0) != plan_seed(7, 1) and 1 <= plan_seed(0, 0) <= 2**31 - 1
 
 
-def test_impso_is_the_cold_planner_until_phase_2() -> None:
-    assert not WARM_START_AVAILABLE
-    world = random_world(2, size=40.0, n_obstacles=8, kind="clutter")
-    warm = navigate(world, sensor_range=4.0, planner="IMPSO", seed=3)
-    cold = navigate(world, sensor_range=4.0, planner="IMPSO-cold", seed=3)
-    assert warm.planner == "IMPSO" and cold.planner == "IMPSO-cold"
-    assert np.array_equal(warm.trajectory, cold.trajectory)
+class _Recorder:
+    """The ``"optimal"`` replanner, recording the known world of every plan."""
+
+    name = "recorder"
+
+    def __init__(self) -> None:
+        from impso_ompl.navigation import OptimalReplanner
+
+        self.inner = OptimalReplanner()
+        self.knowns: list[World] = []
+
+    def reset(self) -> None:
+        self.knowns = []
+
+    def plan(self, known: World, time_limit: float) -> PlanResult:
+        self.knowns.append(known)
+        return self.inner.plan(known, time_limit)
+
+
+def _terrain(name: str = "terrain1") -> World:
+    from impso_ompl.world import load_world
+
+    return load_world(Path(__file__).resolve().parents[1] / "worlds" / f"{name}.toml")
+
+
+def test_warm_navigator_reaches_the_goal_on_a_terrain_with_a_small_range() -> None:
+    assert WARM_START_AVAILABLE
+    world = _terrain()
+    planner = IMPSOReplanner("IMPSO", seed=4)
+    nav = navigate(world, sensor_range=5.0, planner=planner, seed=4, time_per_plan=2.0)
+    assert nav.reached and nav.status == REACHED, nav.detail
+    assert nav.replans >= 3 and planner.warm == [False] + [True] * nav.replans
+    verdict = verify_path(nav.trajectory, world)  # every executed step, independently
+    assert verdict.valid and verdict.colliding_segments.size == 0
+    assert np.array_equal(nav.trajectory[0], world.start)
+    assert np.array_equal(nav.trajectory[-1], world.goal)
+    optimal = navigate(world, sensor_range=5.0, planner="optimal")
+    assert nav.travelled <= 1.03 * optimal.travelled
+
+
+def test_warm_replan_reuses_the_previous_plan() -> None:
+    # The same replan, warm (from the previous plan) and cold: the warm one keeps the
+    # previous roadmap (no new draws; its nodes are the old ones that clear the new
+    # rectangles) and starts from the previous paths, so a short iteration budget gives a
+    # path as short as the cold start's 100 iterations, for far fewer collision checks.
+    world = _terrain()
+    recorder = _Recorder()
+    navigate(world, sensor_range=10.0, planner=recorder)
+    first, second = recorder.knowns[0], recorder.knowns[1]
+    assert set(first.rectangles) < set(second.rectangles)
+    warm, cold = IMPSOReplanner("IMPSO", seed=1), IMPSOReplanner("IMPSO-cold", seed=1)
+    for planner in (warm, cold):
+        assert planner.plan(first, 5.0).path is not None
+    assert warm.checks[0] == cold.checks[0]  # the same first plan
+    before = warm.optimizer.roadmap
+    w, c = warm.plan(second, 5.0), cold.plan(second, 5.0)
+    assert warm.warm == [False, True] and cold.warm == [False, False]
+    after = warm.optimizer.roadmap
+    assert after.drawn == before.drawn
+    assert {tuple(p) for p in after.nodes[1:]} <= {tuple(p) for p in before.nodes[1:]}
+    assert np.array_equal(after.nodes[0], second.start)
+    assert warm.optimizer.iteration == WARM_ITERATIONS and cold.optimizer.iteration == 100
+    assert warm.checks[1] < 0.7 * cold.checks[1]
+    assert w.path is not None and c.path is not None
+    for path in (w.path, c.path):
+        assert np.array_equal(path[0], second.start) and np.array_equal(path[-1], second.goal)
+        assert verify_path(path, second).valid
+    optimum = shortest_path(second).lower
+    assert path_lengths(w.path[None])[0] <= 1.01 * optimum
+    assert path_lengths(w.path[None])[0] <= 1.005 * path_lengths(c.path[None])[0]
+
+
+def test_warm_navigator_repeats_with_its_seed() -> None:
+    world = random_world(1, size=50.0, n_obstacles=10, kind="maze-like")
+    runs = [
+        navigate(world, sensor_range=5.0, planner="IMPSO", seed=s, time_per_plan=5.0)
+        for s in (7, 7, 8)
+    ]
+    assert runs[0].reached and runs[0].replans >= 1
+    assert np.array_equal(runs[0].trajectory, runs[1].trajectory)
+    assert runs[0].planner == "IMPSO"
+    assert not np.array_equal(runs[0].trajectory, runs[2].trajectory)
+
+
+def test_warm_start_only_when_knowledge_grew() -> None:
+    # A plan on a world that is not the previous one plus rectangles is a cold start.
+    planner = IMPSOReplanner("IMPSO", seed=0)
+    assert (
+        planner.plan(known_world(ROOM, np.array([True, True, False]), ROOM.start), 5.0).path
+        is not None
+    )
+    assert (
+        planner.plan(known_world(ROOM, np.array([True, True, True]), [3.0, 5.0]), 5.0).path
+        is not None
+    )
+    assert (
+        planner.plan(known_world(ROOM, np.array([True, False, False]), [3.5, 5.0]), 5.0).path
+        is not None
+    )
+    assert planner.warm == [False, True, False]
+    planner.reset()
+    assert (
+        planner.plan(known_world(ROOM, np.array([True, True, True]), [3.0, 5.0]), 5.0).path
+        is not None
+    )
+    assert planner.warm == [False]
+    with pytest.raises(ValueError, match="warm_iterations"):
+        IMPSOReplanner("IMPSO", warm_iterations=0)
+    with pytest.raises(ValueError, match="name"):
+        IMPSOReplanner("IMPSO-warm")
 
 
 def test_planner_names_are_case_insensitive() -> None:
@@ -583,7 +688,7 @@ def test_compare_navigate_small_sweep(tmp_path: Path) -> None:
     code = bench.main(
         ["--no-terrains", "--random-kinds", "clutter", "--world-seed", "4", "--ranges", "8",
          "--planners", "optimal,rrtconnect", "--seeds", "2", "--time-per-plan", "0.3",
-         "--out", str(tmp_path), "--no-progress"]
+         "--maps", "", "--jobs", "0", "--out", str(tmp_path), "--no-progress"]
     )  # fmt: skip
     assert code == 0
     doc = json.loads((tmp_path / "navigate.json").read_text())

@@ -1195,3 +1195,67 @@ def test_warm_start_carries_the_paths_and_the_roadmap_to_a_new_start(
     assert new.best_cost <= rest + 1e-9  # never worse than the rest of the old plan
     path = new.best_path()
     assert np.array_equal(path[0], moved) and objective.path_violation(path[None])[0] == 0.0
+
+
+def test_rerooted_roadmap_keeps_exactly_the_motions_the_new_box_leaves_free() -> None:
+    # A roadmap of small_world, then a box sensed across the lower gap and the robot moved:
+    # the rerooted roadmap must hold exactly the old nodes and free edges that clear the box
+    # (checked against the whole new world, independently), the new start joined to its
+    # nearest nodes by free motions only, and no new draws.
+    world = small_world()
+    old, _ = make(world, seed=3)
+    old.run()
+    rm = old.roadmap
+    box = Rectangle(center=(10.0, 1.5), size=(4.0, 3.0))
+    sensed = World(
+        name="sensed", description="small_world and a box over the lower gap",
+        bounds=world.bounds, robot_radius=world.robot_radius, start=(4.0, 10.0),
+        goal=world.goal, rectangles=(*world.rectangles, box),
+    )  # fmt: skip
+    full = PathObjective.from_world(sensed).path_violation
+    alone = BatchChecker(Obstacles.from_rectangles([box]), world.robot_radius, world.bounds)
+    new = rm.rerooted(np.array(sensed.start), full, PenetrationViolation(alone),
+                      np.random.default_rng(0))  # fmt: skip
+    assert new.drawn == rm.drawn and np.array_equal(new.nodes[0], sensed.start)
+    samples = rm.nodes[2:]
+    free_node = full(np.stack((samples, samples), axis=1)) <= 0
+    assert 0 < free_node.sum() < samples.shape[0]  # the box took some nodes, not all
+    assert np.array_equal(new.nodes[1:], np.concatenate((rm.nodes[1:2], samples[free_node])))
+
+    def motions(r: Roadmap, skip_start: bool) -> set[tuple[float, ...]]:
+        keep = (r.eu != 0) & (r.ev != 0) if skip_start else np.ones(r.eu.size, dtype=bool)
+        a, b = r.nodes[r.eu[keep]], r.nodes[r.ev[keep]]
+        return {tuple(sorted((tuple(p), tuple(q)))) for p, q in zip(a, b, strict=True)}
+
+    old_free = [m for m in motions(rm, skip_start=True) if full(np.array([m]))[0] <= 0]
+    assert 0 < len(old_free) < rm.eu.size
+    assert motions(new, skip_start=True) == set(old_free)
+    joined = new.ev[new.eu == 0]
+    assert joined.size > 0
+    seg = np.stack((np.broadcast_to(new.nodes[0], (joined.size, 2)), new.nodes[joined]), axis=1)
+    assert np.all(full(seg) <= 0)
+    assert complete(new.connected())  # the upper gap is still open
+    polys, _ = complete(new.paths(3))
+    assert np.all(full(polys) <= 0) and np.array_equal(polys[0, 0], sensed.start)
+
+
+def test_warm_start_with_added_constraints_reuses_the_roadmap() -> None:
+    world = small_world()
+    old, _ = make(world, seed=5)
+    old.run()
+    box = Rectangle(center=(10.0, 1.5), size=(4.0, 3.0))
+    sensed = World(
+        name="sensed", description="small_world and a box over the lower gap",
+        bounds=world.bounds, robot_radius=world.robot_radius, start=(4.0, 10.0),
+        goal=world.goal, rectangles=(*world.rectangles, box),
+    )  # fmt: skip
+    objective = PathObjective.from_world(sensed)
+    alone = BatchChecker(Obstacles.from_rectangles([box]), world.robot_radius, world.bounds)
+    new = old.warm_start(objective, sensed.start, added=PenetrationViolation(alone))
+    new.run()
+    assert new.feasible and new.roadmap is not None
+    assert new.roadmap.drawn == old.roadmap.drawn  # no new draws: the roadmap was kept
+    old_nodes = {tuple(p) for p in old.roadmap.nodes[1:]}
+    assert {tuple(p) for p in new.roadmap.nodes[1:]} <= old_nodes
+    path = new.best_path()
+    assert np.array_equal(path[0], sensed.start) and objective.path_violation(path[None])[0] == 0

@@ -5,9 +5,10 @@ The robot discovers the rectangles with a range sensor as it moves, plans on wha
 its plan meets a newly discovered rectangle, until it reaches the goal.
 
 Modules: :mod:`~impso_ompl.navigation.sensing` (the sensor, with or without occlusion),
-:mod:`~impso_ompl.navigation.replanners` (the planner protocol and the ``"optimal"``, OMPL
-and IMPSO replanners), :mod:`~impso_ompl.navigation.execution` (the loop, the step
-inequality, :class:`Navigation`). Pure logic over ``World``; OMPL only through the
+:mod:`~impso_ompl.navigation.replanners` (the planner protocol, the ``"optimal"`` and OMPL
+replanners), :mod:`~impso_ompl.navigation.swarm_replanner` (IMPSO, cold and
+warm-started), :mod:`~impso_ompl.navigation.execution` (the loop, the step inequality,
+:class:`Navigation`). Pure logic over ``World``; OMPL only through the
 planners; nothing here draws (pictures: :mod:`impso_ompl.plotting`).
 """
 
@@ -29,7 +30,6 @@ from impso_ompl.navigation.execution import (
 from impso_ompl.navigation.replanners import (
     OPTIMAL,
     WARM_START_AVAILABLE,
-    IMPSOReplanner,
     OMPLReplanner,
     OptimalReplanner,
     PlanResult,
@@ -40,6 +40,7 @@ from impso_ompl.navigation.replanners import (
     planner_names,
 )
 from impso_ompl.navigation.sensing import RING_FRACTIONS, Sensor, sensor_rings
+from impso_ompl.navigation.swarm_replanner import WARM_ITERATIONS, IMPSOReplanner
 
 __all__ = [
     "DEFAULT_MAX_STEPS",
@@ -54,6 +55,7 @@ __all__ = [
     "STATUSES",
     "STEP_LIMIT",
     "UNSAFE_STEP",
+    "WARM_ITERATIONS",
     "WARM_START_AVAILABLE",
     "IMPSOReplanner",
     "Navigation",

@@ -245,7 +245,9 @@ def navigate(
     Args:
         world: the true world (the robot only learns it through the sensor).
         sensor_range: R, world units; must exceed ``world.robot_radius``.
-        planner: ``"IMPSO"`` (warm start: phase 2, today the cold planner), ``"IMPSO-cold"``,
+        planner: ``"IMPSO"`` (warm-started: each replan continues the previous plan's
+            swarm, archive and roadmap at the new position), ``"IMPSO-cold"`` (a fresh
+            swarm per plan; both stop at a refined path, the time limit is a cap),
             ``"optimal"`` (the exact shortest path of the known map: the yardstick), an OMPL
             geometric planner's name (``"RRTstar"``, ``"BITstar"``, ...), or a
             :class:`~impso_ompl.navigation.replanners.Replanner`.

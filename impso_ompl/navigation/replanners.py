@@ -17,39 +17,24 @@ Kinds (:func:`make_replanner` by name):
 * any OMPL geometric planner by class name (``"RRTstar"``, ``"BITstar"``, ``"PRM"``, ...;
   case-insensitive; :class:`OMPLReplanner`): a fresh ``make_setup(known)`` and planner per
   plan, solved for ``time_limit`` seconds; only an exact solution counts.
-* ``"IMPSO-cold"`` (:class:`IMPSOReplanner`): a fresh :class:`impso_ompl.planner.IMPSO` per
-  plan (default parameters unless given), seeded from the navigation's seed and the plan's
-  index.
-* ``"IMPSO"``: the warm-started IMPSO (swarm, archive and roadmap kept across replans).
-  **Phase-2 hook**: until the swarm core can be re-rooted, it is the cold planner under the
-  name ``"IMPSO"`` (:data:`WARM_START_AVAILABLE` is False).
-
-What the phase-2 warm start needs from the swarm core (``impso_ompl.swarm``), planning on
-the core directly (numpy, no OMPL setup per plan; the navigator verifies every path anyway),
-with one generator for the whole navigation:
-
-1. ``SwarmOptimizer`` must accept a new start and a new objective (the known world grew:
-   ``PathObjective.from_checker(BatchChecker.from_world(known), start, goal)``) while keeping
-   its particles, velocities, personal bests, archive and roadmap, then re-evaluate the
-   personal bests and the archive against the new objective and recompute the global best
-   (the stored costs are stale: the paths now start at the robot and may cross new
-   rectangles).
-2. Paths from the previous plan must be re-rooted at the robot's position: cut every
-   particle, personal best and archive path at its point nearest to the robot, drop the
-   waypoints behind it and resample the rest to K waypoints; the previous best, re-rooted,
-   becomes a particle (feasible unless a new rectangle blocks it).
-3. The roadmap must replace its start node (node 0) and that node's edges, swap its
-   violation function, and re-check only the nodes and edges near the new rectangles
-   (a ``BatchChecker`` of those rectangles), dropping the colliding ones and keeping the rest.
-4. A replan is then a short ``advance`` (a small iteration budget, interruptible by the time
-   limit) plus the final refinement.
+* ``"IMPSO-cold"`` and ``"IMPSO"``
+  (:class:`~impso_ompl.navigation.swarm_replanner.IMPSOReplanner`): IMPSO on the swarm core
+  directly (pure numpy, the project's exact checker of the known world, no OMPL setup), in
+  the paper's protocol (iterations, refinement, stop: a plan ends when it has a refined
+  path, the time limit is a cap). ``"IMPSO-cold"`` starts a fresh optimizer per plan;
+  ``"IMPSO"`` warm-starts every replan from the previous plan's optimizer
+  (``SwarmOptimizer.warm_start``: its best and archive paths re-rooted at the robot, its
+  roadmap kept and re-checked against the newly known rectangles only, then a short
+  iteration budget). :mod:`~impso_ompl.navigation.swarm_replanner` says how and why.
 
 Seeds. Plan ``i`` of a navigation with seed ``s`` uses :func:`plan_seed` ``(s, i)`` for
 IMPSO's generator and for OMPL's global seed sequence (``ompl.util.RNG.setSeed``, called
 just before the plan's setup and planner are created, so every OMPL random generator of the
-plan is drawn from it). A planner that stops at its first solution (RRT, RRTConnect,
-IMPSO with its iteration budget) then repeats exactly; an anytime planner that uses its whole
-time limit (RRT*, BIT*, PRM) does as many iterations as the clock allows and does not.
+plan is drawn from it). A planner that stops at its first solution (RRT, RRTConnect) then
+repeats exactly; an anytime planner that uses its whole time limit (RRT*, BIT*, PRM) does as
+many iterations as the clock allows and does not. The IMPSO replanners draw from
+``numpy.random.default_rng(plan_seed(s, i))`` and repeat exactly (their work is counted in
+iterations, not seconds) unless the time limit cuts a plan short.
 ``seed=None`` draws a base seed from the operating system once per replanner.
 """
 
@@ -72,11 +57,11 @@ __all__ = [
     "PLAN_EXACT",
     "PLAN_NO_PATH",
     "WARM_START_AVAILABLE",
-    "IMPSOReplanner",
     "OMPLReplanner",
     "OptimalReplanner",
     "PlanResult",
     "Replanner",
+    "base_seed",
     "known_world",
     "make_replanner",
     "ompl_planner_names",
@@ -90,8 +75,8 @@ FloatArray = NDArray[np.float64]
 OPTIMAL = "optimal"
 #: The IMPSO replanners: warm-started (phase 2) and cold.
 IMPSO_NAMES = ("IMPSO", "IMPSO-cold")
-#: Whether ``"IMPSO"`` keeps its swarm across replans (phase 2; today it plans cold).
-WARM_START_AVAILABLE = False
+#: Whether ``"IMPSO"`` keeps its swarm, archive and roadmap across replans (it does).
+WARM_START_AVAILABLE = True
 
 #: Plan statuses of :class:`PlanResult` besides OMPL's own status strings.
 PLAN_EXACT = "exact"
@@ -188,7 +173,8 @@ def _seed_ompl(seed: int) -> None:
         ou.RNG.setSeed(seed)
 
 
-def _base_seed(seed: int | None) -> int:
+def base_seed(seed: int | None) -> int:
+    """``seed``, or one drawn from the operating system when it is None."""
     if seed is None:
         return int(np.random.SeedSequence().generate_state(1)[0])
     return int(seed)
@@ -221,7 +207,7 @@ class _OMPLPlanning:
     name: str
 
     def __init__(self, seed: int | None) -> None:
-        self._seed = _base_seed(seed)
+        self._seed = base_seed(seed)
         self._count = 0
 
     def reset(self) -> None:
@@ -289,34 +275,6 @@ class OMPLReplanner(_OMPLPlanning):
         return self._cls(si)
 
 
-class IMPSOReplanner(_OMPLPlanning):
-    """IMPSO, a fresh planner per plan (cold start), seeded with the plan's seed.
-
-    Args:
-        name: ``"IMPSO-cold"``, or ``"IMPSO"`` for the phase-2 warm start, which is the cold
-            planner until the swarm core supports re-rooting (:data:`WARM_START_AVAILABLE`).
-        seed: base seed; plan ``i`` uses ``plan_seed(seed, i)``.
-        params: IMPSO parameters (``IMPSO.PARAMS`` names), e.g. ``{"swarm_size": 80}``.
-    """
-
-    def __init__(
-        self, name: str = "IMPSO-cold", seed: int | None = None, params: Mapping[str, Any] = ()
-    ) -> None:
-        super().__init__(seed)
-        self.name = name
-        self.params = dict(params)
-        from impso_ompl.swarm.params import IMPSOParams
-
-        IMPSOParams().replace(**self.params)  # ValueError naming a bad parameter, now
-        # PHASE-2 HOOK (warm start): with WARM_START_AVAILABLE, "IMPSO" keeps one swarm
-        # (archive, roadmap) for the whole navigation and re-roots it at each new start.
-
-    def _create(self, si: Any, seed: int) -> Any:
-        from impso_ompl.planner import IMPSO
-
-        return IMPSO(si, seed=seed, **self.params)
-
-
 def ompl_planner_names() -> tuple[str, ...]:
     """Class names of the geometric planners ``ompl.geometric`` exposes, sorted."""
     from ompl import base as ob
@@ -359,6 +317,8 @@ def make_replanner(
         raise ValueError(f"planner: expected a planner name or a Replanner, got {planner!r}")
     key = planner.strip().lower()
     if key in ("impso", "impso-cold"):
+        from impso_ompl.navigation.swarm_replanner import IMPSOReplanner
+
         name = "IMPSO" if key == "impso" else "IMPSO-cold"
         return IMPSOReplanner(name, seed=seed, params=params or {})
     if params:

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from impso_ompl.swarm import operators as op
 from impso_ompl.swarm.classes import class_keys, key_bytes, landmarks, path_angles
 from impso_ompl.swarm.init import fit_waypoints, initial_positions
-from impso_ompl.swarm.objective import Objective, path_lengths
+from impso_ompl.swarm.objective import Objective, ViolationFn, path_lengths
 from impso_ompl.swarm.params import IMPSOParams
 from impso_ompl.swarm.refine import pull, shortcut, split_bends
 from impso_ompl.swarm.roadmap import ROADMAP_ATTEMPTS, ROADMAP_MAX_SAMPLES, Roadmap, bends
@@ -263,6 +263,7 @@ class SwarmOptimizer:
         goal: ArrayLike | None = None,
         params: IMPSOParams | None = None,
         rng: np.random.Generator | None = None,
+        added: ViolationFn | None = None,
     ) -> SwarmOptimizer:
         """A new optimizer for a new ``start`` (and ``goal``, default this one's) under a
         possibly changed ``objective`` (e.g. a robot that moved and sensed new obstacles),
@@ -271,16 +272,25 @@ class SwarmOptimizer:
         evaluated under the new objective), and its roadmap's nodes (re-checked,
         :meth:`Roadmap.rebased`). Same bounds and parameters unless ``params`` is given; the
         random stream continues this one's (``rng`` None: spawned from it). Nothing is done
-        until the new optimizer runs."""
+        until the new optimizer runs.
+
+        ``added`` (optional; same goal only): a ``(B, L, D) -> (B,)`` violation of what the
+        new objective *adds* to this one's, such that a path is valid under the new
+        objective iff it is valid under this one and under ``added`` (obstacles sensed since:
+        knowledge only adds). The roadmap is then kept whole (:meth:`Roadmap.rerooted`:
+        nodes and free edges re-checked against ``added`` only, the new start joined to its
+        nearest nodes) and the initialisation takes its paths without growing it."""
         goal_v = self.goal if goal is None else _vector("goal", goal)
         rng = self.rng.spawn(1)[0] if rng is None else rng
         new = SwarmOptimizer(
             objective, start, goal_v, self.lower, self.upper, params or self.params, rng
         )
-        if self.roadmap is not None and new._path_violation is not None:
-            new._carried_roadmap = self.roadmap.rebased(
-                new.start, new.goal, new._path_violation, new.rng
-            )
+        same_goal = np.array_equal(goal_v, self.goal)
+        pv = new._path_violation
+        if self.roadmap is not None and pv is not None and added is not None and same_goal:
+            new._carried_roadmap = self.roadmap.rerooted(new.start, pv, added, new.rng)
+        elif self.roadmap is not None and pv is not None:
+            new._carried_roadmap = self.roadmap.rebased(new.start, new.goal, pv, new.rng)
         if self._t0 is not None and np.array_equal(goal_v, self.goal):
             a_x, _, a_viol = self._archive
             old = [self.best_path()] if self.feasible else []
@@ -488,9 +498,10 @@ class SwarmOptimizer:
         Anytime with class signatures: the shortest path of each of the ``n`` shortest
         classes (fewer if the roadmap has fewer), instead of vias spread at random."""
         rm = self._new_roadmap()
-        for _ in range(ROADMAP_ATTEMPTS):
+        for attempt in range(ROADMAP_ATTEMPTS):
             more = self.params.anytime and not self._expensive  # (a slow checker: 600)
-            yield from rm.grow(ANYTIME_INIT_SAMPLES if more else None)
+            if attempt or rm.drawn == 0:  # (a warm start's rerooted roadmap is built)
+                yield from rm.grow(ANYTIME_INIT_SAMPLES if more else None)
             if (yield from rm.connected()):
                 if not (self.params.anytime and self._marks is not None):
                     return (yield from rm.paths(n))

@@ -474,6 +474,66 @@ class Roadmap:
         out._carried = self.nodes[2:].copy()
         return out
 
+    def rerooted(
+        self,
+        start: FloatArray,
+        violation: ViolationFn,
+        added: ViolationFn,
+        rng: np.random.Generator,
+    ) -> Roadmap:
+        """This roadmap, built, for a new ``start`` (same goal) after constraints were only
+        *added*: ``violation`` (the new one) accepts a path iff the old one and ``added`` both
+        do (e.g. ``added`` checks only the obstacles sensed since; knowledge never removes
+        one). So only ``added`` is asked about what the old roadmap accepted:
+
+        * sample nodes ``added`` rejects are dropped (indices renumbered, order kept);
+        * free edges between kept samples or a sample and the goal are kept where ``added``
+          accepts the motion (one vectorised check of E segments against the added
+          constraints only); blocked pairs stay blocked and stay known as checked;
+        * the old start (node 0) and its edges are replaced by ``start`` joined to its
+          :func:`prm_star_neighbours` nearest nodes, those motions checked with ``violation``.
+
+        The result needs no growth (``drawn`` is kept): its shortest paths are ready, with
+        ``len(nodes)`` distance checks and ``E + k`` motion checks instead of a new roadmap's
+        draws and edges. Not interruptible (called outside the search: a few ms at
+        E = 20,000). Lazy candidates (``pending``) are renumbered and stay unchecked; ``rng``
+        draws the later growths."""
+        d = start.shape[0]
+        out = Roadmap(start, self.goal, self.lower, self.upper, violation, rng, self.max_samples)
+        out.lazy, out.drawn, out.rebuilds = self.lazy, self.drawn, self.rebuilds
+        samples = self.nodes[2:]
+        keep = np.ones(self.nodes.shape[0], dtype=bool)
+        if samples.shape[0]:
+            keep[2:] = added(np.stack((samples, samples), axis=1)) <= 0
+        keep[0] = False  # the old start: replaced below
+        index = np.cumsum(keep) - 1 + 1  # old index -> new index (node 0 is the new start)
+        nodes = np.concatenate((start[None], self.nodes[keep]), axis=0)
+        ok = keep[self.eu] & keep[self.ev]
+        eu, ev, w = self.eu[ok], self.ev[ok], self.w[ok]
+        if eu.size:
+            free = added(np.stack((self.nodes[eu], self.nodes[ev]), axis=1)) <= 0
+            eu, ev, w = eu[free], ev[free], w[free]
+        eu, ev = index[eu], index[ev]
+
+        def renumbered(codes: IntArray) -> IntArray:
+            a, b = codes // CODE_BASE, codes % CODE_BASE
+            kept = keep[a] & keep[b]
+            return index[a[kept]] * CODE_BASE + index[b[kept]]  # order kept: index rises
+
+        k = min(prm_star_neighbours(nodes.shape[0], d), nodes.shape[0] - 1)
+        near = np.argsort(norms(nodes[1:] - start), kind="stable")[:k] + 1
+        join = np.stack((np.broadcast_to(start, (near.size, d)), nodes[near]), axis=1)
+        joined = violation(join) <= 0 if near.size else np.zeros(0, dtype=bool)
+        new_codes = np.sort(near).astype(np.int64)  # codes 0 * CODE_BASE + j
+        out.nodes = nodes
+        out._checked = np.concatenate((new_codes, renumbered(self._checked)))
+        out._pending = renumbered(self._pending)
+        out.eu = np.concatenate((eu, np.zeros(int(joined.sum()), dtype=np.int64)))
+        out.ev = np.concatenate((ev, near[joined].astype(np.int64)))
+        out.w = np.concatenate((w, norms(nodes[near[joined]] - start)))
+        out._graph = complete(_graph(nodes, out.eu, out.ev, out.w, out._pending))
+        return out
+
     # ------------------------------------------------------------------ queries
 
     def tree(self, root: int) -> Work[tuple[FloatArray, IntArray]]:
