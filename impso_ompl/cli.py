@@ -598,8 +598,9 @@ def _add_navigate_parser(sub: Any) -> None:
     nav.add_argument(
         "--planner",
         default="IMPSO",
-        help="IMPSO (warm start: phase 2, today cold), IMPSO-cold, optimal (exact shortest path "
-        "on the known map), or an OMPL planner (RRTstar, BITstar, ...); default IMPSO",
+        help="IMPSO (warm-started: each replan continues the previous plan's swarm and "
+        "roadmap), IMPSO-cold, optimal (exact shortest path on the known map), or an OMPL "
+        "planner (RRTstar, BITstar, ...); default IMPSO",
     )
     nav.add_argument(
         "--step",

@@ -713,6 +713,24 @@ def test_compare_navigate_small_sweep(tmp_path: Path) -> None:
     assert "20 % of the cold start's 100 ms" in lines[-1]
 
 
+def test_compare_navigate_records_a_failed_part(tmp_path: Path) -> None:
+    from compare import navigate as bench
+
+    missing = str(tmp_path / "missing.toml")
+    tasks = [
+        bench.Task(missing, "optimal", 0, 10.0, 0.3),
+        bench.Task("terrain1", "nope", 0, 10.0, 0.3),
+    ]
+    records = bench.run_tasks(tasks, jobs=0, progress=False)
+    assert [r["status"] for r in records] == ["part failed", "part failed"]
+    assert "missing.toml" in records[0]["detail"] and "nope" in records[1]["detail"]
+    assert [r["world"] for r in records] == [missing, "terrain1"]
+    bench.attach_navigator_ratio(records)
+    rows = bench.summarise(records, key=lambda r: r["world"])
+    assert sorted((r["reached"], r["runs"]) for r in rows) == [(0, 1), (0, 1)]
+    assert bench.task_key(tasks[1]) == "terrain1/nope/10 %/seed 0"
+
+
 def test_turning_points_keep_only_where_the_robot_turns() -> None:
     from compare.navigate import turning_points
 

@@ -73,7 +73,7 @@ FloatArray = NDArray[np.float64]
 
 #: Name of the exact shortest-path replanner (the yardstick navigator).
 OPTIMAL = "optimal"
-#: The IMPSO replanners: warm-started (phase 2) and cold.
+#: The IMPSO replanners: warm-started and cold.
 IMPSO_NAMES = ("IMPSO", "IMPSO-cold")
 #: Whether ``"IMPSO"`` keeps its swarm, archive and roadmap across replans (it does).
 WARM_START_AVAILABLE = True

@@ -279,7 +279,8 @@ class SwarmOptimizer:
         objective iff it is valid under this one and under ``added`` (obstacles sensed since:
         knowledge only adds). The roadmap is then kept whole (:meth:`Roadmap.rerooted`:
         nodes and free edges re-checked against ``added`` only, the new start joined to its
-        nearest nodes) and the initialisation takes its paths without growing it."""
+        nearest nodes) and the initialisation takes its paths without growing it; of the
+        archive only the best path is carried (the kept roadmap gives the others again)."""
         goal_v = self.goal if goal is None else _vector("goal", goal)
         rng = self.rng.spawn(1)[0] if rng is None else rng
         new = SwarmOptimizer(
@@ -294,7 +295,9 @@ class SwarmOptimizer:
         if self._t0 is not None and np.array_equal(goal_v, self.goal):
             a_x, _, a_viol = self._archive
             old = [self.best_path()] if self.feasible else []
-            old += list(self._paths(a_x[a_viol <= 0.0])) if a_x.shape[0] else []
+            kept = new._carried_roadmap is not None and new._carried_roadmap.drawn > 0
+            if not kept:  # (a kept roadmap gives its paths again: the best path suffices)
+                old += list(self._paths(a_x[a_viol <= 0.0])) if a_x.shape[0] else []
             rerooted = [_rerooted(p, new.start) for p in old]
             if rerooted:
                 width = max(p.shape[0] for p in rerooted)
