@@ -736,3 +736,17 @@ def test_turning_points_keep_only_where_the_robot_turns() -> None:
 
     xy = [[0, 0], [1, 0], [2, 0], [2, 1], [2, 3], [1, 3]]
     assert turning_points(xy).tolist() == [[0, 0], [2, 0], [2, 3], [1, 3]]
+
+
+def test_impso_falls_back_to_a_free_straight_line_when_the_clock_fires_first() -> None:
+    from impso_ompl.navigation.swarm_replanner import STRAIGHT
+
+    empty = known_world(ROOM, np.zeros(3, dtype=bool), ROOM.start)
+    blocked = known_world(ROOM, np.array([True, False, False]), ROOM.start)
+    for name in ("IMPSO", "IMPSO-cold"):
+        planner = IMPSOReplanner(name, seed=0)
+        result = planner.plan(empty, 1e-9)  # the clock fires at the first stop check
+        assert result.message == STRAIGHT and result.path.tolist() == [[2.0, 5.0], [28.0, 5.0]]
+        assert planner.optimizer is not None and not planner.optimizer.feasible
+        result = planner.plan(blocked, 1e-9)
+        assert result.path is None and planner.warm[-1] is False  # nothing was kept

@@ -34,6 +34,11 @@ both navigators use their whole time per plan).
   only when the new known world contains the previous one's rectangles (same bounds,
   radius and goal); otherwise the plan is cold.
 
+A plan whose time limit fires before the swarm has any feasible path (its initialisation
+builds the roadmap before it evaluates a path: a heavily loaded machine, a tiny limit)
+falls back to the straight line when that is free (then it is the optimum), else it fails
+(and the navigator retries with twice the time); no state is kept from it.
+
 Seeds: plan ``i`` draws from ``numpy.random.default_rng(plan_seed(seed, i))`` (the warm
 start's new random stream too), so a navigation repeats exactly with its seed unless a time
 limit cuts a plan short.
@@ -68,6 +73,8 @@ WARM, COLD = "IMPSO", "IMPSO-cold"
 WARM_ITERATIONS = 10
 #: Plan status when the time limit passed without a feasible path.
 PLAN_TIMEOUT = "no feasible path within the time limit"
+#: Message of a plan that fell back to the free straight line (the optimum) in that case.
+STRAIGHT = "the straight line (free: the optimum), the swarm had no path by the time limit"
 
 
 class IMPSOReplanner:
@@ -140,9 +147,13 @@ class IMPSOReplanner:
         self.optimizer = opt
         self.checks.append(opt.checks)
         self.warm.append(warm)
-        seconds = time.perf_counter() - t0
-        if not opt.feasible:
+        if not opt.feasible:  # (a clock that fired before the swarm had a path)
+            straight = np.array([known.start, known.goal], dtype=np.float64)
+            seconds = time.perf_counter() - t0
+            if BatchChecker.from_world(known).paths_valid(straight[None])[0]:
+                return PlanResult(straight, PLAN_EXACT, seconds, STRAIGHT)
             return PlanResult(None, PLAN_TIMEOUT, seconds, f"none in {time_limit:g} s")
+        seconds = time.perf_counter() - t0
         if self.name == WARM:
             self._kept = (opt, known)
         return PlanResult(opt.best_path(), PLAN_EXACT, seconds)
