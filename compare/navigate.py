@@ -129,17 +129,18 @@ def make_tasks(
 
 def run_task(task: Task) -> Record:
     """Navigate one task; a pure function of the task (picklable in and out)."""
-    from impso_ompl.navigation import navigate
+    from impso_ompl.navigation import make_replanner, navigate
     from impso_ompl.verify import verify_path
 
     world = load_task_world(task.world)
     xmin, ymin, xmax, ymax = world.bounds
     sensor_range = task.range_percent / 100.0 * max(xmax - xmin, ymax - ymin)
+    planner = make_replanner(task.planner, seed=task.seed)
     t0 = time.perf_counter()
     nav = navigate(
         world,
         sensor_range=sensor_range,
-        planner=task.planner,
+        planner=planner,
         time_per_plan=task.time_per_plan,
         occlusion=task.occlusion,
         seed=task.seed,
@@ -163,6 +164,9 @@ def run_task(task: Task) -> Record:
         "steps": nav.steps,
         "first_plan_time": float(nav.plan_times[0]) if nav.plan_times.size else None,
         "replan_times": replan.tolist(),
+        # IMPSO's collision checks per plan and whether each was warm-started (None: other)
+        "plan_checks": list(getattr(planner, "checks", [])) or None,
+        "plan_warm": list(getattr(planner, "warm", [])) or None,
         "max_turn_deg": math.degrees(nav.max_turn),
         "colliding_steps": int(verdict.colliding_segments.size),
         "known": int(nav.known.size),
@@ -335,6 +339,21 @@ def targets(records: Sequence[Record]) -> list[str]:
         lines.append(
             f"IMPSO (warm) median replan on the terrains {warm:.0f} ms (target < 50), "
             f"{100.0 * warm / cold:.0f} % of the cold start's {cold:.0f} ms (target < 30 %)"
+        )
+    checks = {
+        p: [c for r in records if r["planner"] == p and r["world"] in TERRAINS
+            for c in (r.get("plan_checks") or [])[1:]]
+        for p in ("IMPSO", "IMPSO-cold")
+    }  # fmt: skip
+    if checks["IMPSO"] and checks["IMPSO-cold"]:
+        warm_c, cold_c = statistics.median(checks["IMPSO"]), statistics.median(checks["IMPSO-cold"])
+        flags = [
+            f for r in records if r["planner"] == "IMPSO" for f in (r.get("plan_warm") or [])[1:]
+        ]
+        lines.append(
+            f"IMPSO (warm) median collision checks per replan on the terrains {warm_c:.0f}, "
+            f"{100.0 * warm_c / cold_c:.0f} % of the cold start's {cold_c:.0f}; "
+            f"{sum(flags)} of its {len(flags)} replans warm-started"
         )
     return lines
 

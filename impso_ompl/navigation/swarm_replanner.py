@@ -89,8 +89,9 @@ class IMPSOReplanner:
         warm_iterations: iterations of a warm-started plan (>= 1).
 
     Attributes:
-        checks: segments checked by each plan's objective, in order (the collision checks
-            of a plan, the machine-independent measure of its work).
+        checks: segments checked by each plan, in order (its objective's, plus a warm
+            start's re-checks of the kept roadmap against the new rectangles): the collision
+            checks of a plan, the machine-independent measure of its work.
         warm: per plan, whether it was warm-started.
         optimizer: the last plan's :class:`~impso_ompl.swarm.SwarmOptimizer` (None before
             the first plan or after a crash).
@@ -122,6 +123,7 @@ class IMPSOReplanner:
         self.checks: list[int] = []
         self.warm: list[bool] = []
         self.optimizer: Any = None
+        self._added: _AddedViolation | None = None
 
     def reset(self) -> None:
         """Forget the kept optimizer and restart the plan counter (seeds repeat)."""
@@ -145,7 +147,7 @@ class IMPSOReplanner:
             message = f"{type(exc).__name__}: {exc}"
             return PlanResult(None, PLAN_CRASH, time.perf_counter() - t0, message)
         self.optimizer = opt
-        self.checks.append(opt.checks)
+        self.checks.append(opt.checks + (self._added.segments if warm else 0))
         self.warm.append(warm)
         if not opt.feasible:  # (a clock that fired before the swarm had a path)
             straight = np.array([known.start, known.goal], dtype=np.float64)
@@ -169,9 +171,9 @@ class IMPSOReplanner:
         rng = np.random.default_rng(seed)
         added = None if kept is None else _added_rectangles(kept[1], known)
         if kept is not None and added is not None:
-            violation = _violation(known, added)
+            self._added = _AddedViolation(known, added)
             opt = kept[0].warm_start(
-                objective, known.start, params=self._warm, rng=rng, added=violation
+                objective, known.start, params=self._warm, rng=rng, added=self._added
             )
             return opt, True
         xmin, ymin, xmax, ymax = known.bounds
@@ -195,10 +197,19 @@ def _added_rectangles(before: World, now: World) -> tuple[Rectangle, ...] | None
     return tuple(r for r in now.rectangles if r not in old)
 
 
-def _violation(known: World, rectangles: tuple[Rectangle, ...]) -> Any:
+class _AddedViolation:
     """The graded violation ``(B, L, 2) -> (B,)`` of ``rectangles`` alone (in ``known``'s
-    bounds, with its radius): what the newly known world adds to the previous one."""
-    from impso_ompl.swarm.violation import PenetrationViolation
+    bounds, with its radius): what the newly known world adds to the previous one; counts
+    the segments it checks (``segments``, as ``PathObjective`` does)."""
 
-    obstacles = Obstacles.from_rectangles(rectangles) if rectangles else Obstacles.empty()
-    return PenetrationViolation(BatchChecker(obstacles, known.robot_radius, known.bounds))
+    def __init__(self, known: World, rectangles: tuple[Rectangle, ...]) -> None:
+        from impso_ompl.swarm.violation import PenetrationViolation
+
+        obstacles = Obstacles.from_rectangles(rectangles) if rectangles else Obstacles.empty()
+        checker = BatchChecker(obstacles, known.robot_radius, known.bounds)
+        self._violation = PenetrationViolation(checker)
+        self.segments = 0
+
+    def __call__(self, paths: FloatArray) -> FloatArray:
+        self.segments += paths.shape[0] * max(paths.shape[1] - 1, 1)
+        return np.asarray(self._violation(paths), dtype=np.float64)
