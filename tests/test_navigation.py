@@ -32,7 +32,7 @@ from impso_ompl.navigation import (
     plan_seed,
     sensor_rings,
 )
-from impso_ompl.navigation.swarm_replanner import WARM_ITERATIONS, IMPSOReplanner
+from impso_ompl.navigation.swarm_replanner import REGION_MARGIN, WARM_ITERATIONS, IMPSOReplanner
 from impso_ompl.optimal import shortest_path
 from impso_ompl.swarm.objective import path_lengths
 from impso_ompl.verify import segment_rectangle_distances, verify_path
@@ -384,8 +384,14 @@ def test_warm_replan_reuses_the_previous_plan() -> None:
     w, c = warm.plan(second, 5.0), cold.plan(second, 5.0)
     assert warm.warm == [False, True] and cold.warm == [False, False]
     after = warm.optimizer.roadmap
-    assert after.drawn == before.drawn
-    assert {tuple(p) for p in after.nodes[1:]} <= {tuple(p) for p in before.nodes[1:]}
+    assert after.drawn == before.drawn  # kept, not redrawn: old nodes + a few near the news
+    old = {tuple(p) for p in before.nodes[1:]}
+    fresh = np.array([p for p in after.nodes[1:] if tuple(p) not in old])
+    assert 0 < fresh.shape[0] < 0.5 * len(old)
+    new_rects = [r for r in second.rectangles if r not in set(first.rectangles)]
+    box = Obstacles.from_rectangles(new_rects).corners().reshape(-1, 2)
+    grow = second.robot_radius + REGION_MARGIN * math.hypot(100.0, 100.0)
+    assert np.all(fresh >= box.min(axis=0) - grow) and np.all(fresh <= box.max(axis=0) + grow)
     assert np.array_equal(after.nodes[0], second.start)
     assert warm.optimizer.iteration == WARM_ITERATIONS and cold.optimizer.iteration == 100
     assert warm.checks[1] < 0.7 * cold.checks[1]

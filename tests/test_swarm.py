@@ -1237,6 +1237,15 @@ def test_rerooted_roadmap_keeps_exactly_the_motions_the_new_box_leaves_free() ->
     assert complete(new.connected())  # the upper gap is still open
     polys, _ = complete(new.paths(3))
     assert np.all(full(polys) <= 0) and np.array_equal(polys[0, 0], sensed.start)
+    # With a region: new valid samples there, joined by free motions only; the rest as above.
+    lo, hi = np.array([6.0, 0.0]), np.array([14.0, 5.0])
+    dense = rm.rerooted(np.array(sensed.start), full, PenetrationViolation(alone),
+                        np.random.default_rng(0), (lo, hi), 60)  # fmt: skip
+    extra = dense.nodes[new.nodes.shape[0] :]
+    assert np.array_equal(dense.nodes[: new.nodes.shape[0]], new.nodes) and extra.shape[0] > 0
+    assert np.all((extra >= lo) & (extra <= hi)) and np.all(full(np.stack((extra, extra), 1)) <= 0)
+    assert np.all(full(np.stack((dense.nodes[dense.eu], dense.nodes[dense.ev]), axis=1)) <= 0)
+    assert motions(new, skip_start=True) <= motions(dense, skip_start=True)
 
 
 def test_warm_start_with_added_constraints_reuses_the_roadmap() -> None:

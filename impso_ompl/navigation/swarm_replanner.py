@@ -71,6 +71,8 @@ FloatArray = NDArray[np.float64]
 WARM, COLD = "IMPSO", "IMPSO-cold"
 #: Iterations of a warm-started replan (the cold plans use ``params.iterations``, 100).
 WARM_ITERATIONS = 10
+#: Margin of the region where a warm start adds roadmap samples (fraction of the diagonal).
+REGION_MARGIN = 0.05
 #: Plan status when the time limit passed without a feasible path.
 PLAN_TIMEOUT = "no feasible path within the time limit"
 #: Message of a plan that fell back to the free straight line (the optimum) in that case.
@@ -173,7 +175,12 @@ class IMPSOReplanner:
         if kept is not None and added is not None:
             self._added = _AddedViolation(known, added)
             opt = kept[0].warm_start(
-                objective, known.start, params=self._warm, rng=rng, added=self._added
+                objective,
+                known.start,
+                params=self._warm,
+                rng=rng,
+                added=self._added,
+                region=_region(known, added),
             )
             return opt, True
         xmin, ymin, xmax, ymax = known.bounds
@@ -195,6 +202,20 @@ def _added_rectangles(before: World, now: World) -> tuple[Rectangle, ...] | None
         return None
     old = set(before.rectangles)
     return tuple(r for r in now.rectangles if r not in old)
+
+
+def _region(
+    known: World, rectangles: tuple[Rectangle, ...]
+) -> tuple[FloatArray, FloatArray] | None:
+    """``(lower, upper)`` (2,) each: the box of the new ``rectangles`` grown by the robot's
+    radius plus :data:`REGION_MARGIN` of the map's diagonal (where detours around them run);
+    None when there are none."""
+    if not rectangles:
+        return None
+    corners = Obstacles.from_rectangles(rectangles).corners().reshape(-1, 2)
+    xmin, ymin, xmax, ymax = known.bounds
+    grow = known.robot_radius + REGION_MARGIN * float(np.hypot(xmax - xmin, ymax - ymin))
+    return corners.min(axis=0) - grow, corners.max(axis=0) + grow
 
 
 class _AddedViolation:

@@ -29,7 +29,13 @@ from impso_ompl.swarm.init import fit_waypoints, initial_positions
 from impso_ompl.swarm.objective import Objective, ViolationFn, path_lengths
 from impso_ompl.swarm.params import IMPSOParams
 from impso_ompl.swarm.refine import pull, shortcut, split_bends
-from impso_ompl.swarm.roadmap import ROADMAP_ATTEMPTS, ROADMAP_MAX_SAMPLES, Roadmap, bends
+from impso_ompl.swarm.roadmap import (
+    ROADMAP_ATTEMPTS,
+    ROADMAP_MAX_SAMPLES,
+    ROADMAP_SAMPLES,
+    Roadmap,
+    bends,
+)
 from impso_ompl.swarm.work import Batch, Stop, StopFn, Work, complete, drive
 
 FloatArray = NDArray[np.float64]
@@ -97,6 +103,8 @@ POLISH_MAX_VERTICES = 4096
 #: Violation of a candidate that was not checked (lazy evaluation, or cut by a stop): no
 #: checked candidate is worse, so it can never win a comparison.
 UNKNOWN = np.inf
+#: Draws a warm start with a kept roadmap adds in the region where the world changed.
+WARM_REGION_DRAWS = ROADMAP_SAMPLES // 8
 
 _HISTORY_KEYS = (
     "iteration", "time", "best_cost", "best_violation", "feasible", "mean_cost", "checks"
@@ -264,6 +272,7 @@ class SwarmOptimizer:
         params: IMPSOParams | None = None,
         rng: np.random.Generator | None = None,
         added: ViolationFn | None = None,
+        region: tuple[ArrayLike, ArrayLike] | None = None,
     ) -> SwarmOptimizer:
         """A new optimizer for a new ``start`` (and ``goal``, default this one's) under a
         possibly changed ``objective`` (e.g. a robot that moved and sensed new obstacles),
@@ -280,7 +289,10 @@ class SwarmOptimizer:
         knowledge only adds). The roadmap is then kept whole (:meth:`Roadmap.rerooted`:
         nodes and free edges re-checked against ``added`` only, the new start joined to its
         nearest nodes) and the initialisation takes its paths without growing it; of the
-        archive only the best path is carried (the kept roadmap gives the others again)."""
+        archive only the best path is carried (the kept roadmap gives the others again).
+        ``region`` (``(lower, upper)``, with ``added``): where the constraints were added
+        (e.g. the new obstacles' box, with a margin); :data:`WARM_REGION_DRAWS` draws there
+        join the kept roadmap (its samples predate those obstacles)."""
         goal_v = self.goal if goal is None else _vector("goal", goal)
         rng = self.rng.spawn(1)[0] if rng is None else rng
         new = SwarmOptimizer(
@@ -289,7 +301,11 @@ class SwarmOptimizer:
         same_goal = np.array_equal(goal_v, self.goal)
         pv = new._path_violation
         if self.roadmap is not None and pv is not None and added is not None and same_goal:
-            new._carried_roadmap = self.roadmap.rerooted(new.start, pv, added, new.rng)
+            box = None if region is None else (_vector("region", region[0]),
+                                               _vector("region", region[1]))  # fmt: skip
+            new._carried_roadmap = self.roadmap.rerooted(
+                new.start, pv, added, new.rng, box, WARM_REGION_DRAWS if box else 0
+            )
         elif self.roadmap is not None and pv is not None:
             new._carried_roadmap = self.roadmap.rebased(new.start, new.goal, pv, new.rng)
         if self._t0 is not None and np.array_equal(goal_v, self.goal):

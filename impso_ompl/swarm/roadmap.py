@@ -480,6 +480,8 @@ class Roadmap:
         violation: ViolationFn,
         added: ViolationFn,
         rng: np.random.Generator,
+        region: tuple[FloatArray, FloatArray] | None = None,
+        draws: int = 0,
     ) -> Roadmap:
         """This roadmap, built, for a new ``start`` (same goal) after constraints were only
         *added*: ``violation`` (the new one) accepts a path iff the old one and ``added`` both
@@ -491,7 +493,12 @@ class Roadmap:
           accepts the motion (one vectorised check of E segments against the added
           constraints only); blocked pairs stay blocked and stay known as checked;
         * the old start (node 0) and its edges are replaced by ``start`` joined to its
-          :func:`prm_star_neighbours` nearest nodes, those motions checked with ``violation``.
+          :func:`prm_star_neighbours` nearest nodes, those motions checked with ``violation``;
+        * with ``region`` (a ``(lower, upper)`` box, e.g. around the added obstacles) and
+          ``draws`` > 0: :func:`roadmap_samples` of ``draws`` draws in that box (uniform,
+          boundary and bridge samples, valid under ``violation``) join the roadmap, each
+          joined to its nearest nodes as the start is: nodes where the world changed, which
+          the old roadmap (drawn before those obstacles were known) lacks.
 
         The result needs no growth (``drawn`` is kept): its shortest paths are ready, with
         ``len(nodes)`` distance checks and ``E + k`` motion checks instead of a new roadmap's
@@ -520,17 +527,29 @@ class Roadmap:
             kept = keep[a] & keep[b]
             return index[a[kept]] * CODE_BASE + index[b[kept]]  # order kept: index rises
 
+        if region is not None and draws > 0:  # new samples where the constraints changed
+            lo = np.maximum(region[0], self.lower)
+            hi = np.minimum(region[1], self.upper)
+            if np.all(hi > lo):
+                extra = complete(roadmap_samples(draws, lo, hi, Batch(violation), rng))
+                nodes = np.concatenate((nodes, extra), axis=0)
+        first_new = 1 + int(keep.sum())  # the new start is 0; new samples from here on
+        joins = np.concatenate(([0], np.arange(first_new, nodes.shape[0]))).astype(np.int64)
         k = min(prm_star_neighbours(nodes.shape[0], d), nodes.shape[0] - 1)
-        near = np.argsort(norms(nodes[1:] - start), kind="stable")[:k] + 1
-        join = np.stack((np.broadcast_to(start, (near.size, d)), nodes[near]), axis=1)
-        joined = violation(join) <= 0 if near.size else np.zeros(0, dtype=bool)
-        new_codes = np.sort(near).astype(np.int64)  # codes 0 * CODE_BASE + j
+        dist = norms(nodes[joins][:, None, :] - nodes[None, :, :])  # (J, V)
+        dist[np.arange(joins.size), joins] = np.inf
+        near = np.argsort(dist, axis=1, kind="stable")[:, :k]
+        a = np.broadcast_to(joins[:, None], near.shape).ravel()
+        b = near.ravel().astype(np.int64)
+        new_codes = sorted_unique(np.minimum(a, b) * CODE_BASE + np.maximum(a, b))
+        cu, cv = new_codes // CODE_BASE, new_codes % CODE_BASE
+        joined = violation(np.stack((nodes[cu], nodes[cv]), axis=1)) <= 0
         out.nodes = nodes
-        out._checked = np.concatenate((new_codes, renumbered(self._checked)))
+        out._checked = _merged(renumbered(self._checked), new_codes)
         out._pending = renumbered(self._pending)
-        out.eu = np.concatenate((eu, np.zeros(int(joined.sum()), dtype=np.int64)))
-        out.ev = np.concatenate((ev, near[joined].astype(np.int64)))
-        out.w = np.concatenate((w, norms(nodes[near[joined]] - start)))
+        out.eu = np.concatenate((eu, cu[joined]))
+        out.ev = np.concatenate((ev, cv[joined]))
+        out.w = np.concatenate((w, norms(nodes[cu[joined]] - nodes[cv[joined]])))
         out._graph = complete(_graph(nodes, out.eu, out.ev, out.w, out._pending))
         return out
 
