@@ -528,6 +528,85 @@ class Roadmap:
         out._carried = self.nodes[2:].copy()
         return out
 
+    def rerooted(
+        self,
+        start: FloatArray,
+        violation: ViolationFn,
+        added: ViolationFn,
+        rng: np.random.Generator,
+        region: tuple[FloatArray, FloatArray] | None = None,
+        draws: int = 0,
+    ) -> Roadmap:
+        """This roadmap, built, for a new ``start`` (same goal) after constraints were only
+        *added*: ``violation`` (the new one) accepts a path iff the old one and ``added`` both
+        do (e.g. ``added`` checks only the obstacles sensed since; knowledge never removes
+        one). So only ``added`` is asked about what the old roadmap accepted:
+
+        * sample nodes ``added`` rejects are dropped (indices renumbered, order kept);
+        * free edges between kept samples or a sample and the goal are kept where ``added``
+          accepts the motion (one vectorised check of E segments against the added
+          constraints only); blocked pairs stay blocked and stay known as checked;
+        * the old start (node 0) and its edges are replaced by ``start`` joined to its
+          :func:`prm_star_neighbours` nearest nodes, those motions checked with ``violation``;
+        * with ``region`` (a ``(lower, upper)`` box, e.g. around the added obstacles) and
+          ``draws`` > 0: :func:`roadmap_samples` of ``draws`` draws in that box (uniform,
+          boundary and bridge samples, valid under ``violation``) join the roadmap, each
+          joined to its nearest nodes as the start is: nodes where the world changed, which
+          the old roadmap (drawn before those obstacles were known) lacks.
+
+        The result needs no growth (``drawn`` is kept): its shortest paths are ready, with
+        ``len(nodes)`` distance checks and ``E + k`` motion checks instead of a new roadmap's
+        draws and edges. Not interruptible (called outside the search: a few ms at
+        E = 20,000). Lazy candidates (``pending``) are renumbered and stay unchecked; ``rng``
+        draws the later growths."""
+        d = start.shape[0]
+        out = Roadmap(start, self.goal, self.lower, self.upper, violation, rng, self.max_samples)
+        out.lazy, out.drawn, out.rebuilds = self.lazy, self.drawn, self.rebuilds
+        samples = self.nodes[2:]
+        keep = np.ones(self.nodes.shape[0], dtype=bool)
+        if samples.shape[0]:
+            keep[2:] = added(np.stack((samples, samples), axis=1)) <= 0
+        keep[0] = False  # the old start: replaced below
+        index = np.cumsum(keep) - 1 + 1  # old index -> new index (node 0 is the new start)
+        nodes = np.concatenate((start[None], self.nodes[keep]), axis=0)
+        ok = keep[self.eu] & keep[self.ev]
+        eu, ev, w = self.eu[ok], self.ev[ok], self.w[ok]
+        if eu.size:
+            free = added(np.stack((self.nodes[eu], self.nodes[ev]), axis=1)) <= 0
+            eu, ev, w = eu[free], ev[free], w[free]
+        eu, ev = index[eu], index[ev]
+
+        def renumbered(codes: IntArray) -> IntArray:
+            a, b = codes // CODE_BASE, codes % CODE_BASE
+            kept = keep[a] & keep[b]
+            return index[a[kept]] * CODE_BASE + index[b[kept]]  # order kept: index rises
+
+        if region is not None and draws > 0:  # new samples where the constraints changed
+            lo = np.maximum(region[0], self.lower)
+            hi = np.minimum(region[1], self.upper)
+            if np.all(hi > lo):
+                extra = complete(roadmap_samples(draws, lo, hi, Batch(violation), rng))
+                nodes = np.concatenate((nodes, extra), axis=0)
+        first_new = 1 + int(keep.sum())  # the new start is 0; new samples from here on
+        joins = np.concatenate(([0], np.arange(first_new, nodes.shape[0]))).astype(np.int64)
+        k = min(prm_star_neighbours(nodes.shape[0], d), nodes.shape[0] - 1)
+        dist = norms(nodes[joins][:, None, :] - nodes[None, :, :])  # (J, V)
+        dist[np.arange(joins.size), joins] = np.inf
+        near = np.argsort(dist, axis=1, kind="stable")[:, :k]
+        a = np.broadcast_to(joins[:, None], near.shape).ravel()
+        b = near.ravel().astype(np.int64)
+        new_codes = sorted_unique(np.minimum(a, b) * CODE_BASE + np.maximum(a, b))
+        cu, cv = new_codes // CODE_BASE, new_codes % CODE_BASE
+        joined = violation(np.stack((nodes[cu], nodes[cv]), axis=1)) <= 0
+        out.nodes = nodes
+        out._checked = _merged(renumbered(self._checked), new_codes)
+        out._pending = renumbered(self._pending)
+        out.eu = np.concatenate((eu, cu[joined]))
+        out.ev = np.concatenate((ev, cv[joined]))
+        out.w = np.concatenate((w, norms(nodes[cu[joined]] - nodes[cv[joined]])))
+        out._graph = complete(_graph(nodes, out.eu, out.ev, out.w, out._pending))
+        return out
+
     # ------------------------------------------------------------------ queries
 
     def tree(self, root: int) -> Work[tuple[FloatArray, IntArray]]:
