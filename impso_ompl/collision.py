@@ -33,6 +33,7 @@ import numpy as np
 from ompl import base as ob
 
 from impso_ompl.geometry import BatchChecker
+from impso_ompl.limits import rounding_tolerance, world_magnitude
 
 if TYPE_CHECKING:
     from impso_ompl.world import World
@@ -40,7 +41,28 @@ if TYPE_CHECKING:
 __all__ = ["CapsuleMotionValidator", "DiscValidityChecker", "FCLWorld"]
 
 TANGENCY_TOL = 1e-9
-"""Contacts shallower than this (world units) count as tangency, i.e. valid."""
+"""Contacts shallower than this (world units) count as tangency, i.e. valid. Worlds of
+large magnitude or with a tiny robot use :func:`impso_ompl.limits.rounding_tolerance` of it
+(half its relative part, so that the referee ``impso_ompl.verify`` allows more)."""
+
+#: Range of the larger bounds side that FCL is handed unscaled. FCL's capsule-box test has
+#: fixed internal tolerances: scaling terrain #2 (50 m) by 10^k, it agreed with the exact
+#: distances (outside 1e-12 of the magnitude) from 0.02 x to 1e50 x, missed penetrations
+#: as deep as the radius at 0.001 x and below and at 1e100 x. Other worlds are scaled by a
+#: power of two (exact in floating point) into this range.
+FCL_UNSCALED = (1.0, 1e6)
+
+
+def fcl_scale(extent: float) -> float:
+    """The power of two FCL's coordinates are divided by for a world whose larger bounds side
+    is ``extent`` (1 within :data:`FCL_UNSCALED`)."""
+    lo, hi = FCL_UNSCALED
+    if extent < lo:
+        return 2.0 ** math.floor(math.log2(extent))
+    if extent > hi:
+        return 2.0 ** math.ceil(math.log2(extent / hi))
+    return 1.0
+
 
 _DISTANCE_REQUEST = fcl.DistanceRequest()
 
@@ -98,6 +120,9 @@ class FCLWorld:
         world: the world given.
         radius: the disc radius.
         bounds: (xmin, ymin, xmax, ymax) for the disc centre (closed).
+        scale: the power of two FCL's coordinates are divided by (:func:`fcl_scale`); every
+            query and result is in world units.
+        tangency: contacts shallower than this count as tangency (world units).
     """
 
     def __init__(self, world: World | Any) -> None:
@@ -113,16 +138,23 @@ class FCLWorld:
         self.world = world
         self.radius = radius
         self.bounds = bounds
-        self._check_radius = radius - TANGENCY_TOL
-        height = 4.0 * radius
+        rects = [(tuple(r.center), tuple(r.size)) for r in world.rectangles]
+        magnitude = world_magnitude(bounds, radius, rects)
+        self.scale = fcl_scale(max(bounds[2] - bounds[0], bounds[3] - bounds[1]))
+        inv = self._inv = 1.0 / self.scale  # a power of two: scaling is exact
+        tol = rounding_tolerance(0.5 * magnitude * inv, radius * inv, TANGENCY_TOL)
+        self.tangency = tol * self.scale
+        self._radius = radius * inv  # the radii FCL sees
+        self._check_radius = self._radius - tol
+        height = 4.0 * self._radius
         self._boxes: list[fcl.CollisionObject] = []
         for i, rect in enumerate(world.rectangles):
-            w, h = (float(v) for v in rect.size)
+            w, h = (float(v) * inv for v in rect.size)
             if not (w > 0.0 and h > 0.0):
                 raise ValueError(
                     f"FCLWorld: world.rectangles[{i}].size must be > 0, got {rect.size}"
                 )
-            cx, cy = (float(v) for v in rect.center)
+            cx, cy = (float(v) * inv for v in rect.center)
             tf = fcl.Transform(
                 _rotation_z(math.radians(float(rect.rotation_deg))), np.array([cx, cy, 0.0])
             )
@@ -146,7 +178,8 @@ class FCLWorld:
         return b[0] <= x <= b[2] and b[1] <= y <= b[3]
 
     def _disc(self, x: float, y: float, radius: float) -> fcl.CollisionObject:
-        """The disc of ``radius`` centred at (x, y): one cached FCL object per radius, moved.
+        """The disc of ``radius`` (FCL's units) centred at world (x, y): one cached FCL object
+        per radius, moved.
 
         python-fcl 0.7 leaks ~32 bytes per ``CollisionObject`` built, so queries reuse a few
         objects instead of building one per call (regression: tests/test_collision.py).
@@ -155,18 +188,19 @@ class FCLWorld:
         if obj is None:
             obj = fcl.CollisionObject(fcl.Sphere(radius), fcl.Transform())
             self._discs[radius] = obj
-        obj.setTranslation(np.array([float(x), float(y), 0.0]))
+        obj.setTranslation(np.array([float(x) * self._inv, float(y) * self._inv, 0.0]))
         return obj
 
     def _swept_disc(
         self, a: Sequence[float], b: Sequence[float], radius: float
     ) -> fcl.CollisionObject:
-        """The disc swept from a to b: a capsule, or the disc itself when a == b."""
-        ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+        """The disc swept from world a to b: a capsule, or the disc itself when a == b."""
+        inv = self._inv
+        ax, ay, bx, by = (float(v) * inv for v in (a[0], a[1], b[0], b[1]))
         dx, dy = bx - ax, by - ay
         length = math.hypot(dx, dy)
         if length == 0.0:
-            return self._disc(ax, ay, radius)
+            return self._disc(a[0], a[1], radius)
         tf = fcl.Transform(
             _capsule_rotation(dx / length, dy / length),
             np.array([0.5 * (ax + bx), 0.5 * (ay + by), 0.0]),
@@ -223,22 +257,22 @@ class FCLWorld:
         (FCL's signed distance, accurate to about 1e-8). The bounds are not considered.
         ``math.inf`` when there are no rectangles. World units.
         """
-        disc = self._disc(xy[0], xy[1], self.radius)
+        disc = self._disc(xy[0], xy[1], self._radius)
         d = self._min_distance(disc)
         if d >= 0.0:
-            return d
+            return d * self.scale
         # The deepest penetration among the boxes whose bounding boxes overlap the disc's
         # (the broadphase's candidates; every other box is apart, at a positive distance).
         depth = [0.0]
         self._manager.collide(disc, depth, _depth_callback)
-        return depth[0]
+        return depth[0] * self.scale
 
     def segment_clearance(self, a: Sequence[float], b: Sequence[float]) -> float:
         """FCL's unsigned distance from the swept disc to the rectangles (< 0 if colliding).
 
         GJK-based: the sign is reliable, the magnitude of large gaps only to about 1e-5.
         """
-        return self._min_distance(self._swept_disc(a, b, self.radius))
+        return self._min_distance(self._swept_disc(a, b, self._radius)) * self.scale
 
 
 def _fcl_world_of(world: World | FCLWorld | Any) -> FCLWorld:

@@ -41,6 +41,7 @@ BoolArray = NDArray[np.bool_]
 __all__ = [
     "DEFAULT_TOL",
     "PathVerdict",
+    "default_tolerance",
     "point_segment_distance",
     "points_in_rectangles",
     "rectangle_corners",
@@ -53,8 +54,28 @@ __all__ = [
     "world_arrays",
 ]
 
-#: Default tolerance (world units): a clearance down to ``-DEFAULT_TOL`` still counts as valid.
+#: Default tolerance (world units): a clearance down to ``-DEFAULT_TOL`` still counts as valid
+#: on worlds of ordinary magnitude; see :func:`default_tolerance` for large and tiny ones.
 DEFAULT_TOL = 1e-9
+#: Rounding grows with the coordinates: the default tolerance is at least this times the
+#: largest magnitude involved (``impso_ompl.limits.RELATIVE_TOLERANCE``; the checkers the
+#: planners use allow half of it).
+RELATIVE_TOL = 1e-12
+
+
+def default_tolerance(
+    path: FloatArray, centers: FloatArray, sizes: FloatArray, radius: float, bounds: FloatArray
+) -> float:
+    """The default rounding allowance of a check, world units: :data:`DEFAULT_TOL`, lowered
+    to a thousandth of the radius for a tiny robot, raised to :data:`RELATIVE_TOL` times the
+    largest magnitude in play (path vertices, bounds, rectangle reaches, radius).
+    Rectangle-free worlds and worlds of magnitude up to 1000 with a radius of at least 1e-6
+    get :data:`DEFAULT_TOL` itself."""
+    mag = max(float(np.abs(path).max()), float(np.abs(bounds).max()), radius)
+    if len(centers):
+        reach = np.abs(centers).max(axis=1) + 0.5 * np.hypot(sizes[:, 0], sizes[:, 1])
+        mag = max(mag, float(reach.max()))
+    return max(min(DEFAULT_TOL, 1e-3 * radius), RELATIVE_TOL * mag)
 
 
 @dataclass(frozen=True, eq=False)
@@ -288,7 +309,7 @@ def verify_polyline(
     radius: float,
     bounds: ArrayLike,
     *,
-    tol: float = DEFAULT_TOL,
+    tol: float | None = None,
 ) -> PathVerdict:
     """Check a polyline for a disc of ``radius`` among rectangles given as arrays.
 
@@ -298,7 +319,7 @@ def verify_polyline(
         rotations_deg: (M,) counter-clockwise rotations, degrees. M may be 0.
         radius: disc radius >= 0, world units.
         bounds: (xmin, ymin, xmax, ymax) box the disc centre must stay in.
-        tol: rounding allowance, world units.
+        tol: rounding allowance, world units (default :func:`default_tolerance`).
 
     Returns:
         A :class:`PathVerdict`.
@@ -313,6 +334,9 @@ def verify_polyline(
     sizes = np.asarray(sizes, dtype=np.float64).reshape(-1, 2)
     if np.any(sizes <= 0.0):
         raise ValueError("sizes: every width and height must be > 0")
+    box = np.asarray(bounds, dtype=np.float64).reshape(4)
+    if tol is None:
+        tol = default_tolerance(pts, centers, sizes, float(radius), box)
     a, b = (pts[:-1], pts[1:]) if len(pts) > 1 else (pts, pts)
     dist = segment_rectangle_signed_distances(a, b, centers, sizes, rotations_deg)  # (S, M)
     if dist.shape[1]:
@@ -349,7 +373,7 @@ def world_arrays(world: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def verify_path(
-    path: ArrayLike, world: Any, *, radius: float | None = None, tol: float = DEFAULT_TOL
+    path: ArrayLike, world: Any, *, radius: float | None = None, tol: float | None = None
 ) -> PathVerdict:
     """Check a polyline (L, 2) against a ``World`` (its rectangles, robot radius and bounds).
 
@@ -357,7 +381,7 @@ def verify_path(
         path: (L, 2) vertices.
         world: object with ``.rectangles``, ``.robot_radius`` and ``.bounds``.
         radius: override of ``world.robot_radius``.
-        tol: rounding allowance, world units.
+        tol: rounding allowance, world units (default :func:`default_tolerance`).
     """
     centers, sizes, rots = world_arrays(world)
     r = float(world.robot_radius if radius is None else radius)

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from impso_ompl.geometry import Obstacles, point_distances
+from impso_ompl.limits import MAX_COORDINATE, MIN_LENGTH, RESOLUTION
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -116,17 +117,47 @@ def _number(value: Any, path: str, origin: str) -> float:
     return x
 
 
+#: Why the magnitudes are limited, for the error messages (limits.py has the measurements).
+_WHY_MAX = "products of three coordinates overflow beyond"
+_WHY_MIN = "products of three lengths underflow below"
+
+
+def _coordinate(value: Any, path: str, origin: str) -> float:
+    """A finite number of magnitude at most :data:`~impso_ompl.limits.MAX_COORDINATE`."""
+    x = _number(value, path, origin)
+    if abs(x) > MAX_COORDINATE:
+        problem = f"|coordinate| must be at most {MAX_COORDINATE:g} ({_WHY_MAX})"
+        raise WorldError(origin, path, problem, value)
+    return x
+
+
 def _positive(value: Any, path: str, origin: str) -> float:
+    """A length: a number in [MIN_LENGTH, MAX_COORDINATE] (``> 0`` named first)."""
     x = _number(value, path, origin)
     if x <= 0.0:
         raise WorldError(origin, path, "must be > 0", value)
+    if x > MAX_COORDINATE:
+        raise WorldError(origin, path, f"must be at most {MAX_COORDINATE:g} ({_WHY_MAX})", value)
+    if x < MIN_LENGTH:
+        raise WorldError(origin, path, f"must be at least {MIN_LENGTH:g} ({_WHY_MIN})", value)
     return x
+
+
+def _check_reach(center: Sequence[float], size: Sequence[float], path: str, origin: str) -> None:
+    """A rectangle's corners stay within :data:`~impso_ompl.limits.MAX_COORDINATE`."""
+    reach = max(abs(center[0]), abs(center[1])) + 0.5 * math.hypot(size[0], size[1])
+    if reach > MAX_COORDINATE:
+        problem = (
+            f"corners reach |coordinate| {reach:.3g} (|centre| + half diagonal), beyond "
+            f"{MAX_COORDINATE:g} ({_WHY_MAX})"
+        )
+        raise WorldError(origin, path, problem, {"center": list(center), "size": list(size)})
 
 
 def _vector(
     value: Any, path: str, origin: str, names: Sequence[str], *, positive: bool = False
 ) -> tuple[float, ...]:
-    """A list of ``len(names)`` finite numbers (all > 0 if ``positive``) as a float tuple."""
+    """A list of ``len(names)`` coordinates (lengths if ``positive``) as a float tuple."""
     if isinstance(value, np.ndarray):
         value = value.tolist()
     layout = "[" + ", ".join(names) + "]"
@@ -135,7 +166,7 @@ def _vector(
     if len(value) != len(names):
         problem = f"must have exactly {len(names)} numbers {layout}, not {len(value)}"
         raise WorldError(origin, path, problem, value)
-    parse = _positive if positive else _number
+    parse = _positive if positive else _coordinate
     return tuple(parse(v, f"{path}[{i}]", origin) for i, v in enumerate(value))
 
 
@@ -195,7 +226,8 @@ def _check_problem(
     rectangles: Sequence[Rectangle],
     origin: str,
 ) -> None:
-    """Non-empty bounds; start and goal centres inside the closed bounds and collision-free."""
+    """Non-empty bounds, extents and radius above resolution; start and goal centres inside
+    the closed bounds and collision-free."""
     xmin, ymin, xmax, ymax = bounds
     if not (xmin < xmax and ymin < ymax):
         raise WorldError(
@@ -204,16 +236,17 @@ def _check_problem(
             "must be [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax",
             list(bounds),
         )
+    obs = Obstacles.from_rectangles(rectangles) if rectangles else None
+    _check_resolution(bounds, robot_radius, obs, origin)
     points = {"start": start, "goal": goal}
     for name, (x, y) in points.items():
         if not (xmin <= x <= xmax and ymin <= y <= ymax):
             raise WorldError(
                 origin, name, f"centre must lie inside bounds {list(bounds)}", list((x, y))
             )
-    if not rectangles:
+    if obs is None:
         return
-    with np.errstate(all="ignore"):  # absurd magnitudes overflow to inf/nan: treated as hits
-        dist = point_distances(np.array([start, goal]), Obstacles.from_rectangles(rectangles))
+    dist = point_distances(np.array([start, goal]), obs)
     hit = ~(dist >= robot_radius)  # (2, M); NaN counts as a collision
     for row, name in enumerate(points):
         if hit[row].any():
@@ -225,6 +258,33 @@ def _check_problem(
                 f"(distance {float(dist[row, i])!r} < robot_radius)",
                 list(points[name]),
             )
+
+
+def _check_resolution(
+    bounds: tuple[float, ...], robot_radius: float, obs: Obstacles | None, origin: str
+) -> None:
+    """The bounds' extents (>= MIN_LENGTH) and the radius resolved at the world's magnitude:
+    both at least :data:`~impso_ompl.limits.RESOLUTION` times the largest coordinate or
+    rectangle reach (``limits.world_magnitude``)."""
+    magnitude = max(max(abs(v) for v in bounds), robot_radius)
+    if obs is not None:
+        reach = np.abs(obs.centers).max(axis=1) + np.hypot(*obs.half_sizes.T)
+        magnitude = max(magnitude, float(reach.max()))
+    least = RESOLUTION * magnitude
+    why = (
+        f"below floating-point resolution for coordinates of magnitude {magnitude:.3g} (the "
+        f"largest |bound| or rectangle reach): must be at least {RESOLUTION:g} x that, "
+        f"{least:.9g}"
+    )
+    for axis, name in ((0, "xmax - xmin"), (1, "ymax - ymin")):
+        extent = bounds[axis + 2] - bounds[axis]
+        if extent < MIN_LENGTH:
+            problem = f"extent {extent!r} ({name}) must be at least {MIN_LENGTH:g} ({_WHY_MIN})"
+            raise WorldError(origin, "bounds", problem, list(bounds))
+        if extent < least:
+            raise WorldError(origin, "bounds", f"extent {extent!r} ({name}) is {why}", list(bounds))
+    if robot_radius < least:
+        raise WorldError(origin, "robot_radius", f"is {why}", robot_radius)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -251,6 +311,7 @@ class Rectangle:
             self, "size", _vector(self.size, "size", origin, ("w", "h"), positive=True)
         )
         object.__setattr__(self, "rotation_deg", _number(self.rotation_deg, "rotation_deg", origin))
+        _check_reach(self.center, self.size, "center", origin)
 
     @classmethod
     def from_dict(
@@ -260,9 +321,12 @@ class Rectangle:
         if not isinstance(mapping, Mapping):
             raise WorldError(origin, path, "must be a table {center, size, rotation_deg}", mapping)
         _check_keys(mapping, path, origin, RECTANGLE_KEYS_REQUIRED, RECTANGLE_KEYS_OPTIONAL)
+        center = _vector(mapping["center"], f"{path}.center", origin, ("x", "y"))
+        size = _vector(mapping["size"], f"{path}.size", origin, ("w", "h"), positive=True)
+        _check_reach(center, size, path, origin)
         return cls(
-            center=_vector(mapping["center"], f"{path}.center", origin, ("x", "y")),
-            size=_vector(mapping["size"], f"{path}.size", origin, ("w", "h"), positive=True),
+            center=center,
+            size=size,
             rotation_deg=_number(mapping.get("rotation_deg", 0.0), f"{path}.rotation_deg", origin),
         )
 
@@ -414,6 +478,8 @@ def load_world(path: str | os.PathLike[str]) -> World:
         WorldError: naming the file for a missing file, a directory, unreadable or non-UTF-8
             content, a TOML syntax error, or any schema violation.
     """
+    if not os.fspath(path):  # Path("") is ".", the current directory
+        raise WorldError("''", "", "no world file given (the path is empty)")
     file = Path(path)
     origin = str(file)
     try:

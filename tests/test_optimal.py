@@ -400,9 +400,10 @@ def test_start_tangent_to_an_obstacle() -> None:
 
 
 def test_tiny_radius_tends_to_the_rectangle_visibility_graph() -> None:
-    # r = 1e-9 on a 20-unit map: arcs far below the scale get one chord; the optimum is the
-    # corner-to-corner path 2 sqrt(17) + 2 (plus at most ~r per corner).
-    world = make_world([((0.0, 0.0), (2.0, 2.0), 0.0)], (-5.0, 0.0), (5.0, 0.0), radius=1e-9)
+    # r = 1e-8 on a 20-unit map (about the smallest radius a world of this magnitude
+    # accepts, impso_ompl.limits.RESOLUTION): arcs far below the scale get one chord; the
+    # optimum is the corner-to-corner path 2 sqrt(17) + 2 (plus at most ~r per corner).
+    world = make_world([((0.0, 0.0), (2.0, 2.0), 0.0)], (-5.0, 0.0), (5.0, 0.0), radius=1e-8)
     corners = 2.0 * math.sqrt(17.0) + 2.0
     opt = shortest_path(world)
     assert corners - 1e-12 <= opt.lower <= opt.upper <= corners + 1e-5

@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 import impso_ompl
 from impso_ompl.geometry import Obstacles, point_distances, segment_distances
 from impso_ompl.hypocycloid import polyline_length
+from impso_ompl.limits import RESOLUTION
 from impso_ompl.optimal import shortest_path
 from impso_ompl.world import Rectangle, World, WorldError, dump_world, load_world
 from impso_ompl.world_gen import KINDS, free_cells, grid_path, random_world
@@ -316,11 +317,14 @@ UNIT = st.floats(0.0, 1.0)
 @st.composite
 def valid_worlds(draw: st.DrawFn) -> World:
     xmin, ymin = draw(COORD), draw(COORD)
-    width, height = draw(SPAN), draw(SPAN)
+    # Extents and radius above the resolution limit: RESOLUTION x an upper bound of the
+    # world's magnitude (|bounds| + the largest rectangle's half diagonal, ~7.1e8).
+    least = 1.001 * RESOLUTION * (max(abs(xmin), abs(ymin)) + 3e9)
+    width, height = max(draw(SPAN), least), max(draw(SPAN), least)
     bounds = (xmin, ymin, xmin + width, ymin + height)
     point = st.tuples(UNIT, UNIT).map(lambda u: (xmin + u[0] * width, ymin + u[1] * height))
     start, goal = draw(point), draw(point)
-    radius = draw(st.floats(1e-9, 1e3))
+    radius = max(draw(st.floats(1e-9, 1e3)), least)
     rects = draw(
         st.lists(
             st.builds(
