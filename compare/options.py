@@ -12,54 +12,37 @@ from __future__ import annotations
 
 import argparse
 import math
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
+
+from impso_ompl.cli import OneLineParser
 
 __all__ = ["Parser", "at_least", "impso_params", "out_dir", "out_file", "seconds"]
 
 
-class Parser(argparse.ArgumentParser):
-    """``argparse.ArgumentParser`` with one-line errors (exit status 2)."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
-
-
-def _writable_dir(path: Path, text: str) -> None:
-    """Raise ``ArgumentTypeError`` unless ``path`` is, or can be made, a writable directory."""
-    for existing in (path, *path.absolute().parents):
-        try:
-            if existing.exists():
-                break
-        except OSError as exc:  # a parent that may not be searched
-            raise argparse.ArgumentTypeError(f"{text!r}: {exc.strerror or exc}") from None
-    if not existing.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r}: {existing} is a file, not a directory")
-    try:  # the only reliable test (os.access says yes to root on a read-only file system)
-        with tempfile.TemporaryFile(dir=existing):
-            pass
-    except OSError as exc:
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: cannot write in {existing} ({exc.strerror or exc})"
-        ) from None
+#: ``argparse.ArgumentParser`` with one-line errors (exit status 2), as ``impso-ompl``'s.
+Parser = OneLineParser
 
 
 def out_dir(text: str) -> Path:
     """An output directory: an existing writable one, or one that can be created."""
-    path = Path(text)
-    _writable_dir(path, text)
-    return path
+    from impso_ompl.outputs import check_output_dir
+
+    try:
+        return check_output_dir(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def out_file(text: str) -> Path:
     """An output file: not a directory, in a directory that exists or can be created."""
-    path = Path(text)
-    if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file")
-    _writable_dir(path.absolute().parent, text)
-    return path
+    from impso_ompl.outputs import check_output_file
+
+    try:
+        return check_output_file(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def at_least(least: int) -> Callable[[str], int]:
@@ -75,10 +58,18 @@ def at_least(least: int) -> Callable[[str], int]:
 
 
 def seconds(text: str) -> float:
-    """A ``type=`` for a time limit: a finite number of seconds > 0."""
+    """A ``type=`` for a time limit: a finite number of seconds in (0, 1e9]
+    (:data:`impso_ompl.limits.MAX_SECONDS`: OMPL's clock overflows beyond about 7.4e9 s)."""
+    from impso_ompl.limits import MAX_SECONDS
+
     value = float(text)
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a finite number of seconds > 0, got {text}")
+    if value > MAX_SECONDS:
+        raise argparse.ArgumentTypeError(
+            f"must be at most {MAX_SECONDS:g} seconds (OMPL's clock overflows beyond about "
+            f"7.4e9 s), got {text}"
+        )
     return value
 
 

@@ -34,12 +34,19 @@ import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_SOLVED", "EXIT_UNSOLVED", "UsageError", "main", "parse_params"]
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_SOLVED",
+    "EXIT_UNSOLVED",
+    "OneLineParser",
+    "UsageError",
+    "main",
+    "parse_params",
+]
 
 EXIT_SOLVED = 0
 EXIT_UNSOLVED = 1
@@ -62,26 +69,49 @@ class UsageError(Exception):
     """Bad input found after argument parsing; the message is printed as one line."""
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """``argparse.ArgumentParser`` whose errors are one line on stderr (``prog: error: ...``,
+    exit status 2), without the usage block (``--help`` shows it); its subparsers too."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {' '.join(message.split())}\n")
+
+
 # --- argument parsing ---------------------------------------------------------------------------
 
 
 def _positive_seconds(text: str) -> float:
+    """A time limit: a finite number of seconds in (0, :data:`~impso_ompl.limits.MAX_SECONDS`]."""
+    from impso_ompl.limits import MAX_SECONDS
+
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
     if not (math.isfinite(value) and value > 0.0):
         raise argparse.ArgumentTypeError(f"expected a finite number of seconds > 0, got {text!r}")
+    if value > MAX_SECONDS:
+        raise argparse.ArgumentTypeError(
+            f"expected at most {MAX_SECONDS:g} seconds (about 31.7 years; OMPL's clock "
+            f"overflows beyond about 7.4e9 s), got {text!r}"
+        )
     return value
+
+
+#: Largest ``--seed``: the swarm's seed range (``IMPSOParams.seed``, ``0:1:4294967295``);
+#: ``ompl.util.RNG.setSeed`` takes any unsigned 64-bit value but 0 (OMPL then uses 1).
+MAX_SEED = 2**32 - 1
 
 
 def _seed(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+        value = -1
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(
+            f"expected an integer in [0, {MAX_SEED}] (the swarm's seed range), got {text!r}"
+        )
     return value
 
 
@@ -134,7 +164,7 @@ def parse_params(items: Sequence[str]) -> dict[str, Any]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``impso-ompl`` argument parser (argparse errors exit with status 2)."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="impso-ompl",
         description="IMPSO path planning for a disc robot among rectangles, on OMPL.",
     )
@@ -270,7 +300,7 @@ def _optimum_report(outcome: Any) -> dict[str, Any]:
 
 
 def _gap(length: float | None, optimum: Any) -> float | None:
-    if length is None or optimum is None:
+    if length is None or optimum is None or not math.isfinite(length):
         return None
     from impso_ompl.optimal import gap_percent
 
@@ -278,17 +308,17 @@ def _gap(length: float | None, optimum: Any) -> float | None:
 
 
 def _check_plot_target(out: str | None) -> None:
+    """``--plot OUT``: a known image suffix, in a writable directory (checked before any
+    planning; a directory that does not exist yet is created when the figure is saved)."""
     if out is None:
         return
+    from impso_ompl.outputs import check_output_file
     from impso_ompl.plotting import FORMATS
 
-    target = Path(out)
-    if target.suffix.lower() not in FORMATS:
-        raise UsageError(
-            f"--plot: unsupported extension {target.suffix!r} in {out!r} (use {', '.join(FORMATS)})"
-        )
-    if not target.parent.resolve().is_dir():
-        raise UsageError(f"--plot: directory {str(target.parent)!r} does not exist")
+    try:
+        check_output_file(out, FORMATS)
+    except ValueError as exc:
+        raise UsageError(f"--plot: {exc}") from None
 
 
 def _fmt(value: float | None, spec: str = ".6g") -> str:
@@ -324,8 +354,8 @@ def run_plan(args: argparse.Namespace, show: Show | None = None) -> tuple[int, d
     from ompl import util as ou
 
     ou.setLogLevel(ou.LOG_WARN)
-    if args.seed is not None:
-        ou.RNG.setSeed(args.seed)  # before any planner or sampler exists (OMPL_NOTES)
+    if args.seed is not None:  # before any planner or sampler exists (OMPL_NOTES)
+        ou.RNG.setSeed(max(args.seed, 1))  # OMPL refuses 0 (warns, then uses 1)
 
     from impso_ompl.measure import measure_solution
     from impso_ompl.problem import make_setup
@@ -379,7 +409,8 @@ def run_plan(args: argparse.Namespace, show: Show | None = None) -> tuple[int, d
     _plan_optional_parts(args, world, report, plot_paths)
     if show is not None:
         show("optimum", report)
-    return (EXIT_SOLVED if exact else EXIT_UNSOLVED), report
+    # An exact solution counts only when the independent verifier accepts it too.
+    return (EXIT_SOLVED if exact and report["verified"] else EXIT_UNSOLVED), report
 
 
 def _plan_optional_parts(
@@ -389,11 +420,23 @@ def _plan_optional_parts(
     if args.plot is not None and plot_paths:
         from impso_ompl.plotting import plot_world_paths
 
-        report["plot"] = str(plot_world_paths(world, plot_paths, args.plot))
+        try:
+            report["plot"] = str(plot_world_paths(world, plot_paths, args.plot))
+        except OSError as exc:  # checked before planning; the disk may still fail now
+            report["plot"] = f"n/a: cannot write {args.plot!r} ({exc.strerror or exc})"
     outcome = _optimum(world, _optimum_budget(args))
     report["optimum"] = _optimum_report(outcome)
     report["time"]["optimum"] = report["optimum"]["seconds"]
-    report["gap_percent"] = _gap(report["length"], outcome.optimum) if report["exact"] else None
+    solved = report["exact"] and report["verified"]
+    report["gap_percent"] = _gap(report["length"], outcome.optimum) if solved else None
+
+
+def _status_note(report: dict[str, Any]) -> str:
+    if not report["exact"]:
+        return " (no exact solution)"
+    if report["verified"] is False:
+        return " (rejected by the independent verifier: not counted as solved)"
+    return ""
 
 
 def _plan_lines(report: dict[str, Any]) -> list[str]:
@@ -403,7 +446,7 @@ def _plan_lines(report: dict[str, Any]) -> list[str]:
         f"world      {report['world']} ({report['file']}; {report['rectangles']} rectangles, "
         f"loaded in {_fmt(t['load'], '.3f')} s)",
         f"planner    {report['planner']}",
-        f"status     {report['status']}" + ("" if report["exact"] else " (no exact solution)"),
+        f"status     {report['status']}" + _status_note(report),
     ]
     if report["length"] is not None:
         lines.append(
@@ -645,14 +688,14 @@ def _add_navigate_parser(sub: Any) -> None:
 def _check_animation_target(out: str | None) -> None:
     if out is None:
         return
+    from impso_ompl.outputs import check_output_file
     from impso_ompl.plotting import animation_writer
 
     try:
         animation_writer(out, 10)
+        check_output_file(out)
     except ValueError as exc:
         raise UsageError(f"--animate: {exc}") from None
-    if not Path(out).parent.resolve().is_dir():
-        raise UsageError(f"--animate: directory {str(Path(out).parent)!r} does not exist")
 
 
 def _navigation_pictures(args: argparse.Namespace, world: Any, nav: Any) -> dict[str, Any]:
@@ -771,6 +814,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = " ".join(str(exc).split())  # one line, whatever the exception text holds
         print(f"impso-ompl {args.command}: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except MemoryError as exc:  # a world or configuration too large for this machine
+        why = " ".join(str(exc).split()) or "MemoryError"
+        print(f"impso-ompl {args.command}: error: out of memory ({why})", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"impso-ompl {args.command}: interrupted", file=sys.stderr)
+        return 130
     if args.json:
         print(json.dumps(_finite_or_none(report), allow_nan=False))
     elif args.command == "navigate":

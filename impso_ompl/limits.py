@@ -11,9 +11,13 @@ error message quotes the limit and says why it exists. The limits, and why:
   ``(2 sqrt(2) 1e100)**3 ~ 2e301``, finite with a margin (measured: at 1e140 they overflow,
   and FCL's capsule test fails from about 1e100 on unless the world is rescaled, as
   :class:`~impso_ompl.collision.FCLWorld` does).
-* :data:`MIN_LENGTH` (1e-100): the bounds' extents, the robot radius and every rectangle
-  side. Below it, the same products of three lengths underflow to zero (losing the sign the
-  tests need) and squared distances to subnormal numbers.
+* :data:`MIN_LENGTH` (1e-100): the robot radius and every rectangle side. Below it, the
+  same products of three lengths underflow to zero (losing the sign the tests need) and
+  squared distances to subnormal numbers.
+* :data:`MIN_EXTENT` (1e-12): the larger side of the bounds. OMPL's state space refuses
+  to set up (``The longest valid segment ... must be positive``) when 1 % of its diagonal
+  (the default longest valid segment) is below machine epsilon, 2.2e-16: a diagonal below
+  about 2.2e-14 (measured: extents of 1.6e-14 set up, 1.5e-14 do not). 1e-12 leaves a margin.
 * :data:`RESOLUTION` (1e-9): the bounds' extents and the robot radius relative to the
   world's magnitude :func:`world_magnitude` (its largest coordinate or reach). Coordinates of
   magnitude ``S`` are resolved to about ``2.2e-16 S``; the checkers' rounding allowances
@@ -32,6 +36,7 @@ from collections.abc import Iterable
 __all__ = [
     "MAX_COORDINATE",
     "MAX_SECONDS",
+    "MIN_EXTENT",
     "MIN_LENGTH",
     "RELATIVE_TOLERANCE",
     "RESOLUTION",
@@ -44,6 +49,8 @@ __all__ = [
 MAX_COORDINATE = 1e100
 #: Smallest bounds extent, robot radius and rectangle side (cubes of lengths stay normal).
 MIN_LENGTH = 1e-100
+#: Smallest larger side of the bounds (OMPL's longest valid segment must exceed epsilon).
+MIN_EXTENT = 1e-12
 #: Smallest bounds extent and robot radius relative to the world's magnitude.
 RESOLUTION = 1e-9
 #: Rounding allowance of the exact checks relative to the world's magnitude.

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from impso_ompl.geometry import Obstacles, point_distances
-from impso_ompl.limits import MAX_COORDINATE, MIN_LENGTH, RESOLUTION
+from impso_ompl.limits import MAX_COORDINATE, MIN_EXTENT, MIN_LENGTH, RESOLUTION
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -263,9 +263,10 @@ def _check_problem(
 def _check_resolution(
     bounds: tuple[float, ...], robot_radius: float, obs: Obstacles | None, origin: str
 ) -> None:
-    """The bounds' extents (>= MIN_LENGTH) and the radius resolved at the world's magnitude:
-    both at least :data:`~impso_ompl.limits.RESOLUTION` times the largest coordinate or
-    rectangle reach (``limits.world_magnitude``)."""
+    """The bounds' larger extent at least :data:`~impso_ompl.limits.MIN_EXTENT`; both extents
+    and the radius resolved at the world's magnitude: at least
+    :data:`~impso_ompl.limits.RESOLUTION` times the largest coordinate or rectangle reach
+    (``limits.world_magnitude``)."""
     magnitude = max(max(abs(v) for v in bounds), robot_radius)
     if obs is not None:
         reach = np.abs(obs.centers).max(axis=1) + np.hypot(*obs.half_sizes.T)
@@ -276,11 +277,14 @@ def _check_resolution(
         f"largest |bound| or rectangle reach): must be at least {RESOLUTION:g} x that, "
         f"{least:.9g}"
     )
-    for axis, name in ((0, "xmax - xmin"), (1, "ymax - ymin")):
-        extent = bounds[axis + 2] - bounds[axis]
-        if extent < MIN_LENGTH:
-            problem = f"extent {extent!r} ({name}) must be at least {MIN_LENGTH:g} ({_WHY_MIN})"
-            raise WorldError(origin, "bounds", problem, list(bounds))
+    extents = (bounds[2] - bounds[0], bounds[3] - bounds[1])
+    if max(extents) < MIN_EXTENT:
+        problem = (
+            f"larger extent {max(extents)!r} must be at least {MIN_EXTENT:g} (OMPL's state "
+            f"space needs 1 % of its diagonal to exceed machine epsilon, 2.2e-16)"
+        )
+        raise WorldError(origin, "bounds", problem, list(bounds))
+    for extent, name in zip(extents, ("xmax - xmin", "ymax - ymin"), strict=True):
         if extent < least:
             raise WorldError(origin, "bounds", f"extent {extent!r} ({name}) is {why}", list(bounds))
     if robot_radius < least:
