@@ -288,7 +288,8 @@ def triangle_distances(tri: ArrayLike, obs: Obstacles) -> FloatArray:
     w = obs.centers[:, None, None, :] - t[None]  # (M, T, 3, 2)
     cross = e[None, ..., 0] * w[..., 1] - e[None, ..., 1] * w[..., 0]  # (M, T, 3)
     area2 = e[:, 0, 0] * e[:, 1, 1] - e[:, 0, 1] * e[:, 1, 0]  # (T,) twice the signed area
-    inside = np.all(cross * area2[:, None] >= 0.0, axis=2) & (area2 != 0.0)
+    # (by the area's sign, not times the area: a product of four coordinates overflows)
+    inside = np.all(cross * np.sign(area2)[:, None] >= 0.0, axis=2) & (area2 != 0.0)
     dist[inside] = 0.0
     return dist.T
 
@@ -719,7 +720,7 @@ class BatchChecker:
         w = self.obstacles.centers[m][:, None, :] - tk
         cross = e[..., 0] * w[..., 1] - e[..., 1] * w[..., 0]  # (C, 3)
         area2 = e[:, 0, 0] * e[:, 1, 1] - e[:, 0, 1] * e[:, 1, 0]
-        inside = np.all(cross * area2[:, None] >= 0.0, axis=1) & (area2 != 0.0)
+        inside = np.all(cross * np.sign(area2)[:, None] >= 0.0, axis=1) & (area2 != 0.0)
         dist[inside] = 0.0
         return dist
 

@@ -181,7 +181,9 @@ def segment_segment_distance(a: ArrayLike, b: ArrayLike, c: ArrayLike, d: ArrayL
     a, b, c, d = (np.asarray(v, dtype=np.float64) for v in (a, b, c, d))
     o1, o2 = _cross(a, b, c), _cross(a, b, d)
     o3, o4 = _cross(c, d, a), _cross(c, d, b)
-    crossing = (o1 * o2 < 0.0) & (o3 * o4 < 0.0)
+    # Strict opposite signs (compared as signs: a product of two cross products is a product
+    # of four coordinates, which overflows for coordinates beyond ~1e77).
+    crossing = (np.sign(o1) * np.sign(o2) < 0.0) & (np.sign(o3) * np.sign(o4) < 0.0)
     ends = np.minimum(
         np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
         np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),

@@ -14,7 +14,7 @@ from ompl import base as ob
 from impso_ompl.collision import CapsuleMotionValidator, DiscValidityChecker, FCLWorld
 from impso_ompl.geometry import BatchChecker, Obstacles, point_distances, segment_distances
 from impso_ompl.problem import world_space
-from impso_ompl.world import load_world
+from impso_ompl.world import Rectangle, World, load_world
 
 WORLDS = Path(__file__).resolve().parents[1] / "worlds"
 TERRAINS = sorted(WORLDS.glob("terrain*.toml"))
@@ -363,3 +363,33 @@ def test_near_tangency_sweep(delta: float) -> None:
             wa, wb = c + rot @ p, c + rot @ q
             assert fw.segment_valid(wa, wb) == expect
             assert bc.segments_valid(wa[None], wb[None])[0] == expect
+
+
+@pytest.mark.parametrize("scale", [2e-14, 1e-6, 1e-3, 1.0, 1e9, 1e50, 1e97])
+def test_fcl_agrees_with_exact_distances_at_any_scale(scale: float) -> None:
+    # FCL's capsule test has fixed internal tolerances: unscaled it missed penetrations as
+    # deep as the radius on terrain #2 shrunk 1000 x or grown 1e100 x. FCLWorld hands it
+    # such worlds scaled by a power of two; every verdict must match the exact distance
+    # outside a band of 1e-12 of the world's magnitude.
+    base = load_world(WORLDS / "terrain2.toml")
+    rects = tuple(
+        Rectangle(
+            tuple(v * scale for v in r.center), tuple(v * scale for v in r.size), r.rotation_deg
+        )
+        for r in base.rectangles
+    )
+    world = World(
+        "scaled", "", tuple(v * scale for v in base.bounds), base.robot_radius * scale,
+        tuple(v * scale for v in base.start), tuple(v * scale for v in base.goal), rects,
+    )  # fmt: skip
+    fw = FCLWorld(world)
+    rng = np.random.default_rng(0)
+    a = rng.uniform(0.0, 50.0, (400, 2)) * scale
+    b = np.clip(a + rng.normal(0.0, 5.0, (400, 2)) * scale, 0.0, 50.0 * scale)
+    d = segment_distances(a, b, world.obstacles).min(axis=1) - world.robot_radius
+    fcl_ok = np.array([fw.segment_valid(p, q) for p, q in zip(a, b, strict=True)])
+    decided = np.abs(d) > 1e-12 * 50.0 * scale
+    assert np.array_equal(fcl_ok[decided], d[decided] >= 0.0)
+    assert (fw.scale == 1.0) == (1.0 <= 50.0 * scale <= 1e6)  # terrains: FCL unscaled
+    unscaled = FCLWorld(base).clearance(base.start)
+    np.testing.assert_allclose(fw.clearance(world.start) / scale, unscaled, rtol=1e-6)
