@@ -272,10 +272,12 @@ def _check_resolution(
         reach = np.abs(obs.centers).max(axis=1) + np.hypot(*obs.half_sizes.T)
         magnitude = max(magnitude, float(reach.max()))
     least = RESOLUTION * magnitude
+    shown = f"{least:.9g}"  # short, unless that hides why a value just below it is rejected
+    if float(shown) <= min(robot_radius, bounds[2] - bounds[0], bounds[3] - bounds[1]):
+        shown = repr(least)
     why = (
         f"below floating-point resolution for coordinates of magnitude {magnitude:.3g} (the "
-        f"largest |bound| or rectangle reach): must be at least {RESOLUTION:g} x that, "
-        f"{least:.9g}"
+        f"largest |bound| or rectangle reach): must be at least {RESOLUTION:g} x that, {shown}"
     )
     extents = (bounds[2] - bounds[0], bounds[3] - bounds[1])
     if max(extents) < MIN_EXTENT:
