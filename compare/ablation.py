@@ -447,7 +447,7 @@ SPEC = study.Spec(
 
 def run(s: study.Study) -> str:
     """Every variant on every terrain; the report."""
-    base = {"swarm_size": s.args.swarm_size, "iterations": s.args.iterations}
+    base = {"swarm_size": s.args.swarm_size, "iterations": s.args.iterations, **study.PROTOCOL}
     texts = {
         v.key: "IMPSO:"
         + ",".join(f"{k}={study.param_text(x)}" for k, x in {**base, **v.params}.items())

@@ -238,6 +238,9 @@ class _Recorder:
             if self.specs[i].is_impso:
                 run = self.first_run + len(self.columns[i])
                 self.planners[i].setSeed(impso_seed(self.settings.seed, run))
+            from impso_ompl.problem import collision_checks  # the fair clock: count afresh
+
+            collision_checks(self.ss, reset=True)
         except Exception as exc:
             self.problems.append(f"{self.info.name}: pre-run event failed: {exc!r}")
 
@@ -263,10 +266,13 @@ class _Recorder:
 
     def _measure(self, i: int, run: int) -> tuple[dict[str, str], list[dict[str, str]]]:
         from impso_ompl.measure import measure_solution
+        from impso_ompl.problem import collision_checks
 
         columns: dict[str, str] = {}
         series: list[dict[str, str]] = []
         planner = self.planners[i]
+        checks = collision_checks(self.ss) + int(getattr(planner, "batch_checks", 0))
+        columns["collision checks INTEGER"] = str(checks)  # before the smoother checks
         if self.specs[i].is_impso:
             columns["planner seed INTEGER"] = str(impso_seed(self.settings.seed, run))
             if getattr(planner, "history", None):

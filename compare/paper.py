@@ -466,7 +466,8 @@ def run(s: study.Study) -> str:
         return Experiment(world, info, tuple(planners), s.settings(time_limit), tag)
 
     texts = {
-        g.label: [f"IMPSO:N={n},it={s.args.iterations}" for n in g.swarm_sizes] for g in groups
+        g.label: [f"IMPSO:N={n},it={s.args.iterations},anytime=off" for n in g.swarm_sizes]
+        for g in groups
     }
     s.sweep([experiment(g, texts[g.label], s.args.impso_time, "IMPSO") for g in groups])
     p = _budgets(s, groups, s.database())

@@ -39,6 +39,11 @@ from compare.sweep import Experiment, Sweep, run_experiments
 FloatArray = NDArray[np.float64]
 
 WORLDS = Path(__file__).resolve().parents[1] / "worlds"
+#: The paper's protocol (a fixed iteration budget, then the refinement, then stop): IMPSO's
+#: anytime mode off in every run of the paper tables and of the ablation.
+PROTOCOL: Mapping[str, Any] = {"anytime": False}
+
+
 #: Time limit of an IMPSO run, seconds (``--impso-time``). IMPSO stops after its iterations
 #: once it has a feasible path; until then it keeps searching, like OMPL's planners.
 IMPSO_CAP = 10.0
@@ -179,7 +184,9 @@ def param_text(value: Any) -> str:
     return str(value)
 
 
-def impso_defaults_text(skip: Sequence[str] = ("swarm_size", "iterations", "seed")) -> str:
+def impso_defaults_text(
+    skip: Sequence[str] = ("swarm_size", "iterations", "seed", *PROTOCOL),
+) -> str:
     """Every default of ``IMPSOParams`` but ``skip``, as ``name=value`` text."""
     from impso_ompl.swarm.params import IMPSOParams
 
@@ -313,10 +320,11 @@ class Study:
 
 
 def impso_name(params: Mapping[str, Any]) -> str:
-    """The database name of IMPSO with ``params`` (``geometric_IMPSO[N=80]``)."""
+    """The database name of IMPSO with ``params`` under :data:`PROTOCOL`
+    (``geometric_IMPSO[N=80,anytime=off]``)."""
     from compare.planners import PlannerSpec
 
-    return PlannerSpec("IMPSO", "IMPSO", dict(params)).db_name
+    return PlannerSpec("IMPSO", "IMPSO", {**PROTOCOL, **params}).db_name
 
 
 def _terrains(text: str) -> list[int]:

@@ -21,7 +21,11 @@ what :class:`impso_ompl.planner.IMPSO` re-verifies before it reports an exact so
 
 The queries are OMPL calls, one state at a time, so this path is much slower than the
 vectorised one (each ``isValid`` may be a Python callback); the sample points themselves are
-computed with numpy.
+computed with numpy. The object says so (``expensive = True``), and that a path's violation
+is its first vertex's plus the sum of its segments' (``additive = True``, :meth:`segments`),
+so that the swarm checks lazily and in chunks of segments rather than of whole paths (a
+6-D path of 11 segments at 1 ms per Python ``isValid`` call is already longer than the
+10 ms the planner may overshoot its time limit).
 """
 
 from __future__ import annotations
@@ -53,6 +57,11 @@ class SpaceInformationViolation:
     state space's length unit; 0 iff every vertex is valid and inside the bounds and every
     segment passes ``si.checkMotion`` (the first vertex is checked too).
     """
+
+    #: Each check is an OMPL call (often a Python callback): the optimizer checks lazily.
+    expensive = True
+    #: violation(path) = first-vertex term + sum of :meth:`segments` over its segments.
+    additive = True
 
     def __init__(self, si: ob.SpaceInformation) -> None:
         space = si.getStateSpace()
@@ -132,6 +141,18 @@ class SpaceInformationViolation:
             values[u] = value
         return values[inverse.reshape(-1)]
 
+    def known_free(self, a: FloatArray, b: FloatArray) -> bool:
+        """Whether segment ``a -> b`` ((D,) ends, these exact numbers) was checked by this
+        object and accepted (``si.checkMotion`` and ``b``'s bounds and validity): a path
+        re-verified through OMPL may skip it."""
+        key = np.concatenate((a, b)).astype(np.float64).tobytes()
+        return self._cache.get(key) == 0.0
+
+    def segments(self, segs: FloatArray) -> FloatArray:
+        """(S,) violation of (S, 2, D) segments (:meth:`segment_violation` of their ends)."""
+        segs = np.asarray(segs, dtype=np.float64)
+        return self.segment_violation(segs[:, 0], segs[:, 1])
+
     def _query_segment(self, a: FloatArray, b: FloatArray) -> float:
         """One segment through OMPL: 0 if accepted, else the sampled graded violation."""
         si = self._si
@@ -172,3 +193,69 @@ class SpaceInformationViolation:
             paths[:, :-1].reshape(-1, dim), paths[:, 1:].reshape(-1, dim)
         ).reshape(n, length - 1)
         return seg.sum(axis=1) + first_bad
+
+
+# ---------------------------------------------------------------------------------------------
+# Goal regions: where a path may end.
+
+#: A goal whose threshold is at most this (relative to the space's extent) is a point: the
+#: path ends at its sample (``GoalState``'s default threshold is the machine epsilon).
+POINT_GOAL = 1e-9
+
+
+class BallGoal:
+    """``GoalState`` / ``GoalStates`` with a threshold, vectorised: the distance of (P, D)
+    points to the nearest of the (S, D) goal states (a ``RealVectorStateSpace``'s L2)."""
+
+    def __init__(self, states: FloatArray, threshold: float) -> None:
+        self.states = np.asarray(states, dtype=np.float64).reshape(-1, states.shape[-1])
+        self.threshold = float(threshold)
+
+    def distance(self, points: FloatArray) -> FloatArray:
+        diff = np.asarray(points, dtype=np.float64)[:, None, :] - self.states[None, :, :]
+        return np.sqrt(np.einsum("psd,psd->ps", diff, diff)).min(axis=1)
+
+
+class RegionGoal:
+    """Any ``ob.GoalRegion`` (a Python subclass with ``distanceGoal`` only, too): one
+    ``distanceGoal`` call per point, through a scratch state."""
+
+    def __init__(self, si: ob.SpaceInformation, goal: ob.Goal) -> None:
+        self._goal = goal
+        self._dim = int(si.getStateSpace().getDimension())
+        self._state = si.allocState()
+        self.threshold = float(goal.getThreshold())
+
+    def distance(self, points: FloatArray) -> FloatArray:
+        out = np.empty(points.shape[0])
+        s = self._state
+        for k, row in enumerate(np.asarray(points, dtype=np.float64).tolist()):
+            for i, v in enumerate(row):
+                s[i] = v
+            out[k] = self._goal.distanceGoal(s)
+        return out
+
+    def satisfied(self, point: FloatArray) -> bool:
+        """``distanceGoal <= threshold`` (OMPL's ``isSatisfied`` from Python; from C++ the
+        bindings do not reach a Python ``distanceGoal`` override)."""
+        return bool(self.distance(np.asarray(point, dtype=np.float64)[None])[0] <= self.threshold)
+
+
+def goal_region(si: ob.SpaceInformation, goal: ob.Goal) -> BallGoal | RegionGoal | None:
+    """The region a path may end in, for :class:`~impso_ompl.swarm.objective.PathObjective`:
+    None for a point goal (a sampleable goal whose threshold is at most :data:`POINT_GOAL`
+    times the space's extent), a :class:`BallGoal` for ``GoalState``/``GoalStates``, else a
+    :class:`RegionGoal`."""
+    threshold = float(goal.getThreshold())
+    extent = float(si.getStateSpace().getMaximumExtent())
+    sampleable = goal.hasType(ob.GOAL_SAMPLEABLE_REGION)
+    if sampleable and threshold <= POINT_GOAL * max(extent, 1.0):
+        return None
+    dim = int(si.getStateSpace().getDimension())
+    if goal.hasType(ob.GOAL_STATES):
+        states = [goal.getState(i) for i in range(goal.getStateCount())]
+        return BallGoal(np.array([[s[i] for i in range(dim)] for s in states]), threshold)
+    if goal.hasType(ob.GOAL_STATE):
+        s = goal.getState()
+        return BallGoal(np.array([[s[i] for i in range(dim)]]), threshold)
+    return RegionGoal(si, goal)

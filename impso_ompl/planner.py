@@ -58,6 +58,7 @@ reproducible too; :meth:`IMPSO.getSeed` then tells the seed of the current swarm
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, ClassVar
 
@@ -68,7 +69,12 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from impso_ompl.collision import CapsuleMotionValidator
-from impso_ompl.ompl_objective import SpaceInformationViolation
+from impso_ompl.ompl_objective import (
+    BallGoal,
+    RegionGoal,
+    SpaceInformationViolation,
+    goal_region,
+)
 from impso_ompl.swarm.objective import PathObjective
 from impso_ompl.swarm.optimizer import SwarmOptimizer
 from impso_ompl.swarm.params import PARAMS, IMPSOParams, Param
@@ -83,6 +89,17 @@ BASE_NAME = "IMPSO"
 SHORT_LABELS = {"swarm_size": "N", "waypoints": "K", "iterations": "it"}
 #: Largest seed drawn from ``ompl.util.RNG`` when no seed is set (C++ ``int`` range).
 MAX_DRAWN_SEED = 2**31 - 1
+#: Intermediate reports (OMPL verification + ``addSolutionPath``) may take at most this share
+#: of a solve's time; the best path is always reported when ``solve`` ends. The core's
+#: trajectory does not depend on it (reports only read the core's best path).
+PUBLISH_SHARE = 0.05
+#: A goal without samples (only ``distanceGoal``): uniform states drawn to find one inside,
+#: in chunks between ptc checks; their random stream is the swarm seed's second one.
+AIM_DRAWS = 8192
+AIM_CHUNK = 256
+AIM_STREAM = 1
+#: Most seconds :func:`warm_up` spends (it stops after two improvement rounds, ~30 ms).
+WARM_SECONDS = 0.1
 
 
 def accessor_names(name: str) -> tuple[str, str]:
@@ -149,8 +166,11 @@ class IMPSO(ob.Planner):
     # ------------------------------------------------------------------ OMPL lifecycle
 
     def setup(self) -> None:
-        """Chain to ``ob.Planner.setup`` (sets the space information up if needed)."""
+        """Chain to ``ob.Planner.setup`` (sets the space information up if needed); the
+        first setup in a process also warms the swarm core up (:func:`warm_up`), outside
+        any time limit (``SimpleSetup.solve`` sets up before its clock starts)."""
         ob.Planner.setup(self)
+        warm_up()
 
     def clear(self) -> None:
         """Forget the swarm, start and goal (chains to ``ob.Planner.clear``)."""
@@ -229,6 +249,22 @@ class IMPSO(ob.Planner):
         return self._optimizer.convergence_iteration(rel_tol)
 
     @property
+    def batch_checks(self) -> int:
+        """Segments the swarm checked in numpy batches (the project's vectorised checker;
+        a zero-length segment is a state check) since the swarm was created; 0 with the
+        fallback objective, whose checks are OMPL's ``isValid``/``checkMotion`` calls. With
+        the project's checkers, IMPSO's collision checks are this plus the OMPL calls its
+        verification made (``problem.collision_checks``)."""
+        opt = self._optimizer
+        return 0 if opt is None or self._objective_kind != "batch" else opt.checks
+
+    @property
+    def improvements(self) -> dict[str, FloatArray]:
+        """The current swarm's improvements of the best cost (``time`` since the swarm was
+        created, ``iteration``, ``checks``, ``cost``); empty before the first ``solve``."""
+        return {} if self._optimizer is None else self._optimizer.improvements
+
+    @property
     def iterations_last_solve(self) -> int:
         """Swarm iterations run by the last ``solve`` call (persistence rounds' included)."""
         return self._last_iterations
@@ -248,8 +284,16 @@ class IMPSO(ob.Planner):
         self._start: FloatArray | None = None
         self._goal: FloatArray | None = None
         self._swarm_seed: int | None = None
+        self._seed_fresh = False  # drawn for a goal search, for the swarm made next
+        self._region: BallGoal | RegionGoal | None = None
         self._last_iterations = 0
         self._last_profile: dict[str, float] = {}
+        self._published_cost = float("inf")  # best cost added to the problem definition
+        self._exact = False  # an exact solution of the current swarm was added
+        self._satisfied = False  # the objective's isSatisfied held for the last one added
+        self._last_publish = 0.0
+        self._verify_last = 0.0
+        self._verify_seconds = 0.0
 
     def _rename(self) -> None:
         if self._auto_name:
@@ -297,21 +341,83 @@ class IMPSO(ob.Planner):
             st = pis.nextGoal(ptc)
         return None if st is None else self._read(st)
 
+    def _find_goal_state(
+        self, goal: ob.Goal, ptc: ob.PlannerTerminationCondition
+    ) -> FloatArray | None:
+        """A goal without samples (only ``distanceGoal``): of up to :data:`AIM_DRAWS`
+        uniform states (drawn from the swarm's seed, in chunks between ``ptc`` checks), the
+        valid one in the region nearest to the start; if none is in it, the valid one
+        nearest to the region (the swarm then aims there and the answer is approximate)."""
+        si = self.getSpaceInformation()
+        lower, upper = self._bounds()
+        self._swarm_seed = None
+        rng = np.random.default_rng([self._draw_seed(), AIM_STREAM])
+        self._seed_fresh = True  # the swarm about to be made uses this seed too
+        region = self._region
+        assert region is not None and self._start is not None
+        best, best_key = None, (True, math.inf)
+        scratch = si.allocState()
+        for _ in range(0, AIM_DRAWS, AIM_CHUNK):
+            if ptc():
+                break
+            pts = rng.uniform(lower, upper, size=(AIM_CHUNK, lower.shape[0]))
+            dist = region.distance(pts)
+            for k in np.argsort(dist, kind="stable"):
+                key = (
+                    bool(dist[k] > region.threshold),
+                    float(np.linalg.norm(pts[k] - self._start)),
+                )
+                if key[0] and not best_key[0]:
+                    break  # outside, and an inside state is known
+                if not key < best_key:
+                    continue
+                for i, v in enumerate(pts[k].tolist()):
+                    scratch[i] = v
+                if si.satisfiesBounds(scratch) and si.isValid(scratch):
+                    if key[0]:  # outside: only the nearest to the region matters
+                        key = (True, float(dist[k]))
+                        if key < best_key:
+                            best, best_key = pts[k].copy(), key
+                        break
+                    best, best_key = pts[k].copy(), key
+        return best
+
+    def _satisfies(self, goal: ob.Goal, state: ob.State) -> bool:
+        """Whether ``state`` is in the goal (through the Python ``distanceGoal`` of a
+        ``GoalRegion`` subclass, which OMPL's C++ ``isSatisfied`` does not reach)."""
+        if isinstance(self._region, RegionGoal):
+            d = self._dimension()
+            return self._region.satisfied(np.array([state[i] for i in range(d)]))
+        return bool(goal.isSatisfied(state))
+
     def _make_objective(self, start: FloatArray, goal: FloatArray) -> PathObjective:
         si = self.getSpaceInformation()
         mv = si.getMotionValidator()
+        region = self._region
         if isinstance(mv, CapsuleMotionValidator) and start.shape == (2,):
             self._objective_kind = "batch"
-            return PathObjective.from_checker(mv.batch, start, goal)
+            objective = PathObjective.from_checker(mv.batch, start, goal)
+            objective.goal_region = region
+            return objective
         self._objective_kind = "ompl"
-        return PathObjective(start, goal, SpaceInformationViolation(si))
+        return PathObjective(start, goal, SpaceInformationViolation(si), goal_region=region)
+
+    def _draw_seed(self) -> int:
+        """The seed of the current swarm: the one set, or one drawn from ``ompl.util.RNG``
+        (once per swarm)."""
+        if self._swarm_seed is None:
+            seed = self._params.seed
+            if seed is None:
+                seed = int(self._ompl_rng.uniformInt(0, MAX_DRAWN_SEED))
+            self._swarm_seed = seed
+        return self._swarm_seed
 
     def _new_optimizer(self) -> SwarmOptimizer:
         assert self._start is not None and self._goal is not None
-        seed = self._params.seed
-        if seed is None:
-            seed = int(self._ompl_rng.uniformInt(0, MAX_DRAWN_SEED))
-        self._swarm_seed = seed
+        if not self._seed_fresh:  # a new swarm draws a new seed (unless one is set)
+            self._swarm_seed = None
+        seed = self._draw_seed()
+        self._seed_fresh = False
         lower, upper = self._bounds()
         objective = self._make_objective(self._start, self._goal)
         rng = np.random.default_rng(seed)
@@ -332,11 +438,15 @@ class IMPSO(ob.Planner):
             return _status(ob.PlannerStatus.INVALID_START)
 
         goal = pdef.getGoal()
-        if not goal.hasType(ob.GOAL_SAMPLEABLE_REGION):
-            ou.OMPL_ERROR(f"{name}: Unknown type of goal (needs a GoalSampleableRegion)")
+        if not goal.hasType(ob.GOAL_REGION):
+            ou.OMPL_ERROR(f"{name}: Unknown type of goal (needs a GoalRegion)")
             return _status(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
         if self._goal is None:
-            self._goal = self._take_goal(pis, goal, ptc)
+            self._region = goal_region(self.getSpaceInformation(), goal)
+            if goal.hasType(ob.GOAL_SAMPLEABLE_REGION):
+                self._goal = self._take_goal(pis, goal, ptc)
+            else:
+                self._goal = self._find_goal_state(goal, ptc)
             self._optimizer = None
             if self._goal is None:
                 ou.OMPL_ERROR(f"{name}: There are no valid goal states!")
@@ -344,6 +454,7 @@ class IMPSO(ob.Planner):
 
         if self._optimizer is None:
             self._optimizer = self._new_optimizer()
+            self._published_cost, self._exact = float("inf"), False
         opt = self._optimizer
         t_swarm = time.perf_counter()
         self._last_iterations = 0
@@ -352,66 +463,152 @@ class IMPSO(ob.Planner):
             self._last_profile = {"total": elapsed, "swarm": 0.0, "verify": 0.0}
             return _status(ob.PlannerStatus.TIMEOUT)
 
-        def should_stop() -> bool:
-            return bool(ptc())
+        self._verify_seconds = 0.0
+        self._satisfied = False
+        objective = pdef.getOptimizationObjective() if pdef.hasOptimizationObjective() else None
+
+        def should_stop() -> bool:  # the core's one stop check; improvements go out here
+            if opt.feasible and opt.best_cost < self._published_cost and self._publish_now():
+                self._publish(opt, goal, objective)
+            return self._satisfied or bool(ptc())
 
         before = opt.iteration
         opt.params = self._params  # differs from the swarm's at most in the budget, iterations
         opt.run(should_stop)
         self._last_iterations = opt.iteration - before
         t_verify = time.perf_counter()
-        status = self._report(opt.best_path(), goal)
+        status = self._finish(opt, goal, objective)
         t_end = time.perf_counter()
         self._last_profile = {
             "total": t_end - t_begin,
-            "swarm": t_verify - t_swarm,
-            "verify": t_end - t_verify,
+            "swarm": t_verify - t_swarm - self._verify_seconds,
+            "verify": t_end - t_verify + self._verify_seconds,
         }
         return status
 
-    def _report(self, path: FloatArray, goal: ob.Goal) -> ob.PlannerStatus:
-        """Verify ``path`` (L, D) with OMPL's checkers and add it (or its valid prefix)."""
+    def _publish_now(self) -> bool:
+        """Whether an intermediate report is due: its verification may cost at most
+        :data:`PUBLISH_SHARE` of the time since the last one (a report at the end of
+        ``solve`` is always made)."""
+        return time.perf_counter() - self._last_publish >= self._verify_last / PUBLISH_SHARE
+
+    def _publish(self, opt: SwarmOptimizer, goal: ob.Goal, objective: Any) -> bool:
+        """Verify the core's best path with OMPL's checkers and add it to the problem
+        definition as an exact solution (False, and nothing added, if OMPL rejects it);
+        checks the objective's ``isSatisfied`` on its cost."""
+        t = time.perf_counter()
+        cost = opt.best_cost
+        path = _without_trailing_copies(opt.best_path())
+        solution, valid = self._verified(path)
+        if valid == path.shape[0] and self._satisfies(goal, solution.getState(valid - 1)):
+            self.getProblemDefinition().addSolutionPath(solution, False, 0.0, self.getName())
+            self._published_cost = cost
+            if objective is not None:
+                self._satisfied = bool(objective.isSatisfied(solution.cost(objective)))
+            accepted = True
+        else:
+            self._published_cost = min(self._published_cost, cost)  # do not retry this one
+            ou.OMPL_WARN(f"{self.getName()}: OMPL's checkers reject a path the swarm accepts")
+            accepted = False
+        self._last_publish = time.perf_counter()
+        self._verify_last = self._last_publish - t
+        self._verify_seconds += self._verify_last
+        self._exact = self._exact or accepted
+        return accepted
+
+    def _finish(self, opt: SwarmOptimizer, goal: ob.Goal, objective: Any) -> ob.PlannerStatus:
+        """The status of a solve: the best path published if it is not yet; an exact solution
+        if one was ever published; else the valid prefix of the best path (approximate)."""
+        if opt.feasible and opt.best_cost < self._published_cost:
+            self._publish(opt, goal, objective)
+        if self._exact:
+            return _status(ob.PlannerStatus.EXACT_SOLUTION)
+        return self._report(opt.best_path(), goal)
+
+    def _verified(self, path: FloatArray) -> tuple[og.PathGeometric, int]:
+        """``(solution, valid)``: the longest prefix of ``path`` (L, D) whose vertices pass
+        ``si.satisfiesBounds`` and ``si.isValid`` and whose segments pass ``si.checkMotion``,
+        as an ``og.PathGeometric`` of ``valid`` states (``valid == L``: all of it)."""
         si = self.getSpaceInformation()
         states = [si.allocState(), si.allocState()]
         dim = path.shape[1]
+        rows = path.tolist()
 
         def load(k: int) -> ob.State:
             s = states[k % 2]
             for i in range(dim):
-                s[i] = float(path[k, i])
+                s[i] = rows[k][i]
             return s
 
-        valid = 0  # number of leading vertices forming a valid path
+        # the fallback objective's memo: segments OMPL accepted in the search are not asked
+        # again (the same checker's verdict on the same numbers)
+        violation = getattr(getattr(self._optimizer, "objective", None), "violation_fn", None)
+        known = getattr(violation, "known_free", None)
+        solution = og.PathGeometric(si)
+        valid = 0
         for k in range(path.shape[0]):
             s = load(k)
+            if k > 0 and known is not None and known(path[k - 1], path[k]):
+                solution.append(s)
+                valid = k + 1
+                continue
             if not (si.satisfiesBounds(s) and si.isValid(s)):
                 break
-            if k > 0 and not si.checkMotion(load(k - 1), load(k)):
+            if k > 0 and not si.checkMotion(load(k - 1), s):
                 break
+            solution.append(s)  # append copies the state
             valid = k + 1
+        return solution, valid
 
-        distances = [goal.distanceGoal(load(k)) for k in range(valid)]
-        exact = valid == path.shape[0] and goal.isSatisfied(load(valid - 1))
-        if exact:
-            keep, approximate = valid, False
-        else:
-            best = int(np.argmin(distances)) if distances else 0
-            if best == 0:  # no vertex beyond the start gets closer to the goal
-                return _status(ob.PlannerStatus.TIMEOUT)
-            keep, approximate = best + 1, True
-        solution = og.PathGeometric(si)
-        for k in range(keep):
-            solution.append(load(k))  # append copies the state
-        difference = float(distances[keep - 1])
+    def _report(self, path: FloatArray, goal: ob.Goal) -> ob.PlannerStatus:
+        """No exact solution: add the valid prefix of ``path`` (L, D), cut at its vertex
+        closest to the goal, as an approximate solution (``TIMEOUT`` when no vertex beyond
+        the start gets closer)."""
+        solution, valid = self._verified(_without_trailing_copies(path))
+        distances = [goal.distanceGoal(solution.getState(k)) for k in range(valid)]
+        best = int(np.argmin(distances)) if distances else 0
+        if best == 0:  # no vertex beyond the start gets closer to the goal
+            return _status(ob.PlannerStatus.TIMEOUT)
+        prefix = og.PathGeometric(self.getSpaceInformation())
+        for k in range(best + 1):
+            prefix.append(solution.getState(k))
         self.getProblemDefinition().addSolutionPath(
-            solution, approximate, difference, self.getName()
+            prefix, True, float(distances[best]), self.getName()
         )
-        kind = (
-            ob.PlannerStatus.APPROXIMATE_SOLUTION
-            if approximate
-            else ob.PlannerStatus.EXACT_SOLUTION
-        )
-        return _status(kind)
+        return _status(ob.PlannerStatus.APPROXIMATE_SOLUTION)
+
+
+_WARM = False
+
+
+def warm_up() -> None:
+    """Run the swarm core once on a tiny 2-D problem (0.1 s of work at most, once per
+    process), so that a process's first ``solve`` does not pay numpy's and the core's
+    first-call costs (lazy imports, first uses of ``np.unique`` on complex rows and the
+    like: measured 10 ms of a first 0.1 s solve) inside its time limit."""
+    global _WARM
+    if _WARM:
+        return
+    _WARM = True
+    from impso_ompl.geometry import BatchChecker, Obstacles
+
+    box = Obstacles(np.array([[5.0, 5.0]]), np.array([[1.0, 3.0]]), np.zeros(1))
+    checker = BatchChecker(box, 0.1, (0.0, 0.0, 10.0, 10.0))
+    start, goal = np.array([1.0, 5.0]), np.array([9.0, 5.0])
+    objective = PathObjective.from_checker(checker, start, goal)
+    params = IMPSOParams(swarm_size=6, seed=0)
+    opt = SwarmOptimizer(objective, start, goal, np.zeros(2), np.full(2, 10.0), params)
+    t0 = time.perf_counter()
+    opt.run(lambda: opt.improve_rounds >= 2 or time.perf_counter() - t0 > WARM_SECONDS)
+
+
+def _without_trailing_copies(path: FloatArray) -> FloatArray:
+    """(L', D) ``path`` without the copies of its last vertex at its end (a path that ends
+    in a goal region has its tail collapsed onto the entry vertex)."""
+    last = path.shape[0] - 1
+    while last > 0 and np.array_equal(path[last - 1], path[-1]):
+        last -= 1
+    return path[: last + 1]
 
 
 def _install_accessors(cls: type[IMPSO]) -> None:

@@ -40,9 +40,10 @@ RUNS = 2
 #: machine and must end well within it on a loaded one (the comparisons need them whole).
 TIME = 1.0
 IMPSO_ITERATIONS = 15
-PLANNERS = f"IMPSO:N=10,it={IMPSO_ITERATIONS},RRT,PRM,TestRaise"
+# the paper's protocol (anytime off): a fixed iteration budget, so runs repeat exactly
+PLANNERS = f"IMPSO:N=10,it={IMPSO_ITERATIONS},anytime=off,RRT,PRM,TestRaise"
 DB_PLANNERS = {
-    f"geometric_IMPSO[N=10,it={IMPSO_ITERATIONS}]",
+    f"geometric_IMPSO[N=10,it={IMPSO_ITERATIONS},anytime=off]",
     "geometric_RRT",
     "geometric_PRM",
     "geometric_TestRaise",
@@ -237,7 +238,7 @@ def test_failing_planner_is_recorded_as_crashed_runs(bench: tuple[Path, str]) ->
 
 #: Planners whose results do not depend on the machine's speed: IMPSO (seeded per run, its
 #: iterations well within the time limit) and RRT (stops at its first solution).
-DETERMINISTIC = ("geometric_IMPSO[N=10,it=15]", "geometric_RRT")
+DETERMINISTIC = ("geometric_IMPSO[N=10,it=15,anytime=off]", "geometric_RRT")
 
 
 def _deterministic_rows(db: Path) -> list[tuple[object, ...]]:

@@ -4,6 +4,7 @@ computation, invariants of the loop, agreement with the geometry checker, and va
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 import subprocess
 import sys
@@ -18,7 +19,10 @@ from hypothesis import strategies as st
 
 from impso_ompl.geometry import BatchChecker, Obstacles
 from impso_ompl.swarm import PARAMS, IMPSOParams, PathObjective, SwarmOptimizer, path_lengths
+from impso_ompl.swarm import classes as classes_module
 from impso_ompl.swarm import operators as op
+from impso_ompl.swarm import optimizer as optimizer_module
+from impso_ompl.swarm import refine as refine_module
 from impso_ompl.swarm import roadmap as roadmap_module
 from impso_ompl.swarm import work as work_module
 from impso_ompl.swarm.init import fit_waypoints, initial_positions
@@ -72,7 +76,7 @@ def fixed_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def make(world: World, seed: int = 0, **over: object) -> tuple[SwarmOptimizer, PathObjective]:
     """A small swarm (N = 12, 10 iterations) with ``over`` applied."""
-    params = IMPSOParams(swarm_size=12, iterations=10).replace(**over)
+    params = IMPSOParams(swarm_size=12, iterations=10, anytime=False).replace(**over)
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
     rng = np.random.default_rng(seed)
@@ -551,7 +555,7 @@ def test_seed_parameter_seeds_the_core_without_an_rng() -> None:
     world = small_world()
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
-    params = IMPSOParams(swarm_size=12, iterations=10, seed=21)
+    params = IMPSOParams(swarm_size=12, iterations=10, seed=21, anytime=False)
     a = SwarmOptimizer(obj, world.start, world.goal, b[:2], b[2:], params).run()
     c = SwarmOptimizer(obj, world.start, world.goal, b[:2], b[2:], params.replace(seed=None))
     b2 = SwarmOptimizer(
@@ -691,17 +695,27 @@ def test_interrupted_initialisation_stops_promptly_and_leaves_a_swarm(fixed_chun
         assert opt.iteration == 1
 
 
-def test_roadmap_paths_fall_back_to_the_shortest_when_stopped() -> None:
+def test_roadmap_paths_fall_back_to_the_shortest_when_stopped(fixed_chunks: None) -> None:
     world = small_world()
     obj = PathObjective.from_world(world)
     b = np.asarray(world.bounds)
-    rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(3))
-    complete(rm.grow(150))
-    assert complete(rm.connected())
-    complete(rm.tree(1))  # both trees cached: paths() then checks 3 times before shortcutting
-    assert drive(rm.paths(8), StopAfter(3)) == (None, True)
-    (paths, _), stopped = drive(rm.paths(8), StopAfter(4))  # stopped in the batch shortcut
-    full, _ = complete(rm.paths(8))
+
+    def roadmap() -> Roadmap:  # the same roadmap, trees and chunk sizes for every attempt
+        rm = Roadmap(
+            obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(3)
+        )
+        complete(rm.grow(150))
+        assert complete(rm.connected())
+        complete(rm.tree(1))  # both trees cached: paths() checks twice before shortcutting
+        return rm
+
+    assert drive(roadmap().paths(8), StopAfter(2)) == (None, True)
+    assert drive(roadmap().paths(8), StopAfter(3)) == (None, True)  # in the first's shortcut
+    calls = 4
+    while (result := drive(roadmap().paths(8), StopAfter(calls)))[0] is None:
+        calls += 1  # until the first path is shortcut: then the stop is in the batch's
+    (paths, _), stopped = result
+    full, _ = complete(roadmap().paths(8))
     assert stopped and paths.shape[0] == 1 and full.shape[0] == 8
     assert obj.path_violation(paths)[0] == 0.0
     assert np.array_equal(paths[0, 0], obj.start) and np.array_equal(paths[0, -1], obj.goal)
@@ -950,3 +964,234 @@ def test_penetration_violation_uses_only_the_public_near_pairs() -> None:
     assert math.isclose(near.dist[0], 2.0)
     with pytest.raises(ValueError, match="L >= 2"):
         box.near_pairs(np.zeros((1, 1, 2)))
+
+
+# ------------------------------------------------------------------ anytime
+
+
+def anytime(world: World, seed: int = 0, **over: object) -> tuple[SwarmOptimizer, PathObjective]:
+    """``make`` in the anytime mode (the default of IMPSOParams)."""
+    return make(world, seed, anytime=True, **over)
+
+
+@pytest.fixture
+def small_roadmaps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Anytime roadmaps of at most 2400 draws (150 at first), so that a run without a stop
+    condition (until its rounds go stale) takes a second, not a minute."""
+    monkeypatch.setattr(roadmap_module, "ROADMAP_SAMPLES", 150)
+    monkeypatch.setattr(optimizer_module, "ANYTIME_INIT_SAMPLES", 150)
+    monkeypatch.setattr(optimizer_module, "ANYTIME_MAX_SAMPLES", 2400)
+
+
+def test_anytime_run_improves_until_stale_and_never_worsens(small_roadmaps: None) -> None:
+    world = load_world(ROOT / "worlds" / "terrain4.toml")
+    paper, _ = make(world, seed=3, iterations=20)
+    paper.run()
+    opt, obj = anytime(world, seed=3, iterations=20)
+    opt.run()  # without should_stop: until UNSTOPPED_IMPROVE rounds gained nothing
+    assert opt.improve_rounds >= optimizer_module.UNSTOPPED_IMPROVE
+    imp = opt.improvements
+    assert imp["cost"].size >= 2 and np.all(np.diff(imp["cost"]) < 0.0)
+    assert np.all(np.diff(imp["time"]) >= 0.0) and np.all(np.diff(imp["checks"]) >= 0.0)
+    assert opt.best_cost == imp["cost"][-1]
+    path = opt.best_path()
+    assert np.array_equal(path[0], obj.start) and np.array_equal(path[-1], obj.goal)
+    assert obj.path_violation(path[None])[0] == 0.0
+    assert math.isclose(path_lengths(path[None])[0], opt.best_cost, rel_tol=1e-12)
+    # the same budget of iterations, then it keeps going: never longer than the paper's
+    assert opt.best_cost <= paper.best_cost + 1e-9
+    assert opt.checks == obj.segments > 0
+
+
+def test_anytime_improvements_do_not_depend_on_where_it_stops(
+    fixed_chunks: None, small_roadmaps: None
+) -> None:
+    # The work schedule is counted, never timed: runs stopped after n units of work follow
+    # the unstopped run's trajectory, so a longer budget never ends with a longer path.
+    world = small_world()
+    full, _ = anytime(world, seed=5)
+    total = StopAfter(10**9)
+    drive(full._search(unstopped=True), total)  # run() without a stop, counting its checks
+    reference = full.improvements["cost"]
+    assert reference.size >= 3
+    finals = []
+    for calls in np.linspace(1, total.count, 7).astype(int):
+        opt, obj = anytime(world, seed=5)
+        opt.run(StopAfter(int(calls)))
+        cost = opt.improvements["cost"]
+        # every improvement but the last (which a stop may have cut short) is the full run's
+        np.testing.assert_array_equal(cost[:-1], reference[: max(cost.size - 1, 0)])
+        assert obj.path_violation(opt.best_path()[None])[0] == 0.0 or not opt.feasible
+        finals.append(opt.best_cost if opt.feasible else math.inf)  # feasibility first
+    assert all(b <= a + 1e-12 for a, b in itertools.pairwise(finals)), finals
+    assert finals[-1] == full.best_cost
+
+
+def test_lazy_evaluation_leaves_every_personal_best_as_an_eager_one() -> None:
+    # An objective without lengths() is evaluated eagerly (every row checked); the lazy one
+    # skips rows that cannot beat their personal best, and no personal best differs.
+    world = small_world()
+
+    class Eager:
+        def __init__(self, inner: PathObjective) -> None:
+            self.inner = inner
+            self.path_violation = inner.path_violation
+
+        def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return self.inner(x)
+
+    lazy, obj = make(world, seed=7, init_roadmap=0.0)
+    eager_obj = Eager(PathObjective.from_world(world))
+    b = np.asarray(world.bounds)
+    params = lazy.params
+    eager = SwarmOptimizer(
+        eager_obj, world.start, world.goal, b[:2], b[2:], params, np.random.default_rng(7)
+    )
+    for _ in range(15):
+        lazy.step()
+        eager.step()
+    assert lazy._lazy and not eager._lazy
+    np.testing.assert_array_equal(lazy.pb_x, eager.pb_x)
+    np.testing.assert_array_equal(lazy.pb_cost, eager.pb_cost)
+    np.testing.assert_array_equal(lazy.pb_viol, eager.pb_viol)
+    assert obj.segments < eager_obj.inner.segments  # and it checked less
+
+
+def test_split_bends_cuts_a_corner_without_collision() -> None:
+    # Around the box [4, 6] x [0, 6] (radius 0.25): a path over its top-right corner.
+    world = World(
+        name="corner",
+        description="one box",
+        bounds=(0.0, 0.0, 10.0, 10.0),
+        robot_radius=0.25,
+        start=(2.0, 2.0),
+        goal=(8.0, 2.0),
+        rectangles=(Rectangle(center=(5.0, 3.0), size=(2.0, 6.0)),),
+    )
+    obj = PathObjective.from_world(world)
+    path = np.array([[2.0, 2.0], [3.5, 6.5], [6.5, 6.5], [8.0, 2.0]])
+    assert obj.path_violation(path[None])[0] == 0.0
+    check = Batch(obj.path_violation)
+    split = complete(refine_module.split_bends(path, check))
+    assert split.shape == (6, 2)  # both bends split, ends kept
+    assert np.array_equal(split[[0, -1]], path[[0, -1]])
+    assert obj.path_violation(split[None])[0] == 0.0
+    assert path_lengths(split[None])[0] < path_lengths(path[None])[0]
+    tight = complete(pull(split[None], check, 200, 1e-9))
+    # the optimum wraps the rounded corners (4, 6) and (6, 6) at radius 0.25: every vertex
+    # stays at least the radius from the box (hand geometry: distance to [4, 6] x [0, 6])
+    d = np.hypot(
+        np.maximum(np.abs(tight[0, :, 0] - 5.0) - 1.0, 0.0), np.maximum(tight[0, :, 1] - 6.0, 0.0)
+    )
+    assert np.all(d[1:-1] >= 0.25 - 1e-12)
+    lower = 2 * math.hypot(2.0 - 0.25, 4.0) + 2.0  # the path cannot beat the box's corners
+    assert lower <= path_lengths(tight)[0] < path_lengths(split[None])[0]
+
+
+def test_class_signatures_tell_the_two_sides_of_an_obstacle_apart() -> None:
+    mark = np.array([[5.0, 5.0], [20.0, 20.0]])
+    over = np.array([[[0.0, 5.0], [5.0, 8.0], [10.0, 5.0]]])
+    under = np.array([[[0.0, 5.0], [5.0, 2.0], [10.0, 5.0]]])
+    wiggle = np.array([[[0.0, 5.0], [3.0, 9.0], [6.0, 7.0], [10.0, 5.0]]])
+    angles = {k: classes_module.path_angles(p, mark)[0] for k, p in
+              {"over": over, "under": under, "wiggle": wiggle}.items()}  # fmt: skip
+    ref = angles["over"]
+    keys = {k: classes_module.class_keys(a[None], ref)[0] for k, a in angles.items()}
+    assert keys["over"].tolist() == [0, 0] and keys["wiggle"].tolist() == [0, 0]
+    assert keys["under"].tolist() == [1, 0] or keys["under"].tolist() == [-1, 0]
+    assert math.isclose(abs(angles["over"][0] - angles["under"][0]), 2 * math.pi)
+
+
+def test_tree_angles_equal_the_angles_of_the_tree_paths() -> None:
+    rng = np.random.default_rng(4)
+    nodes = rng.uniform(0.0, 10.0, (30, 2))
+    pred = np.full(30, -1)
+    for v in range(1, 25):  # a random tree on nodes 0..24, rooted at 0; 25..29 unreachable
+        pred[v] = rng.integers(0, v)
+    marks = np.array([[5.0, 5.0], [2.0, 8.0], [7.5, 1.0]])
+    got = complete(classes_module.tree_angles(nodes, pred, marks))
+    for v in range(30):
+        chain = [v]
+        while pred[chain[-1]] >= 0:
+            chain.append(int(pred[chain[-1]]))
+        want = classes_module.path_angles(nodes[chain[::-1]][None], marks)[0]
+        np.testing.assert_allclose(got[v], want, atol=1e-9)
+
+
+def test_roadmap_class_paths_are_new_classes_shortest_first() -> None:
+    world = small_world()
+    obj = PathObjective.from_world(world)
+    b = np.asarray(world.bounds)
+    rm = Roadmap(obj.start, obj.goal, b[:2], b[2:], obj.path_violation, np.random.default_rng(2))
+    complete(rm.grow(400))
+    marks = world.obstacles.centers
+    first, _ = complete(rm.paths(1))
+    ref = classes_module.path_angles(first, marks)[0]
+    polys, _, keys = complete(rm.class_paths(6, marks, ref, set()))
+    assert 2 <= polys.shape[0] <= 6  # the wall has two gaps: at least two classes
+    assert len({k.tobytes() for k in keys}) == polys.shape[0]  # all different
+    assert np.all(obj.path_violation(polys) == 0.0)
+    again = classes_module.class_keys(classes_module.path_angles(polys, marks), ref)
+    np.testing.assert_array_equal(again, keys)  # shortcutting stayed in each class
+    known = {keys[0].tobytes()}
+    _, _, rest = complete(rm.class_paths(6, marks, ref, known))
+    assert keys[0].tobytes() not in {k.tobytes() for k in rest}
+
+
+def test_prm_star_neighbour_count() -> None:
+    assert roadmap_module.prm_star_neighbours(50, 2) == 20  # never below ROADMAP_NEIGHBOURS
+    assert roadmap_module.prm_star_neighbours(600, 2) == 27  # e 1.5 ln 600 = 26.1
+    assert roadmap_module.prm_star_neighbours(38400, 2) == math.ceil(math.e * 1.5 * math.log(38400))
+
+
+def test_lazy_refinement_gives_the_eager_result_with_fewer_checks() -> None:
+    # For an expensive checker the refinement checks shortest candidates first and stops at
+    # the first free one; its result must be the eager one, bit for bit.
+    world = small_world()
+    obj = PathObjective.from_world(world)
+    paths = op.with_endpoints(obj.start, roadmap_waypoints(world, 9), obj.goal)
+    results = {}
+    for lazy in (False, True):
+        obj.segments = 0
+        check = Batch(obj.path_violation)
+        short, anchor = complete(shortcut(paths, check, exact=True, lazy=lazy))
+        windowed, _ = complete(shortcut(paths, check, window=3, lazy=lazy))
+        pulled = complete(pull(short, check, 10, lazy=lazy))
+        split = complete(refine_module.split_bends(pulled[0], check, lazy))
+        results[lazy] = (short, anchor, windowed, pulled, split, obj.segments)
+    for eager, lazy in zip(results[False][:5], results[True][:5], strict=True):
+        np.testing.assert_array_equal(eager, lazy)
+    assert results[True][5] < results[False][5]
+
+
+def test_warm_start_carries_the_paths_and_the_roadmap_to_a_new_start(
+    small_roadmaps: None,
+) -> None:
+    # The navigation loop: the robot moved along the plan and sensed a new box; a new
+    # optimizer for the new start and the changed world starts from the old plan's rest.
+    world = small_world()
+    old, _ = anytime(world, seed=8)
+    old.run(StopAfter(400))
+    assert old.feasible
+    plan = old.best_path()
+    moved = plan[1] + 0.5 * (plan[2] - plan[1])  # half way along the plan's second segment
+    sensed = World(
+        name="sensed",
+        description="small_world and one more box, far from the plan",
+        bounds=world.bounds,
+        robot_radius=world.robot_radius,
+        start=tuple(moved),
+        goal=world.goal,
+        rectangles=(*world.rectangles, Rectangle(center=(3.0, 18.0), size=(1.0, 1.0))),
+    )
+    objective = PathObjective.from_world(sensed)
+    new = old.warm_start(objective, moved)
+    assert np.array_equal(new.start, moved) and np.array_equal(new.goal, old.goal)
+    carried = old.roadmap.nodes.shape[0] - 2
+    new.run(StopAfter(200))
+    assert new.feasible and new.roadmap is not None
+    assert new.roadmap.nodes.shape[0] > 0.5 * carried  # the old nodes (valid ones) are in it
+    rest = path_lengths(plan[None])[0] - math.dist(plan[0], plan[1]) - math.dist(plan[1], moved)
+    assert new.best_cost <= rest + 1e-9  # never worse than the rest of the old plan
+    path = new.best_path()
+    assert np.array_equal(path[0], moved) and objective.path_violation(path[None])[0] == 0.0

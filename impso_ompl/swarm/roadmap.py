@@ -26,12 +26,14 @@ roadmap as it was.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from impso_ompl.swarm.classes import class_keys, tree_angles
 from impso_ompl.swarm.init import kept_first
 from impso_ompl.swarm.operators import norms
 from impso_ompl.swarm.refine import shortcut
@@ -77,6 +79,25 @@ GRID_BLOCK_PAIRS = 1 << 15
 #: Most (start component x goal component) distances :meth:`Roadmap.gap_paths` computes;
 #: larger components are subsampled (uniformly, from the roadmap's generator).
 GAP_MAX_ENTRIES = 1 << 23
+#: Arcs per unit of work of the graph build and of a shortest-path tree's predecessors
+#: (~1-4 ms each).
+ARC_BLOCK = 1 << 15
+#: Lazy roadmap (an expensive checker): most shortest-path searches per connectivity query,
+#: each checking the unchecked edges of the current shortest path (Bohlin & Kavraki 2000);
+#: the next query goes on where this one stopped.
+LAZY_ROUNDS = 64
+#: Via nodes of :meth:`Roadmap.class_paths` have a roadmap detour of at most this factor
+#: times the shortest roadmap path: a class whose roadmap path is 50 % longer rarely
+#: refines below the incumbent (refinement shortens roadmap paths by 3-15 % on the terrains).
+CLASS_DETOUR = 1.5
+
+
+def prm_star_neighbours(nodes: int, dim: int) -> int:
+    """PRM*'s neighbour count ``ceil(e (1 + 1/d) log n)`` (Karaman & Frazzoli 2011), with
+    which the roadmap's shortest path converges to the optimum as n grows; never fewer than
+    :data:`ROADMAP_NEIGHBOURS`."""
+    k = math.ceil(math.e * (1.0 + 1.0 / dim) * math.log(max(nodes, 2)))
+    return max(ROADMAP_NEIGHBOURS, k)
 
 
 def _ranges(first: IntArray, count: IntArray) -> IntArray:
@@ -101,14 +122,31 @@ class Graph:
     @classmethod
     def from_edges(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Graph:
         """From (E,) undirected edges ``eu[e] - ev[e]`` of length ``w[e] >= 0``."""
+        return complete(cls.build(n_nodes, eu, ev, w))
+
+    @classmethod
+    def build(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Work[Graph]:
+        """:meth:`from_edges` as a stage: the arcs grouped by source (a stable counting
+        sort) in blocks of :data:`ARC_BLOCK` arcs, one unit of work each (a 20,000-node
+        PRM* roadmap has ~1.5 million arcs: one sort of them all took 0.1-0.2 s)."""
         u = np.concatenate((eu, ev))
         v = np.concatenate((ev, eu))
+        yield
         ww = np.concatenate((w, w))
-        # grouped by source (stable radix sort on 16-bit node numbers when they fit)
-        key = u.astype(np.uint16) if n_nodes <= np.iinfo(np.uint16).max else u
-        order = np.argsort(key, kind="stable")
         indptr = np.concatenate(([0], np.cumsum(np.bincount(u, minlength=n_nodes))))
-        return cls(n_nodes, u, v, ww, indptr, v[order], ww[order])
+        fill = indptr[:-1].copy()  # next free slot of each source
+        nbr, wt = np.empty_like(v), np.empty_like(ww)
+        for b0 in range(0, u.shape[0], ARC_BLOCK):
+            yield
+            ub = u[b0 : b0 + ARC_BLOCK]
+            order = np.argsort(ub, kind="stable")
+            us = ub[order]
+            run = np.concatenate(([True], us[1:] != us[:-1]))
+            first = np.maximum.accumulate(np.where(run, np.arange(us.size), 0))
+            pos = fill[us] + np.arange(us.size) - first  # equal sources keep their order
+            nbr[pos], wt[pos] = v[b0 : b0 + ARC_BLOCK][order], ww[b0 : b0 + ARC_BLOCK][order]
+            fill += np.bincount(ub, minlength=n_nodes)
+        return cls(n_nodes, u, v, ww, indptr, nbr, wt)
 
 
 def shortest_tree(graph: Graph, source: int) -> Work[tuple[FloatArray, IntArray]]:
@@ -144,12 +182,14 @@ def shortest_tree(graph: Graph, source: int) -> Work[tuple[FloatArray, IntArray]
         mark = np.zeros(n_nodes, dtype=bool)
         mark[tgt] = True
         active = np.flatnonzero(mark)
-    yield
-    cand = dist[u] + ww
     pred = np.full(n_nodes, -1, dtype=np.int64)
-    # dist[u] < dist[v] keeps the tree acyclic even with zero-length edges
-    tight = np.isfinite(cand) & (cand == dist[v]) & (dist[u] < dist[v])
-    pred[v[tight]] = u[tight]
+    for b0 in range(0, u.shape[0], ARC_BLOCK):  # in order: the last tight arc wins
+        yield
+        ub, vb = u[b0 : b0 + ARC_BLOCK], v[b0 : b0 + ARC_BLOCK]
+        cand = dist[ub] + ww[b0 : b0 + ARC_BLOCK]
+        # dist[u] < dist[v] keeps the tree acyclic even with zero-length edges
+        tight = np.isfinite(cand) & (cand == dist[vb]) & (dist[ub] < dist[vb])
+        pred[vb[tight]] = ub[tight]
     return dist, pred
 
 
@@ -331,6 +371,11 @@ class Roadmap:
         self.rng = rng
         self.max_samples = max_samples
         self.rebuilds = 0
+        #: Lazy (an expensive checker, e.g. a Python isValid through OMPL): new edges are
+        #: candidates until a path uses them, then checked (LazyPRM); else all are checked.
+        self.lazy = False
+        self._pending = np.zeros(0, dtype=np.int64)  # sorted codes of unchecked candidates
+        self._carried = np.zeros((0, start.shape[0]))  # nodes of a previous roadmap
         # one chunked checker per kind of row, each learning its own chunk size
         self._check = {site: Batch(violation) for site in ("samples", "edges", "simplify")}
         d = start.shape[0]
@@ -342,56 +387,92 @@ class Roadmap:
         self.w = np.zeros(0)
         self._graph = Graph.from_edges(self.nodes.shape[0], self.eu, self.ev, self.w)
         self._trees: dict[int, tuple[FloatArray, IntArray]] = {}
+        self._angles: dict[int, FloatArray] = {}  # per tree root, for the landmarks in use
 
     # ------------------------------------------------------------------ growth
 
-    def grow(self, draws: int | None = None) -> Work[None]:
+    def grow(self, draws: int | None = None, neighbours: int = ROADMAP_NEIGHBOURS) -> Work[None]:
         """Add the valid states of ``draws`` sample draws (None: :data:`ROADMAP_SAMPLES`) and
-        the new nearest-neighbour edges. All or nothing: a stop adds nothing."""
+        the new edges among every node's ``neighbours`` nearest. All or nothing: a stop adds
+        nothing."""
         draws = ROADMAP_SAMPLES if draws is None else draws
         pts = yield from roadmap_samples(
             draws, self.lower, self.upper, self._check["samples"], self.rng
         )
+        carried = self._carried
+        if carried.shape[0]:  # a rebased roadmap's old nodes, valid under this checker
+            ok = (yield from self._check["samples"](np.stack((carried, carried), axis=1))) <= 0
+            pts = unique_rows(np.concatenate((carried[ok], pts), axis=0))
         nodes = np.concatenate((self.nodes, pts), axis=0)  # earlier samples are kept
-        codes = yield from nearest_pairs(nodes, ROADMAP_NEIGHBOURS)
+        codes = yield from nearest_pairs(nodes, neighbours)
         yield
-        new = codes[~np.isin(codes, self._checked, assume_unique=True)]
+        new = codes[~_members(codes, self._checked)]  # both sorted: no sort needed
+        pending = self._pending
+        if self.lazy:  # candidates until a path uses them
+            yield
+            pending = _merged(pending, new[~_members(new, pending)])
+            new = new[:0]
         eu, ev = new // CODE_BASE, new % CODE_BASE
-        free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
+        segment = lambda e: np.stack((nodes[eu[e]], nodes[ev[e]]), axis=1)  # noqa: E731
+        free = (yield from self._check["edges"](np.arange(eu.size), segment)) <= 0
         eu, ev = eu[free], ev[free]
-        checked = sorted_unique(np.concatenate((self._checked, new)))
+        yield
+        checked = _merged(self._checked, new)
         yield
         w = np.concatenate((self.w, norms(nodes[eu] - nodes[ev])))
         eu = np.concatenate((self.eu, eu))
         ev = np.concatenate((self.ev, ev))
-        graph = Graph.from_edges(nodes.shape[0], eu, ev, w)
+        graph = yield from _graph(nodes, eu, ev, w, pending)
         yield
         # commit (nothing above changed the roadmap)
         self.nodes = nodes
         self.drawn += draws
-        self._checked = checked
+        self._carried = self._carried[:0]
+        self._checked, self._pending = checked, pending
         self.eu, self.ev, self.w = eu, ev, w
         self._graph = graph
         self._trees = {}
+        self._angles = {}
 
-    def expand(self) -> Work[None]:
-        """One persistence growth: :data:`ROADMAP_SAMPLES` draws into an empty roadmap, else
-        as many draws as it holds (doubling) up to ``max_samples``; a full roadmap is
-        replaced by a fresh one with ``max_samples`` draws (bounded memory, a new chance).
-        All or nothing."""
-        if self.drawn == 0:
-            yield from self.grow(min(ROADMAP_SAMPLES, self.max_samples))
-        elif self.drawn < self.max_samples:
-            yield from self.grow(min(self.drawn, self.max_samples - self.drawn))
-        else:
+    def expand(self, prm_star: bool = False) -> Work[None]:
+        """One growth: :data:`ROADMAP_SAMPLES` draws into an empty roadmap, else as many
+        draws as it holds (doubling) up to ``max_samples``; a full roadmap is replaced by a
+        fresh one with ``max_samples`` draws (bounded memory, a new chance). ``prm_star``:
+        every node joined to its :func:`prm_star_neighbours` nearest (the anytime phase),
+        else to :data:`ROADMAP_NEIGHBOURS` (persistence). All or nothing."""
+        if self.drawn >= self.max_samples:
             fresh = Roadmap(
                 self.start, self.goal, self.lower, self.upper, self.violation, self.rng,
                 self.max_samples,
             )  # fmt: skip
             fresh._check = self._check  # keeps the chunk sizes learned
-            yield from fresh.grow(self.max_samples)
+            fresh.lazy = self.lazy
+            yield from fresh.grow(self.max_samples, self._neighbours(self.max_samples, prm_star))
             fresh.rebuilds = self.rebuilds + 1
             self.__dict__.update(fresh.__dict__)
+            return
+        draws = ROADMAP_SAMPLES if self.drawn == 0 else self.drawn
+        draws = min(draws, self.max_samples - self.drawn)
+        yield from self.grow(draws, self._neighbours(self.drawn + draws, prm_star))
+
+    def _neighbours(self, draws: int, prm_star: bool) -> int:
+        return prm_star_neighbours(draws, self.start.shape[0]) if prm_star else ROADMAP_NEIGHBOURS
+
+    def rebased(
+        self,
+        start: FloatArray,
+        goal: FloatArray,
+        violation: ViolationFn,
+        rng: np.random.Generator,
+    ) -> Roadmap:
+        """A new roadmap for a new start (and goal) under a possibly changed ``violation``
+        (a robot that moved and sensed more obstacles): this one's sample nodes are re-checked
+        with it and joined to the new roadmap's first samples at its first growth (edges are
+        checked anew: a changed world changes their verdicts)."""
+        out = Roadmap(start, goal, self.lower, self.upper, violation, rng, self.max_samples)
+        out.lazy = self.lazy
+        out._carried = self.nodes[2:].copy()
+        return out
 
     # ------------------------------------------------------------------ queries
 
@@ -402,9 +483,43 @@ class Roadmap:
         return self._trees[root]
 
     def connected(self) -> Work[bool]:
-        """Whether the goal is reachable from the start on the roadmap."""
-        dist, _ = yield from self.tree(0)
-        return bool(np.isfinite(dist[1]))
+        """Whether the goal is reachable from the start on the roadmap. Lazy: through
+        checked edges; the shortest path's unchecked edges are checked, the blocked ones
+        dropped and the search repeated (up to :data:`LAZY_ROUNDS` times per call)."""
+        for _ in range(LAZY_ROUNDS if self.lazy else 1):
+            dist, pred = yield from self.tree(0)
+            if not np.isfinite(dist[1]):
+                return False
+            if not self.lazy:
+                return True
+            seq = tree_paths(pred, np.array([1]), self.nodes.shape[0])[:, ::-1]
+            if (yield from self.settle(seq))[0]:
+                return True
+        return False
+
+    def settle(self, seq: IntArray) -> Work[BoolArray]:
+        """Lazy roadmap: check the unchecked edges of (B, W) node sequences (consecutive
+        repeated nodes are no edge), keep the free ones, drop the blocked ones; (B,) True
+        where every edge of a sequence is free. A stop changes nothing."""
+        a, b = seq[:, :-1], seq[:, 1:]
+        step = a != b
+        codes = np.where(step, np.minimum(a, b) * CODE_BASE + np.maximum(a, b), -1)
+        todo = np.intersect1d(codes[step], self._pending, assume_unique=False)
+        if todo.size == 0:
+            return np.ones(seq.shape[0], dtype=bool)
+        eu, ev = todo // CODE_BASE, todo % CODE_BASE
+        nodes = self.nodes
+        free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
+        blocked = todo[~free]
+        self._pending = np.setdiff1d(self._pending, todo, assume_unique=True)
+        self._checked = sorted_unique(np.concatenate((self._checked, todo)))
+        self.eu = np.concatenate((self.eu, eu[free]))
+        self.ev = np.concatenate((self.ev, ev[free]))
+        self.w = np.concatenate((self.w, norms(nodes[eu[free]] - nodes[ev[free]])))
+        if blocked.size:  # the candidate graph lost edges: its trees are stale
+            self._graph = complete(_graph(nodes, self.eu, self.ev, self.w, self._pending))
+            self._trees, self._angles = {}, {}
+        return ~np.any(np.isin(codes, blocked), axis=1)
 
     def paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """``n`` feasible ``start -> via -> goal`` paths, shortcut; the roadmap must connect.
@@ -442,7 +557,62 @@ class Roadmap:
         to_start = tree_paths(ps, vias, v_n)[:, ::-1]  # start ... via (start-padded front)
         to_goal = tree_paths(pg, vias, v_n)  # via ... goal (goal-padded end)
         seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        if self.lazy:  # the first (shortest) is checked; the others only now
+            ok = yield from self.settle(seq)
+            ok[0] = True
+            seq = np.resize(seq[ok], (n, seq.shape[1]))
         return (yield from self._simplified(self._polylines(seq)))
+
+    def class_paths(
+        self, n: int, marks: FloatArray, reference: FloatArray, known: set[bytes]
+    ) -> Work[tuple[FloatArray, BoolArray, IntArray]]:
+        """Shortest roadmap paths of up to ``n`` homotopy classes not in ``known``.
+
+        Every node ``v`` with a detour ``start -> v -> goal`` of at most
+        :data:`CLASS_DETOUR` times the shortest is a candidate via; the class signature of
+        its path (:mod:`~impso_ompl.swarm.classes`, relative to ``reference``, the angles
+        (M,) of one path from start to goal) comes from the two shortest-path trees at once.
+        Per class the via with the shortest detour is taken; classes in ``known`` (signature
+        bytes) are skipped; the ``n`` shortest remain. The roadmap must connect.
+
+        Returns:
+            ``(paths (m, L, D), corners (m, L), keys (m, M))``, m <= n, shortest first,
+            shortcut (as :meth:`paths`), with the signature keys of the roadmap paths.
+        """
+        ds, ps = yield from self.tree(0)
+        dg, pg = yield from self.tree(1)
+        th_s = yield from self._tree_angles(0, ps, marks)
+        th_g = yield from self._tree_angles(1, pg, marks)
+        yield
+        detour = ds + dg
+        eligible = np.flatnonzero(detour <= CLASS_DETOUR * ds[1])
+        keys = class_keys(th_s[eligible] - th_g[eligible], reference)
+        yield
+        order = np.argsort(detour[eligible], kind="stable")
+        _, first = np.unique(_row_hash(keys[order]), return_index=True)
+        best = order[np.sort(first)]  # one via per class, shortest detour first
+        new = [i for i in best if keys[i].tobytes() not in known][:n]
+        d = self.nodes.shape[1]
+        if not new:
+            return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys[:0]
+        vias = eligible[np.asarray(new)]
+        v_n = self.nodes.shape[0]
+        to_start = tree_paths(ps, vias, v_n)[:, ::-1]
+        to_goal = tree_paths(pg, vias, v_n)
+        seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        keys = keys[np.asarray(new)]
+        if self.lazy:
+            ok = yield from self.settle(seq)
+            seq, keys = seq[ok], keys[ok]
+            if seq.shape[0] == 0:
+                return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys
+        polys, corners = yield from self._simplified(self._polylines(seq))
+        return polys, corners, keys[: polys.shape[0]]
+
+    def _tree_angles(self, root: int, pred: IntArray, marks: FloatArray) -> Work[FloatArray]:
+        if root not in self._angles or self._angles[root].shape[1] != marks.shape[0]:
+            self._angles[root] = yield from tree_angles(self.nodes, pred, marks)
+        return self._angles[root]
 
     def gap_paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
         """Seeds for a disconnected roadmap: ``start -> a``, one jump ``a -> b``, ``b -> goal``.
@@ -500,16 +670,56 @@ class Roadmap:
         return self.nodes[seq]
 
     def _simplified(self, polys: FloatArray) -> Work[tuple[FloatArray, BoolArray]]:
-        """:func:`simplify`; under a stop, the first polyline simplified alone (done first)."""
+        """:func:`simplify`: the first polyline alone first (a stop there unwinds), then the
+        batch; a stop in the batch returns the first polyline simplified."""
         yield
-        first = complete(simplify(polys[:1], self._check["simplify"]))
+        check, lazy = self._check["simplify"], self.lazy
+        first = yield from simplify(polys[:1], check, lazy)
+        if polys.shape[0] == 1:
+            return first
         try:
-            return (yield from simplify(polys, self._check["simplify"]))
+            return (yield from simplify(polys, check, lazy))
         except Stop:
             return first
 
 
-def simplify(polys: FloatArray, check: Batch) -> Work[tuple[FloatArray, BoolArray]]:
+def _graph(
+    nodes: FloatArray, eu: IntArray, ev: IntArray, w: FloatArray, pending: IntArray
+) -> Work[Graph]:
+    """The search graph (a stage): the free edges and (lazy) the unchecked candidates."""
+    if pending.size:
+        pu, pv = pending // CODE_BASE, pending % CODE_BASE
+        eu, ev = np.concatenate((eu, pu)), np.concatenate((ev, pv))
+        w = np.concatenate((w, norms(nodes[pu] - nodes[pv])))
+    return (yield from Graph.build(nodes.shape[0], eu, ev, w))
+
+
+def _members(a: IntArray, b: IntArray) -> BoolArray:
+    """(len(a),) whether each element of sorted ``a`` is in sorted ``b`` (no sort)."""
+    if b.size == 0:
+        return np.zeros(a.shape[0], dtype=bool)
+    idx = np.minimum(np.searchsorted(b, a), b.size - 1)
+    return b[idx] == a
+
+
+def _merged(a: IntArray, b: IntArray) -> IntArray:
+    """Sorted union of sorted, disjoint ``a`` and ``b`` (no sort)."""
+    return np.insert(a, np.searchsorted(a, b), b) if b.size else a
+
+
+def _row_hash(keys: IntArray) -> NDArray[np.uint64]:
+    """(B,) a 64-bit hash of each row of (B, M) integer class keys (a wrapping dot product
+    with fixed odd multipliers): rows grouped by it without sorting rows (``np.unique`` with
+    ``axis=0`` took 0.1 s on 30,000 x 60 keys); two classes sharing a hash (chance ~2^-64 per
+    pair) would only merge, costing one refinement."""
+    mult = np.random.default_rng(0x5EED).integers(1, 2**63, size=keys.shape[1], dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        return (keys.astype(np.uint64) * (mult | np.uint64(1))).sum(axis=1, dtype=np.uint64)
+
+
+def simplify(
+    polys: FloatArray, check: Batch, lazy: bool = False
+) -> Work[tuple[FloatArray, BoolArray]]:
     """Shortcut long polylines cheaply; returns (paths, corner mask) for
     ``init.fit_waypoints``. Windowed shortcuts (``SHORTCUT_WINDOW`` vertices ahead) with
     compaction repeat while they remove vertices; a final all-pairs shortcut follows once
@@ -518,13 +728,13 @@ def simplify(polys: FloatArray, check: Batch) -> Work[tuple[FloatArray, BoolArra
     for _ in range(polys.shape[1]):
         if polys.shape[1] <= SHORTCUT_FULL:
             break
-        short, anchor = yield from shortcut(polys, check, SHORTCUT_WINDOW)
+        short, anchor = yield from shortcut(polys, check, SHORTCUT_WINDOW, lazy=lazy)
         anchor[:, 1:-1] &= bends(short)
         reduced = kept_first(short, anchor)[:, : int(anchor.sum(axis=1).max())]
         if reduced.shape[1] >= polys.shape[1]:
             break
         polys = reduced
-    short, anchor = yield from shortcut(polys, check)
+    short, anchor = yield from shortcut(polys, check, lazy=lazy)
     anchor[:, 1:-1] &= bends(short)
     return short, anchor
 

@@ -95,15 +95,35 @@ class Batch:
         self.fn = fn
         self.rows = 1
 
-    def __call__(self, x: Any) -> Work[Any]:
+    def __call__(self, x: Any, prepare: Callable[[Any], Any] | None = None) -> Work[Any]:
+        """``fn`` of ``x`` in chunks; ``prepare`` (optional) maps each chunk of ``x`` to
+        ``fn``'s input first (e.g. edge indices to segments, so that a large batch's input is
+        built a chunk at a time)."""
+        out, _ = yield from self._chunks(x, keep=False, prepare=prepare)
+        return out
+
+    def prefix(self, x: Any) -> Work[tuple[Any, int]]:
+        """Like calling the batch, but a :class:`Stop` ends it with the rows done so far:
+        ``(out, m)``, ``out`` the results of rows ``0 .. m-1`` (None when m = 0). Whoever
+        catches the stop must then finish without yielding (see the module docstring)."""
+        return (yield from self._chunks(x, keep=True))
+
+    def _chunks(
+        self, x: Any, keep: bool, prepare: Callable[[Any], Any] | None = None
+    ) -> Work[tuple[Any, int]]:
         x = np.asarray(x)
         parts: list[Any] = []
         i = 0
         while i < x.shape[0] or not parts:  # an empty batch still calls fn once (its shape)
-            yield
+            try:
+                yield
+            except Stop:
+                if not keep:
+                    raise
+                return (_joined(parts) if parts else None), i
             j = min(x.shape[0], i + self.rows)
             t = time.perf_counter()
-            parts.append(self.fn(x[i:j]))
+            parts.append(self.fn(x[i:j] if prepare is None else prepare(x[i:j])))
             if j > i:  # at the measured rate, at most CHUNK_GROWTH times the last request
                 rate = (j - i) / max(time.perf_counter() - t, 1e-6)
                 self.rows = int(
@@ -112,8 +132,13 @@ class Batch:
             i = j
             if x.shape[0] == 0:
                 break
-        if len(parts) == 1:
-            return parts[0]
-        if isinstance(parts[0], tuple):
-            return tuple(np.concatenate(cols) for cols in zip(*parts, strict=True))
-        return np.concatenate([np.asarray(p) for p in parts])
+        return _joined(parts), i
+
+
+def _joined(parts: list[Any]) -> Any:
+    """One result from the chunks' results (arrays, or tuples of arrays)."""
+    if len(parts) == 1:
+        return parts[0]
+    if isinstance(parts[0], tuple):
+        return tuple(np.concatenate(cols) for cols in zip(*parts, strict=True))
+    return np.concatenate([np.asarray(p) for p in parts])
