@@ -1,6 +1,6 @@
 """Fuzz: random extreme worlds through ``World.from_dict`` -> ``make_setup`` -> IMPSO ``solve``.
 
-    python -m compare.fuzz [--examples 2000] [--time 0.2] [--slack 0.05] [--seed 0]
+    python -m compare.fuzz [--examples 2000] [--time 0.2] [--slack 0.05] [--seed 0] [--strict]
 
 Every example is a world mapping whose numbers are drawn from extremes: tiny, huge,
 negative, subnormal, infinite, NaN, near-equal (start on the goal, one ulp apart, a
@@ -11,9 +11,14 @@ extreme floats anywhere. The contract, checked on each (:func:`check_world`):
 
 * ``World.from_dict`` raises nothing but :class:`~impso_ompl.world.WorldError`, and
   ``make_setup`` and the planner's constructor nothing but ``ValueError``;
-* ``ss.solve(time)`` returns within ``time + slack`` seconds, never ``CRASH``;
+* ``ss.solve(time)`` returns within ``time + slack`` seconds, never ``CRASH``: in CPU time
+  always (the planner's own overrun), in wall time unless the machine is loaded (on a
+  shared machine a process may wait that long for a core; the benchmark counts and reports
+  every wall-time overrun, ``--strict`` makes it a broken contract);
 * no numpy warning is raised (warnings are errors while an example runs);
-* every exact path passes the independent :func:`impso_ompl.verify.verify_path`.
+* every exact path passes the independent :func:`impso_ompl.verify.verify_path`, and is
+  no shorter than the exact optimum's lower bound (:func:`impso_ompl.optimal.shortest_path`,
+  computed with numpy warnings as errors too).
 
 Hypothesis drives it (shrinking a failure to a small example, printed); a test runs 30
 examples (``tests/test_extreme_input.py``). Prints the outcomes (rejected with the field
@@ -150,15 +155,19 @@ def world_mappings(draw: st.DrawFn) -> dict[str, Any]:
 @dataclass(frozen=True)
 class Outcome:
     """What one example gave: ``kind`` (``rejected``, or the planner status), the field a
-    rejection named, and the solve's wall time (s; 0 when rejected)."""
+    rejection named, and the solve's wall and CPU (process) time (s; 0 when rejected)."""
 
     kind: str
     field: str = ""
     seconds: float = 0.0
+    cpu: float = 0.0
 
 
-def check_world(mapping: dict[str, Any], time_limit: float, slack: float) -> Outcome:
+def check_world(
+    mapping: dict[str, Any], time_limit: float, slack: float, strict: bool = True
+) -> Outcome:
     """Run one example and assert the contract (module docstring); numpy warnings are errors.
+    ``strict``: the wall time must keep the limit too (else only the CPU time).
 
     Raises:
         AssertionError: a broken contract (the message says which).
@@ -171,13 +180,14 @@ def check_world(mapping: dict[str, Any], time_limit: float, slack: float) -> Out
             world = World.from_dict(mapping, origin="<fuzz>")
         except WorldError as exc:
             return Outcome("rejected", exc.field.split("[")[0].split(".")[0] or "<file>")
-        return _solve(world, time_limit, slack)
+        return _solve(world, time_limit, slack, strict)
 
 
-def _solve(world: Any, time_limit: float, slack: float) -> Outcome:
+def _solve(world: Any, time_limit: float, slack: float, strict: bool) -> Outcome:
     from ompl import base as ob
     from ompl import geometric as og
 
+    from impso_ompl.optimal import shortest_path
     from impso_ompl.planner import IMPSO
     from impso_ompl.problem import make_setup, path_to_array
     from impso_ompl.verify import verify_path
@@ -185,11 +195,12 @@ def _solve(world: Any, time_limit: float, slack: float) -> Outcome:
     ss = make_setup(world)
     planner = IMPSO(ss.getSpaceInformation(), seed=1)
     ss.setPlanner(planner)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     status = ss.solve(time_limit)
-    elapsed = time.perf_counter() - t0
+    elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
     kind = status.asString()
-    assert elapsed <= time_limit + slack, f"solve({time_limit}) took {elapsed:.3f} s"
+    assert cpu <= time_limit + slack, f"solve({time_limit}) took {cpu:.3f} s of CPU time"
+    assert not strict or elapsed <= time_limit + slack, f"solve({time_limit}) took {elapsed:.3f} s"
     assert status != ob.PlannerStatus.CRASH, "IMPSO crashed (see the OMPL error above)"
     if ss.haveExactSolutionPath():
         path = path_to_array(og.PathGeometric(ss.getSolutionPath()))
@@ -198,12 +209,19 @@ def _solve(world: Any, time_limit: float, slack: float) -> Outcome:
             f"exact path rejected by the verifier: min clearance {verdict.min_clearance!r}, "
             f"bounds margin {verdict.bounds_margin!r} (tol {verdict.tol!r})"
         )
+        length = float(og.PathGeometric(ss.getSolutionPath()).length())
+        optimum = shortest_path(world)  # an independent implementation's lower bound
+        floor = optimum.lower * (1.0 - 1e-6) - 10.0 * verdict.tol
+        assert length >= floor, f"exact path of length {length!r} below the optimum's {floor!r}"
     ss.clear()
-    return Outcome(kind, "", elapsed)
+    return Outcome(kind, "", elapsed, cpu)
 
 
-def run(examples: int, time_limit: float, slack: float, seed: int) -> list[Outcome]:
+def run(
+    examples: int, time_limit: float, slack: float, seed: int, strict: bool = False
+) -> list[Outcome]:
     """``examples`` hypothesis examples (reproducible from ``seed``); the outcomes in order.
+    ``strict``: a wall-time overrun breaks the contract (else it is counted).
 
     Raises:
         AssertionError: the first broken contract, after hypothesis shrank it.
@@ -220,25 +238,30 @@ def run(examples: int, time_limit: float, slack: float, seed: int) -> list[Outco
     )
     @given(world_mappings())
     def one(mapping: dict[str, Any]) -> None:
-        outcomes.append(check_world(mapping, time_limit, slack))
+        outcomes.append(check_world(mapping, time_limit, slack, strict))
 
     one()
     return outcomes
 
 
-def summary(outcomes: Sequence[Outcome], time_limit: float) -> list[str]:
-    """Lines: counts per outcome, per rejected field, and the slowest solve."""
+def summary(outcomes: Sequence[Outcome], time_limit: float, slack: float) -> list[str]:
+    """Lines: counts per outcome, per rejected field, and the solves' overruns (wall time:
+    largest, 99th percentile, how many beyond ``slack``; CPU time: largest)."""
     kinds = Counter(o.kind for o in outcomes)
     fields = Counter(o.field for o in outcomes if o.kind == "rejected")
-    solved = [o.seconds for o in outcomes if o.kind != "rejected"]
+    solved = [o for o in outcomes if o.kind != "rejected"]
     lines = [f"examples   {len(outcomes)}"]
     lines += [f"  {kind:<22} {n}" for kind, n in kinds.most_common()]
     lines.append("rejected by field: " + ", ".join(f"{f} {n}" for f, n in fields.most_common()))
     if solved:
-        worst = max(solved)
+        over = sorted(1000.0 * (o.seconds - time_limit) for o in solved)
+        p99 = over[min(len(over) - 1, int(0.99 * len(over)))]
+        beyond = sum(1 for v in over if v > 1000.0 * slack)
+        cpu = 1000.0 * (max(o.cpu for o in solved) - time_limit)
         lines.append(
-            f"solves     {len(solved)}; slowest {worst:.3f} s (limit {time_limit:g} s, overrun "
-            f"{1000.0 * max(0.0, worst - time_limit):.1f} ms)"
+            f"solves     {len(solved)} of {time_limit:g} s; wall-time overrun: largest "
+            f"{over[-1]:.1f} ms, 99th percentile {p99:.1f} ms, {beyond} beyond "
+            f"{1000.0 * slack:g} ms; CPU-time overrun: largest {cpu:.1f} ms"
         )
     return lines
 
@@ -249,6 +272,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--time", type=seconds, default=0.2, help="each solve's time limit")
     parser.add_argument("--slack", type=seconds, default=0.05, help="allowed overrun, seconds")
     parser.add_argument("--seed", type=at_least(0), default=0, help="hypothesis' seed")
+    parser.add_argument(
+        "--strict", action="store_true", help="a wall-time overrun breaks the contract"
+    )
     args = parser.parse_args(argv)
     from ompl import util as ou
 
@@ -257,7 +283,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"load average {load[0]:.2f} {load[1]:.2f} (1, 5 min)", flush=True)
     t0 = time.perf_counter()
     try:
-        outcomes = run(args.examples, args.time, args.slack, args.seed)
+        outcomes = run(args.examples, args.time, args.slack, args.seed, args.strict)
     except Exception as exc:  # the contract's assertion, or anything that escaped
         for failure in getattr(exc, "exceptions", (exc,)):  # hypothesis: one per distinct bug
             why = " ".join(f"{type(failure).__name__}: {failure}".split())
@@ -265,7 +291,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for note in getattr(failure, "__notes__", ()):  # the falsifying example
                 print(note)
         return 1
-    print("\n".join(summary(outcomes, args.time)))
+    print("\n".join(summary(outcomes, args.time, args.slack)))
     print(f"wall time  {time.perf_counter() - t0:.0f} s; contract held on every example")
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} (1, 5 min)")

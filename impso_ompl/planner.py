@@ -604,9 +604,10 @@ def warm_up() -> None:
 
 def _without_trailing_copies(path: FloatArray) -> FloatArray:
     """(L', D) ``path`` without the copies of its last vertex at its end (a path that ends
-    in a goal region has its tail collapsed onto the entry vertex)."""
+    in a goal region has its tail collapsed onto the entry vertex); at least two vertices
+    are kept (start == goal: the path of two equal states, as OMPL's RRT* reports it)."""
     last = path.shape[0] - 1
-    while last > 0 and np.array_equal(path[last - 1], path[-1]):
+    while last > 1 and np.array_equal(path[last - 1], path[-1]):
         last -= 1
     return path[: last + 1]
 

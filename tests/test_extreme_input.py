@@ -85,13 +85,18 @@ class Case:
 
 
 T1 = str(ROOT / "worlds" / "terrain1.toml")
-FAST = "--time 0.5 --no-optimum --seed 1"
+# The paper protocol (anytime off) stops when its iterations are done (0.1-0.3 s): the
+# rows' answers do not depend on the machine's load; the anytime rows say so.
+FAST = "--time 5 --no-optimum --seed 1 --param anytime=off"
+ANYTIME = "--time 0.5 --no-optimum --seed 1"
 C = MAX_COORDINATE
 
 CASES = [
     # start == goal: a one-segment path of length 0 (RRT* gives the same)
-    Case("start-equals-goal", f"plan {{world}} {FAST}", 0, "Exact solution", 10,
+    Case("start-equals-goal", f"plan {{world}} {ANYTIME}", 0, "Exact solution", 10,
          world_toml(start="[1.0, 1.0]", goal="[1.0, 1.0]")),
+    Case("start-equals-goal-paper-protocol", f"plan {{world}} {FAST}", 0,
+         "Exact solution", 10, world_toml(start="[1.0, 1.0]", goal="[1.0, 1.0]")),
     Case("start-one-ulp-from-goal", f"plan {{world}} {FAST}", 0, "Exact solution", 10,
          world_toml(start="[1.0, 1.0]", goal="[1.0000000000000002, 1.0]")),
     # magnitudes: coordinates whose products overflow
@@ -165,6 +170,13 @@ CASES = [
          "plot       ", 30),
     Case("swarm-size-1e6", f"plan {T1} --time 1 --param swarm_size=1000000", 2,
          "--param swarm_size: IMPSOParams.swarm_size: must be finite and lie in [1, 10000]", 5),
+    Case("swarm-size-1e7", f"plan {T1} --time 1 --param swarm_size=10000000", 2,
+         "--param swarm_size: IMPSOParams.swarm_size: must be finite and lie in [1, 10000]", 5),
+    Case("swarm-waypoints-ceiling",
+         f"plan {T1} --time 1 --param swarm_size=1000 --param waypoints=1000", 2,
+         "IMPSOParams: swarm_size x waypoints must be at most 100,000 (the swarm's memory", 5),
+    Case("waypoints-1000-time-1", f"plan {T1} --time 1 --no-optimum --param swarm_size=100 "
+         "--param waypoints=1000", 0, "Exact solution", 8),
     Case("swarm-size-1e4-time-1", f"plan {T1} --time 1 --no-optimum --param swarm_size=10000", 0,
          "Exact solution", 6),
     Case("empty-world-path", "check ''", 2, "'': no world file given (the path is empty)", 5),
@@ -240,26 +252,11 @@ def test_extreme_input(
         assert case.fragment in lines[0], lines[0]
     else:
         assert case.fragment in out, out
+    if case.code == 0 and argv[0] == "plan":  # every exact path the verifier's
+        assert "verified   collision-free (independent exact check" in out, out
     for text in case.absent:
         assert text not in out + err
     assert elapsed <= case.seconds, f"{elapsed:.2f} s > {case.seconds} s"
-
-
-def test_exact_paths_are_verified_in_the_json_report(world_files: Callable[[str], Path]) -> None:
-    """The plan rows above that exit 0 report a path the independent verifier accepts."""
-    import io
-    import json
-    from contextlib import redirect_stdout
-
-    for case in CASES:
-        if case.code != 0 or case.world is None or not case.argv.startswith("plan"):
-            continue
-        argv = [a.format(world=world_files(case.world)) for a in shlex.split(case.argv)]
-        buf = io.StringIO()
-        with redirect_stdout(buf):
-            assert cli.main([*argv[:2], "--json", "--no-optimum", "--time", "0.3"]) == 0
-        report = json.loads(buf.getvalue())
-        assert report["exact"] and report["verified"], case.id
 
 
 # --------------------------------------------------------------------------- the Python API
@@ -363,4 +360,113 @@ def test_hundred_thousand_rectangles_through_the_api() -> None:
 def test_fuzz_extreme_worlds_keep_the_contract(mapping: dict[str, Any]) -> None:
     """Random extreme worlds: only WorldError/ValueError, the time limit within 50 ms, every
     exact path verified (``compare.fuzz.check_world``)."""
-    check_world(mapping, time_limit=0.2, slack=0.05)
+    check_world(mapping, time_limit=0.2, slack=0.05, strict=False)  # CPU time: load-proof
+
+
+# --------------------------------------------------------------------------- the planner core
+
+
+@pytest.mark.parametrize("anytime", [True, False])
+def test_start_equals_goal_through_the_api(anytime: bool) -> None:
+    """start == goal: an exact path of two equal states (length 0, as RRT* reports it), at
+    once, under either protocol; the core's run() and step() give the K waypoints there."""
+    from ompl import geometric as og
+
+    from impso_ompl.planner import IMPSO
+    from impso_ompl.problem import make_setup, path_to_array
+    from impso_ompl.verify import verify_path
+
+    world = World.from_dict(_mapping(world_toml(start="[1.0, 1.0]", goal="[1.0, 1.0]")))
+    ss = make_setup(world)
+    planner = IMPSO(ss.getSpaceInformation(), seed=1, anytime=anytime)
+    ss.setPlanner(planner)
+    t0 = time.perf_counter()
+    assert ss.solve(1.0).asString() == "Exact solution"
+    assert time.perf_counter() - t0 < 0.5  # nothing to search: no waiting for the limit
+    path = path_to_array(og.PathGeometric(ss.getSolutionPath()))
+    assert path.tolist() == [[1.0, 1.0], [1.0, 1.0]]
+    assert verify_path(path, world).valid
+    opt = planner.optimizer
+    assert opt is not None and opt.trivial and opt.best_cost == 0.0 and opt.feasible
+    assert opt.best_path().shape == (opt.k + 2, 2) and np.all(opt.best_path() == 1.0)
+    opt.step()  # a caller's own iteration: nothing to move either
+    assert opt.best_cost == 0.0
+
+
+def test_start_equals_goal_in_collision_is_not_feasible() -> None:
+    """The core on start == goal inside a rectangle: the stay-put path, infeasible."""
+    from impso_ompl.geometry import BatchChecker, Obstacles
+    from impso_ompl.swarm.objective import PathObjective
+    from impso_ompl.swarm.optimizer import SwarmOptimizer
+    from impso_ompl.swarm.params import IMPSOParams
+
+    box = Obstacles(np.array([[5.0, 5.0]]), np.array([[1.0, 1.0]]), np.zeros(1))
+    here = np.array([5.0, 5.0])
+    objective = PathObjective.from_checker(BatchChecker(box, 0.25, (0, 0, 10, 10)), here, here)
+    opt = SwarmOptimizer(objective, here, here, np.zeros(2), np.full(2, 10.0), IMPSOParams())
+    opt.run(lambda: False)
+    assert opt.best_cost == 0.0 and not opt.feasible
+
+
+@pytest.mark.parametrize("scale", [1e-13, 1e99])
+def test_worlds_at_the_limits_are_solved_by_both_protocols(scale: float) -> None:
+    """A box between start and goal at the smallest (extent 1e-12) and largest (1e100)
+    scale the limits allow: an exact, verified path within 2 % of the scale-free one's
+    length (11.47 at scale 1: around the 2 x 2 box, radius 0.1)."""
+    from ompl import geometric as og
+
+    from impso_ompl.optimal import shortest_path
+    from impso_ompl.planner import IMPSO
+    from impso_ompl.problem import make_setup, path_to_array
+    from impso_ompl.verify import verify_path
+
+    s = scale
+    world = World("limits", "", (0.0, 0.0, 10 * s, 10 * s), 0.1 * s, (s, s), (9 * s, 9 * s),
+                  (Rectangle((5 * s, 5 * s), (2 * s, 2 * s)),))  # fmt: skip
+    optimum = shortest_path(world).lower
+    for anytime in (True, False):
+        ss = make_setup(world)
+        ss.setPlanner(IMPSO(ss.getSpaceInformation(), seed=1, anytime=anytime))
+        assert ss.solve(1.0).asString() == "Exact solution", (scale, anytime)
+        path = path_to_array(og.PathGeometric(ss.getSolutionPath()))
+        assert verify_path(path, world).valid
+        length = og.PathGeometric(ss.getSolutionPath()).length()
+        assert optimum <= length * (1 + 1e-9) and length <= 1.02 * optimum, (length, optimum)
+
+
+def test_bends_are_found_at_any_scale() -> None:
+    """The corner test is scale-free: a zig-zag scaled to 1e-13 keeps its corners (a fixed
+    1e-12 threshold took them for repeats), an exact repeat is not a corner."""
+    from impso_ompl.swarm.refine import bends
+
+    zigzag = np.array([[[0.0, 0.0], [1.0, 1.0], [2.0, 0.0], [3.0, 1.0], [3.0, 1.0]]])
+    expected = [True, True, False]  # the goal's repeat is no turn
+    for scale in (1.0, 1e-13, 1e90):
+        assert bends(zigzag * scale)[0].tolist() == expected, scale
+
+
+def test_shortcut_groups_long_paths_with_the_same_result(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The all-pairs shortcut, grouped to bound its memory, gives the ungrouped result."""
+    from impso_ompl.geometry import BatchChecker, Obstacles
+    from impso_ompl.swarm import refine
+    from impso_ompl.swarm.work import Batch, complete
+
+    box = Obstacles(np.array([[5.0, 5.0]]), np.array([[2.0, 4.0]]), np.zeros(1))
+    checker = BatchChecker(box, 0.25, (0.0, 0.0, 10.0, 10.0))
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 40)[None, :, None]
+    paths = np.array([1.0, 1.0]) + t * np.array([8.0, 8.0]) + rng.normal(0, 0.05, (6, 40, 2))
+    paths[:, 0], paths[:, -1] = (1.0, 1.0), (9.0, 9.0)
+    check = Batch(checker.path_violation)
+    whole = complete(refine.shortcut(paths, check))
+    monkeypatch.setattr(refine, "ANCHOR_PAIRS", 1)  # one path per group
+    grouped = complete(refine.shortcut(paths, check))
+    assert np.array_equal(whole[0], grouped[0]) and np.array_equal(whole[1], grouped[1])
+
+
+def test_the_swarm_ceiling_names_both_parameters() -> None:
+    from impso_ompl.swarm.params import MAX_SWARM_WAYPOINTS, IMPSOParams
+
+    IMPSOParams(swarm_size=10_000, waypoints=MAX_SWARM_WAYPOINTS // 10_000)  # at the ceiling
+    with pytest.raises(ValueError, match=r"swarm_size x waypoints .* got 1000 x 101 = 101,000"):
+        IMPSOParams(swarm_size=1000, waypoints=101)

@@ -138,7 +138,11 @@ class PolygonSet:
         slack = 1e-9 * np.abs(vertices).max(axis=(1, 2))[:, None] if len(obs) else 0.0
         lo, hi = lo - slack, hi + slack
         boxes = shapely.box(*lo.T, *hi.T) if len(obs) else np.zeros(0)
-        unit = Obstacles(np.zeros((1, 2)), np.ones((1, 2)), np.zeros(1))
+        # the normals' angles do not depend on the rectangle's size; one of the arcs' size
+        # keeps every edge resolved (a unit one under arcs of 1e98 has sides that round to
+        # nothing, and arcs of 1e-21 on it have edges that do: NaN normals)
+        side = 1.0 if 1e-3 <= vertex_radius <= 1.0 else vertex_radius
+        unit = Obstacles(np.zeros((1, 2)), np.full((1, 2), side), np.zeros(1))
         template, _ = _half_planes(_grown_polygons(unit, vertex_radius, angles))
         normal_angles = np.unwrap(np.arctan2(template[0, :, 1], template[0, :, 0]))
         to_next = np.roll(vertices, -1, axis=1) - vertices

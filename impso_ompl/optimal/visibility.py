@@ -440,7 +440,8 @@ class Expander:
         ang = psi[seg]
         # The tangent vertices may be off by one edge nearly in line with the apex (within
         # ``shrink``): rays that close to the interval's ends enter the shrunk polygon not.
-        slack = _ANGLE_SLACK + 2.0 * self.polys.shrink / np.maximum(p.near, 1e-300)
+        with np.errstate(over="ignore"):  # a polygon touching the apex: all in view (inf)
+            slack = _ANGLE_SLACK + 2.0 * self.polys.shrink / np.maximum(p.near, 1e-300)
         ang = np.where(ang < p.lo - slack, ang + 2.0 * math.pi, ang)
         in_view = (ang >= p.lo - slack) & (ang <= p.hi + slack) | ~p.outside
         maybe = in_view & (p.near < dist[seg])

@@ -89,7 +89,7 @@ def supports(d: FloatArray, p: FloatArray, ids: IntArray, nodes: Nodes) -> BoolA
     pu, nu = nodes.prev_pt[ids] - p, nodes.next_pt[ids] - p
     a = d[:, 0] * pu[:, 1] - d[:, 1] * pu[:, 0]
     b = d[:, 0] * nu[:, 1] - d[:, 1] * nu[:, 0]
-    return a * b >= 0.0
+    return np.sign(a) * np.sign(b) >= 0.0  # the signs' product: a * b can overflow
 
 
 @dataclass(frozen=True, eq=False)

@@ -224,12 +224,37 @@ class SwarmOptimizer:
                 "SwarmOptimizer.run: params.iterations = 0 means no iteration limit "
                 "(until should_stop fires); pass should_stop or set iterations >= 1"
             )
-        drive(self._search(unstopped=should_stop is None), should_stop)
+        if self.trivial:
+            self._stay()
+        else:
+            drive(self._search(unstopped=should_stop is None), should_stop)
         return self.best_path()
+
+    @property
+    def trivial(self) -> bool:
+        """Whether ``start == goal`` under a path-length objective (one with ``lengths``):
+        the shortest path stays where it is (length 0), and :meth:`run` and :meth:`step`
+        only evaluate it (a swarm of paths between two equal points has nothing to search:
+        no segment to place waypoints on). Any other objective is searched as usual."""
+        return hasattr(self.objective, "lengths") and bool(np.array_equal(self.start, self.goal))
+
+    def _stay(self) -> None:
+        """``start == goal``: the path of K waypoints at the start (cost 0), evaluated once,
+        is the archive and the reported best; its violation is the start's."""
+        if hasattr(self, "best_x"):
+            return
+        self._t0 = time.perf_counter()
+        x = np.repeat(self.start[None, None], self.k, axis=1)  # (1, K, D)
+        self._archive = (x, *complete(self._evaluate(x)))
+        self._a_fresh = np.zeros(1, dtype=bool)
+        self._update_gbest()
 
     def step(self) -> None:
         """One iteration (initialising first when needed), without stop condition or final
         refinement: for tests and for callers that drive the swarm themselves."""
+        if self.trivial:
+            self._stay()
+            return
         if not self.initialised:
             complete(self._initialise())
         complete(self._iteration())

@@ -21,6 +21,16 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+#: Most waypoints of a swarm, ``swarm_size x waypoints`` (a documented ceiling): the
+#: initialisation draws 4 N candidate paths of K waypoints at once and every iteration
+#: moves N x K waypoints in single array operations, so N x K bounds both the memory
+#: (~100 MB at the ceiling in 2-D, from about 90 MB at the defaults' 400; measured peak
+#: RSS of ``impso-ompl plan``) and the longest stretch of work between two stop checks.
+#: Measured at N x K = 10^6 (1000 x 1000): a 1 s solve took 16 s and 1.2 GB (N = 10^6 with
+#: the default K was a 19.5 GiB MemoryError). The roadmap is bounded separately
+#: (``roadmap.ROADMAP_MAX_SAMPLES`` draws).
+MAX_SWARM_WAYPOINTS = 100_000
+
 #: A rule on a whole tuple value: None when it holds, else why not.
 Rule = Callable[[tuple[float, ...]], str | None]
 
@@ -206,6 +216,12 @@ class IMPSOParams:
     def __post_init__(self) -> None:
         for row in PARAMS:
             object.__setattr__(self, row.name, row.check(getattr(self, row.name)))
+        if self.swarm_size * self.waypoints > MAX_SWARM_WAYPOINTS:
+            raise ValueError(
+                f"IMPSOParams: swarm_size x waypoints must be at most {MAX_SWARM_WAYPOINTS:,} "
+                f"(the swarm's memory and work ceiling), got {self.swarm_size} x "
+                f"{self.waypoints} = {self.swarm_size * self.waypoints:,}"
+            )
 
     def replace(self, **changes: Any) -> IMPSOParams:
         """A copy with ``changes`` applied (validated); unknown names raise ``ValueError``."""

@@ -31,6 +31,7 @@ from impso_ompl.swarm.operators import norms
 from impso_ompl.swarm.work import Batch, Stop, Work
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 
 #: Pull targets of a waypoint: the foot on its neighbours' chord, the chord's midpoint,
 #: and the two neighbours (sliding along either segment).
@@ -40,6 +41,11 @@ PULL_FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
 #: A waypoint counts as a bend when its two segments exceed its neighbours' chord by this
 #: (relative); only bends are pulled.
 BEND_TOL = 1e-9
+#: Pairs of vertices one group of :func:`shortcut`'s all-pairs check takes at most (paths
+#: are grouped; a longer path is a group of its own): bounds its memory, ~70 bytes a pair
+#: (segments, verdicts, the visibility table), to ~20 MB, whatever the waypoint count and
+#: the number of paths (measured: 1,000 waypoints on 500 archive paths took 8 GB at once).
+ANCHOR_PAIRS = 1 << 18
 #: A path stops being pulled once a sweep shortens it by less than this (relative).
 PULL_TOL = 1e-5
 
@@ -100,12 +106,30 @@ def shortcut(
 
 
 def _anchors(paths: FloatArray, check: Batch, window: int | None) -> Work[NDArray[np.bool_]]:
-    """(B, L) vertices of the greedy farthest-visible walk: every pair checked at once."""
-    b, n_v, d = paths.shape
+    """(B, L) vertices of the greedy farthest-visible walk: every pair checked at once, in
+    groups of paths of about :data:`ANCHOR_PAIRS` pairs (one path at least), so that memory
+    stays bounded for long paths (``O(L^2)`` pairs each) and many of them."""
+    b, n_v, _ = paths.shape
     i_idx, j_idx = np.triu_indices(n_v, k=2)
     if window is not None:
         close = j_idx - i_idx <= window
         i_idx, j_idx = i_idx[close], j_idx[close]
+    group = max(1, ANCHOR_PAIRS // max(i_idx.size, 1))
+    anchor = np.zeros((b, n_v), dtype=bool)
+    for lo in range(0, b, group):
+        if lo:
+            yield
+        part = paths[lo : lo + group]
+        anchor[lo : lo + group] = yield from _walk(part, i_idx, j_idx, check)
+    return anchor
+
+
+def _walk(
+    paths: FloatArray, i_idx: NDArray[np.int64], j_idx: NDArray[np.int64], check: Batch
+) -> Work[NDArray[np.bool_]]:
+    """(B, L) anchors of the greedy farthest-visible walk of (B, L, D) paths whose jumps
+    ``i_idx -> j_idx`` (the pairs tried) are checked in one batch."""
+    b, n_v, d = paths.shape
     segs = np.stack((paths[:, i_idx], paths[:, j_idx]), axis=2)  # (B, P, 2, D)
     free = (yield from check(segs.reshape(-1, 2, d))).reshape(b, -1) <= 0.0
     visible = np.zeros((b, n_v, n_v), dtype=bool)
@@ -172,6 +196,10 @@ def _pull_half_sweep(
     if pb.size == 0:
         return paths
     prev, cur, nxt, chord, now = prev[pb, pm], cur[pb, pm], nxt[pb, pm], chord[pb, pm], now[pb, pm]
+    # a pull must gain 1e-12 of max(the bend, the unit), the unit shrunk to the path's length
+    # on tiny worlds (else nothing there could gain enough)
+    unit = np.minimum(norms(np.diff(paths, axis=1)).sum(axis=1), 1.0)[pb]  # (P,)
+    below = now - 1e-12 * np.maximum(now, unit)
     cc = np.sum(chord * chord, axis=1, keepdims=True)
     u = np.clip(np.sum((cur - prev) * chord, axis=1, keepdims=True) / np.maximum(cc, 1e-300), 0, 1)
     options = {"foot": prev + u * chord, "mid": 0.5 * (prev + nxt), "prev": prev, "next": nxt}
@@ -184,13 +212,13 @@ def _pull_half_sweep(
     sub = np.stack((p3, cand, n3), axis=2)  # (P, C, 3, D)
     local = norms(cand - p3) + norms(n3 - cand)
     if lazy:
-        free = yield from _first_free(sub, local, now - 1e-12 * np.maximum(now, 1.0), check)
+        free = yield from _first_free(sub, local, below, check)
     else:
         free = (yield from check(sub.reshape(-1, 3, d))).reshape(pb.size, -1) <= 0.0
     local = np.where(free, local, np.inf)
     best = np.argmin(local, axis=1)
     best_len = local[np.arange(pb.size), best]
-    take = best_len < now - 1e-12 * np.maximum(now, 1.0)
+    take = best_len < below
     out = paths.copy()
     out[pb[take], m[pm[take]]] = cand[np.arange(pb.size)[take], best[take]]
     return out
@@ -275,7 +303,7 @@ def split_bends(path: FloatArray, check: Batch, lazy: bool = False) -> Work[Floa
     done = np.zeros(path.shape[0], dtype=bool)  # split, made by a split, or tried
     for parity in (0, 1):
         bend = np.zeros(path.shape[0], dtype=bool)
-        bend[1:-1] = _bends(path)
+        bend[1:-1] = bends(path[None])[0]
         idx = np.flatnonzero(bend & ~done)
         if parity == 0:
             idx = idx[::2]
@@ -309,10 +337,19 @@ def split_bends(path: FloatArray, check: Batch, lazy: bool = False) -> Work[Floa
     return path
 
 
-def _bends(path: FloatArray) -> NDArray[np.bool_]:
-    """(L - 2,) True at interior vertices where the (L, D) polyline turns."""
-    a = path[1:-1] - path[:-2]
-    b = path[2:] - path[1:-1]
-    la, lb = norms(a), norms(b)
-    cos = np.sum(a * b, axis=1) / np.maximum(la * lb, 1e-300)
-    return (la > 1e-12) & (lb > 1e-12) & (cos < 1.0 - 1e-9)
+def bends(paths: FloatArray) -> BoolArray:
+    """(B, L-2) True at interior vertices where the (B, L, D) polylines turn (not collinear,
+    not repeated).
+
+    A vertex next to a segment shorter than ``1e-12 min(1, T)`` (T: the path's length) is a
+    repeat, not a turn: 1e-12 on any path at least a unit long, and relative on the tiny
+    worlds the limits allow (``impso_ompl.limits.MIN_EXTENT``), where a fixed 1e-12 would
+    take every vertex for a repeat and every path for its chord."""
+    a = paths[:, 1:-1] - paths[:, :-2]
+    b = paths[:, 2:] - paths[:, 1:-1]
+    la = norms(a)
+    lb = norms(b)
+    total = norms(np.diff(paths, axis=1)).sum(axis=1, keepdims=True)  # (B, 1)
+    repeat = 1e-12 * np.minimum(total, 1.0)
+    cos = np.sum(a * b, axis=2) / np.maximum(la * lb, 1e-300)
+    return (la > repeat) & (lb > repeat) & (cos < 1.0 - 1e-9)

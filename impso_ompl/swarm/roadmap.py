@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from impso_ompl.swarm.classes import class_keys, tree_angles
 from impso_ompl.swarm.init import kept_first
 from impso_ompl.swarm.operators import norms
-from impso_ompl.swarm.refine import shortcut
+from impso_ompl.swarm.refine import bends, shortcut
 from impso_ompl.swarm.work import Batch, Stop, Work, complete
 
 FloatArray = NDArray[np.float64]
@@ -296,8 +296,10 @@ def grid_nearest_pairs(nodes: FloatArray, k: int) -> Work[IntArray]:
     """
     v_n = nodes.shape[0]
     lo = nodes.min(axis=0)
-    span = np.maximum(nodes.max(axis=0) - lo, 1e-12)
-    side = max(float(np.sqrt(span[0] * span[1] * k / v_n)), 1e-12)
+    span = nodes.max(axis=0) - lo
+    least = 1e-12 * min(float(span.max()), 1.0) or 1e-12  # relative on tiny worlds
+    span = np.maximum(span, least)
+    side = max(float(np.sqrt(span[0] * span[1] * k / v_n)), least)
     g = np.maximum(np.ceil(span / side).astype(np.int64), 1)
     cell = np.minimum(((nodes - lo) / side).astype(np.int64), g - 1)  # (V, 2)
     cid = cell[:, 0] * g[1] + cell[:, 1]
@@ -737,13 +739,3 @@ def simplify(
     short, anchor = yield from shortcut(polys, check, lazy=lazy)
     anchor[:, 1:-1] &= bends(short)
     return short, anchor
-
-
-def bends(paths: FloatArray) -> BoolArray:
-    """(B, L-2) True at interior vertices where the polyline turns (not collinear/repeated)."""
-    a = paths[:, 1:-1] - paths[:, :-2]
-    b = paths[:, 2:] - paths[:, 1:-1]
-    la = norms(a)
-    lb = norms(b)
-    cos = np.sum(a * b, axis=2) / np.maximum(la * lb, 1e-300)
-    return (la > 1e-12) & (lb > 1e-12) & (cos < 1.0 - 1e-9)
