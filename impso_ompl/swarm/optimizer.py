@@ -235,8 +235,11 @@ class SwarmOptimizer:
         """Whether ``start == goal`` under a path-length objective (one with ``lengths``):
         the shortest path stays where it is (length 0), and :meth:`run` and :meth:`step`
         only evaluate it (a swarm of paths between two equal points has nothing to search:
-        no segment to place waypoints on). Any other objective is searched as usual."""
-        return hasattr(self.objective, "lengths") and bool(np.array_equal(self.start, self.goal))
+        no segment to place waypoints on). Equal means at distance 0 as the objective
+        measures it (the squared distance may underflow: 5e-324 apart is 0 apart). Any
+        other objective is searched as usual."""
+        gap = self.goal - self.start
+        return hasattr(self.objective, "lengths") and float(np.sqrt(gap @ gap)) == 0.0
 
     def _stay(self) -> None:
         """``start == goal``: the path of K waypoints at the start (cost 0), evaluated once,
