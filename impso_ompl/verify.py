@@ -144,6 +144,10 @@ def rectangle_corners(centers: ArrayLike, sizes: ArrayLike, rotations_deg: Array
     return np.stack([x, y], axis=-1) + c[:, None, :]
 
 
+#: Segment-rectangle pairs up to which :func:`nearest_rectangles` evaluates all of them.
+PRUNE_PAIRS = 1 << 16
+
+
 def _cross(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """z component of (a - o) x (b - o), broadcast over leading axes."""
     return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (
@@ -303,6 +307,49 @@ def segment_rectangle_signed_distances(
     return np.where(dist > 0.0, dist, -depth)
 
 
+def nearest_rectangles(
+    a: FloatArray, b: FloatArray, centers: FloatArray, sizes: FloatArray, rots: FloatArray
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Each segment's least signed distance to the M >= 1 rectangles and the rectangle
+    attaining it (the first one on ties), as the full (S, M) matrix of
+    :func:`segment_rectangle_signed_distances` would give them.
+
+    Up to :data:`PRUNE_PAIRS` pairs, that matrix; beyond, per segment only the rectangles
+    that can be nearest: a rectangle lies within ``reach`` (half its diagonal) of its
+    centre, so its distance is at least ``d_centre - reach`` and the least one at most the
+    least ``d_centre``; the others are skipped. Plain numpy (no spatial index: the verifier
+    stays independent of the checkers), segments in blocks of about ``PRUNE_PAIRS`` pairs.
+
+    Args:
+        a, b: (S, 2) segment ends; centers, sizes: (M, 2); rots: (M,) degrees.
+
+    Returns:
+        ``(least (S,), nearest (S,))``.
+    """
+    s, m = len(a), len(centers)
+    if s * m <= PRUNE_PAIRS:
+        dist = segment_rectangle_signed_distances(a, b, centers, sizes, rots)  # (S, M)
+        nearest = np.argmin(dist, axis=1)
+        return dist[np.arange(s), nearest], nearest.astype(np.int64)
+    reach = 0.5 * np.hypot(sizes[:, 0], sizes[:, 1])
+    least, nearest = np.empty(s), np.empty(s, dtype=np.int64)
+    step = max(1, PRUNE_PAIRS // m)
+    for lo in range(0, s, step):
+        ca, cb = a[lo : lo + step], b[lo : lo + step]
+        to_centre = point_segment_distance(centers[None], ca[:, None], cb[:, None])  # (s', M)
+        bound = to_centre.min(axis=1, keepdims=True)
+        slack = 1e-9 * (to_centre + reach + bound)  # rounding of the bounds
+        maybe = to_centre - reach <= bound + slack
+        for k in range(ca.shape[0]):
+            idx = np.flatnonzero(maybe[k])
+            d = segment_rectangle_signed_distances(
+                ca[k : k + 1], cb[k : k + 1], centers[idx], sizes[idx], rots[idx]
+            )[0]
+            j = int(np.argmin(d))
+            least[lo + k], nearest[lo + k] = d[j], idx[j]
+    return least, nearest
+
+
 def verify_polyline(
     path: ArrayLike,
     centers: ArrayLike,
@@ -340,10 +387,10 @@ def verify_polyline(
     if tol is None:
         tol = default_tolerance(pts, centers, sizes, float(radius), box)
     a, b = (pts[:-1], pts[1:]) if len(pts) > 1 else (pts, pts)
-    dist = segment_rectangle_signed_distances(a, b, centers, sizes, rotations_deg)  # (S, M)
-    if dist.shape[1]:
-        nearest = np.argmin(dist, axis=1)
-        clearance = dist[np.arange(len(a)), nearest] - radius
+    rots = np.asarray(rotations_deg, dtype=np.float64).reshape(-1)
+    if len(centers):
+        least, nearest = nearest_rectangles(a, b, centers, sizes, rots)
+        clearance = least - radius
     else:
         nearest = np.full(len(a), -1, dtype=np.int64)
         clearance = np.full(len(a), np.inf)

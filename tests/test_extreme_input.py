@@ -470,3 +470,25 @@ def test_the_swarm_ceiling_names_both_parameters() -> None:
     IMPSOParams(swarm_size=10_000, waypoints=MAX_SWARM_WAYPOINTS // 10_000)  # at the ceiling
     with pytest.raises(ValueError, match=r"swarm_size x waypoints .* got 1000 x 101 = 101,000"):
         IMPSOParams(swarm_size=1000, waypoints=101)
+
+
+def test_the_verifier_prunes_far_rectangles_with_the_same_verdict(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Many rectangles: the verifier evaluates only those that can be nearest, and gives the
+    full matrix's least distances and nearest rectangles bit for bit, at any scale."""
+    from impso_ompl import verify
+
+    rng = np.random.default_rng(0)
+    for scale in (1e-12, 1.0, 1e90):
+        m, s = 400, 30
+        centers = rng.uniform(0, 100, (m, 2)) * scale
+        sizes, rots = rng.uniform(0.1, 20, (m, 2)) * scale, rng.uniform(0, 360, m)
+        pts = rng.uniform(0, 100, (s + 1, 2)) * scale
+        a, b = pts[:-1], pts[1:]
+        full = verify.segment_rectangle_signed_distances(a, b, centers, sizes, rots)
+        monkeypatch.setattr(verify, "PRUNE_PAIRS", 0)
+        least, nearest = verify.nearest_rectangles(a, b, centers, sizes, rots)
+        monkeypatch.undo()
+        assert np.array_equal(nearest, np.argmin(full, axis=1))
+        assert np.array_equal(least, full.min(axis=1))
