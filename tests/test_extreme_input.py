@@ -492,3 +492,29 @@ def test_the_verifier_prunes_far_rectangles_with_the_same_verdict(
         monkeypatch.undo()
         assert np.array_equal(nearest, np.argmin(full, axis=1))
         assert np.array_equal(least, full.min(axis=1))
+
+
+def test_api_arguments_beyond_the_limits(capfd: pytest.CaptureFixture) -> None:
+    """The command line's argument rows through the API: ValueError naming the parameter.
+    A time limit OMPL's clock overflows on (``ss.solve(1e10)``) is OMPL's own: its
+    termination condition fires within milliseconds; the planner stops cleanly (the command
+    line and the compare scripts refuse limits above 1e9 s)."""
+    from ompl import base as ob
+
+    from impso_ompl.planner import IMPSO
+    from impso_ompl.problem import make_setup
+
+    ss = make_setup(load_world(T1))
+    si = ss.getSpaceInformation()
+    with pytest.raises(ValueError, match=r"IMPSOParams.swarm_size: .* got 1000000"):
+        IMPSO(si, swarm_size=1_000_000)
+    with pytest.raises(ValueError, match=r"IMPSOParams.seed: .* got 18446744073709551616"):
+        IMPSO(si, seed=2**64)
+    planner = IMPSO(si, waypoints=100, seed=1)
+    with pytest.raises(ValueError, match="swarm_size x waypoints must be at most 100,000"):
+        planner.setSwarmSize(10_000)
+    ss.setPlanner(planner)
+    t0 = time.perf_counter()
+    status = ss.solve(1e10)
+    assert time.perf_counter() - t0 < 1.0 and status != ob.PlannerStatus.CRASH
+    assert "Traceback" not in capfd.readouterr().err

@@ -23,11 +23,12 @@ from typing import Any
 
 #: Most waypoints of a swarm, ``swarm_size x waypoints`` (a documented ceiling): the
 #: initialisation draws 4 N candidate paths of K waypoints at once and every iteration
-#: moves N x K waypoints in single array operations, so N x K bounds both the memory
-#: (~100 MB at the ceiling in 2-D, from about 90 MB at the defaults' 400; measured peak
-#: RSS of ``impso-ompl plan``) and the longest stretch of work between two stop checks.
-#: Measured at N x K = 10^6 (1000 x 1000): a 1 s solve took 16 s and 1.2 GB (N = 10^6 with
-#: the default K was a 19.5 GiB MemoryError). The roadmap is bounded separately
+#: moves N x K waypoints in single array operations, so N x K bounds both the memory and
+#: the longest stretch of work between two stop checks. Measured (``impso-ompl plan
+#: worlds/terrain1.toml --time 1``, load 7 on 2 cores): peak RSS 70 MB at the defaults,
+#: 94, 89 and 154 MB at the ceiling's corners 10000 x 10, 1000 x 100 and 100 x 1000, plan
+#: 1.007, 1.016 and 1.248 s; at 1000 x 1000 a 1 s solve took 16 s and 1.2 GB, and N = 10^6
+#: with the default K was a 19.5 GiB MemoryError. The roadmap is bounded separately
 #: (``roadmap.ROADMAP_MAX_SAMPLES`` draws).
 MAX_SWARM_WAYPOINTS = 100_000
 
