@@ -297,10 +297,11 @@ def test_limits_at_and_beyond_each_boundary() -> None:
         "extent": ok["extent"].replace(repr(MIN_EXTENT), "9.99e-13"),
         "resolution": ok["resolution"].replace(repr(RESOLUTION * 10.0), "9.99e-09"),
     }
+    field_named = {"coordinate": "bounds[2]", "extent": "bounds", "resolution": "robot_radius"}
     for what, text in beyond.items():
-        with pytest.raises(WorldError):
+        with pytest.raises(WorldError) as info:
             World.from_dict(_mapping(text))
-        assert what
+        assert info.value.field == field_named[what], (what, str(info.value))
 
 
 def test_time_limits_at_and_beyond_the_maximum() -> None:
