@@ -314,8 +314,8 @@ class PolygonSet:
         start, delta = a[idx], b[idx] - a[idx]
         num = self.offsets[mc] - self.shrink - (nx * start[:, 0, None] + ny * start[:, 1, None])
         den = nx * delta[:, 0, None] + ny * delta[:, 1, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = num / den
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # subnormal den:
+            ratio = num / den  # +-inf, the right limit (the clip below takes it)
         t_lo = np.where(den < 0.0, ratio, 0.0).max(axis=1).clip(min=0.0)
         t_hi = np.where(den > 0.0, ratio, 1.0).min(axis=1).clip(max=1.0)
         parallel_out = ((den == 0.0) & (num <= 0.0)).any(axis=1)

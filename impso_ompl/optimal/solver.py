@@ -106,6 +106,21 @@ def shortest_path(
     name, obs, radius, start, goal, bounds = _world_arrays(world)
     _check_endpoint(name, "start", start, obs, radius, bounds)
     _check_endpoint(name, "goal", goal, obs, radius, bounds)
+    gap = goal - start
+    if float(np.sqrt(gap @ gap)) == 0.0:  # start on the goal (to rounding): stay, length 0
+        path = np.stack((start, goal))
+        return OptimalPath(
+            lower=0.0,
+            upper=0.0,
+            path=path,
+            lower_path=path.copy(),
+            clearance=_clearance(path, obs, radius),
+            arc_segments=arc_segments,
+            nodes=2,
+            edges=1,
+            seconds=time.perf_counter() - t0,
+            world_name=name,
+        )
     scale = float(max(bounds[2] - bounds[0], bounds[3] - bounds[1]))
     tol, offset = _REL_TOL * scale, _REL_OFFSET * scale
 
