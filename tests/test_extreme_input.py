@@ -519,3 +519,22 @@ def test_api_arguments_beyond_the_limits(capfd: pytest.CaptureFixture) -> None:
     status = ss.solve(1e10)
     assert time.perf_counter() - t0 < 1.0 and status != ob.PlannerStatus.CRASH
     assert "Traceback" not in capfd.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "start, goal",
+    [((1.0, 1.0), (1.0, 1.0)), ((5e-323, 0.0), (5e-323, 0.0)), ((5e-323, 0.0), (0.0, 0.0))],
+)
+def test_the_optimum_of_start_on_the_goal_is_zero(start: tuple, goal: tuple) -> None:
+    """The exact optimum with the start on the goal (or a subnormal gap away, 0 to rounding),
+    beside a tangent rectangle: length 0, certified, no warning (fuzz regressions: a
+    NoPathError and an overflow)."""
+    from impso_ompl.optimal import shortest_path
+
+    world = World("stay", "", (0.0, 0.0, 10.0, 10.0), 0.5, start, goal,
+                  (Rectangle((1.0, 0.0), (1.0, 1.0)),))  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = shortest_path(world)
+    assert result.lower == result.upper == 0.0 and result.certified
+    assert result.path.tolist() == [list(start), list(goal)]
