@@ -538,3 +538,23 @@ def test_the_optimum_of_start_on_the_goal_is_zero(start: tuple, goal: tuple) -> 
         result = shortest_path(world)
     assert result.lower == result.upper == 0.0 and result.certified
     assert result.path.tolist() == [list(start), list(goal)]
+
+
+def test_the_fuzz_summary_counts_outcomes_and_overruns() -> None:
+    from compare.fuzz import Outcome, summary
+
+    outcomes = [
+        Outcome("rejected", "bounds"),
+        Outcome("rejected", "robot_radius"),
+        Outcome("rejected", "bounds"),
+        Outcome("Exact solution", "", 0.23, 0.19),
+        Outcome("Timeout", "", 0.31, 0.21),
+    ]
+    lines = summary(outcomes, time_limit=0.2, slack=0.05)
+    assert lines[0] == "examples   5"
+    assert "  rejected               3" in lines
+    assert "rejected by field: bounds 2, robot_radius 1" in lines
+    assert lines[-1] == (
+        "solves     2 of 0.2 s; wall-time overrun: largest 110.0 ms, 99th percentile 110.0 ms, "
+        "1 beyond 50 ms; CPU-time overrun: largest 10.0 ms"
+    )
