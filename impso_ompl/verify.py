@@ -277,7 +277,8 @@ def segment_rectangle_depths(
     for p0, dp, h in ((u0, du, hw), (v0, dv, hh)):
         moving = dp != 0.0
         safe = np.where(moving, dp, 1.0)
-        ta, tb = (-h - p0) / safe, (h - p0) / safe
+        with np.errstate(over="ignore"):  # a subnormal step: +-inf, the right limits
+            ta, tb = (-h - p0) / safe, (h - p0) / safe
         lo = np.where(moving, np.maximum(lo, np.minimum(ta, tb)), lo)
         hi = np.where(moving, np.minimum(hi, np.maximum(ta, tb)), hi)
         empty |= ~moving & (np.abs(p0) > h)
@@ -285,7 +286,8 @@ def segment_rectangle_depths(
 
     def ratio(num: FloatArray, den: FloatArray) -> FloatArray:
         ok = den != 0.0
-        return np.where(ok, num / np.where(ok, den, 1.0), lo)
+        with np.errstate(over="ignore"):  # +-inf over a subnormal den: clipped below
+            return np.where(ok, num / np.where(ok, den, 1.0), lo)
 
     cands = [lo, hi, ratio(-u0, du), ratio(-v0, dv)]
     for s1 in (1.0, -1.0):

@@ -558,3 +558,16 @@ def test_the_fuzz_summary_counts_outcomes_and_overruns() -> None:
         "solves     2 of 0.2 s; wall-time overrun: largest 110.0 ms, 99th percentile 110.0 ms, "
         "1 beyond 50 ms; CPU-time overrun: largest 10.0 ms"
     )
+
+
+def test_the_verifier_takes_a_subnormal_segment_without_warning() -> None:
+    """A segment 5e-324 long beside a rectangle (fuzz regression: overflow in the clipping)."""
+    from impso_ompl.verify import verify_polyline
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        verdict = verify_polyline(
+            [[0.0, 1e-12], [5e-324, 1e-12]], [[0.0, 0.0]], [[1e-13, 1e-13]], [0.0], 1e-21,
+            (0.0, 0.0, 1e-12, 1e-12),
+        )  # fmt: skip
+    assert verdict.valid and verdict.min_clearance > 9e-13
