@@ -41,6 +41,7 @@ BoolArray = NDArray[np.bool_]
 __all__ = [
     "DEFAULT_TOL",
     "PathVerdict",
+    "default_tolerance",
     "point_segment_distance",
     "points_in_rectangles",
     "rectangle_corners",
@@ -53,8 +54,28 @@ __all__ = [
     "world_arrays",
 ]
 
-#: Default tolerance (world units): a clearance down to ``-DEFAULT_TOL`` still counts as valid.
+#: Default tolerance (world units): a clearance down to ``-DEFAULT_TOL`` still counts as valid
+#: on worlds of ordinary magnitude; see :func:`default_tolerance` for large and tiny ones.
 DEFAULT_TOL = 1e-9
+#: Rounding grows with the coordinates: the default tolerance is at least this times the
+#: largest magnitude involved (``impso_ompl.limits.RELATIVE_TOLERANCE``; the checkers the
+#: planners use allow half of it).
+RELATIVE_TOL = 1e-12
+
+
+def default_tolerance(
+    path: FloatArray, centers: FloatArray, sizes: FloatArray, radius: float, bounds: FloatArray
+) -> float:
+    """The default rounding allowance of a check, world units: :data:`DEFAULT_TOL`, lowered
+    to a thousandth of the radius for a tiny robot, raised to :data:`RELATIVE_TOL` times the
+    largest magnitude in play (path vertices, bounds, rectangle reaches, radius).
+    Rectangle-free worlds and worlds of magnitude up to 1000 with a radius of at least 1e-6
+    get :data:`DEFAULT_TOL` itself."""
+    mag = max(float(np.abs(path).max()), float(np.abs(bounds).max()), radius)
+    if len(centers):
+        reach = np.abs(centers).max(axis=1) + 0.5 * np.hypot(sizes[:, 0], sizes[:, 1])
+        mag = max(mag, float(reach.max()))
+    return max(min(DEFAULT_TOL, 1e-3 * radius), RELATIVE_TOL * mag)
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,6 +144,10 @@ def rectangle_corners(centers: ArrayLike, sizes: ArrayLike, rotations_deg: Array
     return np.stack([x, y], axis=-1) + c[:, None, :]
 
 
+#: Segment-rectangle pairs up to which :func:`nearest_rectangles` evaluates all of them.
+PRUNE_PAIRS = 1 << 16
+
+
 def _cross(o: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """z component of (a - o) x (b - o), broadcast over leading axes."""
     return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (
@@ -160,7 +185,9 @@ def segment_segment_distance(a: ArrayLike, b: ArrayLike, c: ArrayLike, d: ArrayL
     a, b, c, d = (np.asarray(v, dtype=np.float64) for v in (a, b, c, d))
     o1, o2 = _cross(a, b, c), _cross(a, b, d)
     o3, o4 = _cross(c, d, a), _cross(c, d, b)
-    crossing = (o1 * o2 < 0.0) & (o3 * o4 < 0.0)
+    # Strict opposite signs (compared as signs: a product of two cross products is a product
+    # of four coordinates, which overflows for coordinates beyond ~1e77).
+    crossing = (np.sign(o1) * np.sign(o2) < 0.0) & (np.sign(o3) * np.sign(o4) < 0.0)
     ends = np.minimum(
         np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
         np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
@@ -250,7 +277,8 @@ def segment_rectangle_depths(
     for p0, dp, h in ((u0, du, hw), (v0, dv, hh)):
         moving = dp != 0.0
         safe = np.where(moving, dp, 1.0)
-        ta, tb = (-h - p0) / safe, (h - p0) / safe
+        with np.errstate(over="ignore"):  # a subnormal step: +-inf, the right limits
+            ta, tb = (-h - p0) / safe, (h - p0) / safe
         lo = np.where(moving, np.maximum(lo, np.minimum(ta, tb)), lo)
         hi = np.where(moving, np.minimum(hi, np.maximum(ta, tb)), hi)
         empty |= ~moving & (np.abs(p0) > h)
@@ -258,7 +286,8 @@ def segment_rectangle_depths(
 
     def ratio(num: FloatArray, den: FloatArray) -> FloatArray:
         ok = den != 0.0
-        return np.where(ok, num / np.where(ok, den, 1.0), lo)
+        with np.errstate(over="ignore"):  # +-inf over a subnormal den: clipped below
+            return np.where(ok, num / np.where(ok, den, 1.0), lo)
 
     cands = [lo, hi, ratio(-u0, du), ratio(-v0, dv)]
     for s1 in (1.0, -1.0):
@@ -280,6 +309,49 @@ def segment_rectangle_signed_distances(
     return np.where(dist > 0.0, dist, -depth)
 
 
+def nearest_rectangles(
+    a: FloatArray, b: FloatArray, centers: FloatArray, sizes: FloatArray, rots: FloatArray
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Each segment's least signed distance to the M >= 1 rectangles and the rectangle
+    attaining it (the first one on ties), as the full (S, M) matrix of
+    :func:`segment_rectangle_signed_distances` would give them.
+
+    Up to :data:`PRUNE_PAIRS` pairs, that matrix; beyond, per segment only the rectangles
+    that can be nearest: a rectangle lies within ``reach`` (half its diagonal) of its
+    centre, so its distance is at least ``d_centre - reach`` and the least one at most the
+    least ``d_centre``; the others are skipped. Plain numpy (no spatial index: the verifier
+    stays independent of the checkers), segments in blocks of about ``PRUNE_PAIRS`` pairs.
+
+    Args:
+        a, b: (S, 2) segment ends; centers, sizes: (M, 2); rots: (M,) degrees.
+
+    Returns:
+        ``(least (S,), nearest (S,))``.
+    """
+    s, m = len(a), len(centers)
+    if s * m <= PRUNE_PAIRS:
+        dist = segment_rectangle_signed_distances(a, b, centers, sizes, rots)  # (S, M)
+        nearest = np.argmin(dist, axis=1)
+        return dist[np.arange(s), nearest], nearest.astype(np.int64)
+    reach = 0.5 * np.hypot(sizes[:, 0], sizes[:, 1])
+    least, nearest = np.empty(s), np.empty(s, dtype=np.int64)
+    step = max(1, PRUNE_PAIRS // m)
+    for lo in range(0, s, step):
+        ca, cb = a[lo : lo + step], b[lo : lo + step]
+        to_centre = point_segment_distance(centers[None], ca[:, None], cb[:, None])  # (s', M)
+        bound = to_centre.min(axis=1, keepdims=True)
+        slack = 1e-9 * (to_centre + reach + bound)  # rounding of the bounds
+        maybe = to_centre - reach <= bound + slack
+        for k in range(ca.shape[0]):
+            idx = np.flatnonzero(maybe[k])
+            d = segment_rectangle_signed_distances(
+                ca[k : k + 1], cb[k : k + 1], centers[idx], sizes[idx], rots[idx]
+            )[0]
+            j = int(np.argmin(d))
+            least[lo + k], nearest[lo + k] = d[j], idx[j]
+    return least, nearest
+
+
 def verify_polyline(
     path: ArrayLike,
     centers: ArrayLike,
@@ -288,7 +360,7 @@ def verify_polyline(
     radius: float,
     bounds: ArrayLike,
     *,
-    tol: float = DEFAULT_TOL,
+    tol: float | None = None,
 ) -> PathVerdict:
     """Check a polyline for a disc of ``radius`` among rectangles given as arrays.
 
@@ -298,7 +370,7 @@ def verify_polyline(
         rotations_deg: (M,) counter-clockwise rotations, degrees. M may be 0.
         radius: disc radius >= 0, world units.
         bounds: (xmin, ymin, xmax, ymax) box the disc centre must stay in.
-        tol: rounding allowance, world units.
+        tol: rounding allowance, world units (default :func:`default_tolerance`).
 
     Returns:
         A :class:`PathVerdict`.
@@ -313,11 +385,14 @@ def verify_polyline(
     sizes = np.asarray(sizes, dtype=np.float64).reshape(-1, 2)
     if np.any(sizes <= 0.0):
         raise ValueError("sizes: every width and height must be > 0")
+    box = np.asarray(bounds, dtype=np.float64).reshape(4)
+    if tol is None:
+        tol = default_tolerance(pts, centers, sizes, float(radius), box)
     a, b = (pts[:-1], pts[1:]) if len(pts) > 1 else (pts, pts)
-    dist = segment_rectangle_signed_distances(a, b, centers, sizes, rotations_deg)  # (S, M)
-    if dist.shape[1]:
-        nearest = np.argmin(dist, axis=1)
-        clearance = dist[np.arange(len(a)), nearest] - radius
+    rots = np.asarray(rotations_deg, dtype=np.float64).reshape(-1)
+    if len(centers):
+        least, nearest = nearest_rectangles(a, b, centers, sizes, rots)
+        clearance = least - radius
     else:
         nearest = np.full(len(a), -1, dtype=np.int64)
         clearance = np.full(len(a), np.inf)
@@ -349,7 +424,7 @@ def world_arrays(world: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def verify_path(
-    path: ArrayLike, world: Any, *, radius: float | None = None, tol: float = DEFAULT_TOL
+    path: ArrayLike, world: Any, *, radius: float | None = None, tol: float | None = None
 ) -> PathVerdict:
     """Check a polyline (L, 2) against a ``World`` (its rectangles, robot radius and bounds).
 
@@ -357,7 +432,7 @@ def verify_path(
         path: (L, 2) vertices.
         world: object with ``.rectangles``, ``.robot_radius`` and ``.bounds``.
         radius: override of ``world.robot_radius``.
-        tol: rounding allowance, world units.
+        tol: rounding allowance, world units (default :func:`default_tolerance`).
     """
     centers, sizes, rots = world_arrays(world)
     r = float(world.robot_radius if radius is None else radius)

@@ -21,6 +21,17 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+#: Most waypoints of a swarm, ``swarm_size x waypoints`` (a documented ceiling): the
+#: initialisation draws 4 N candidate paths of K waypoints at once and every iteration
+#: moves N x K waypoints in single array operations, so N x K bounds both the memory and
+#: the longest stretch of work between two stop checks. Measured (``impso-ompl plan
+#: worlds/terrain1.toml --time 1``, load 7 on 2 cores): peak RSS 70 MB at the defaults,
+#: 94, 89 and 154 MB at the ceiling's corners 10000 x 10, 1000 x 100 and 100 x 1000, plan
+#: 1.007, 1.016 and 1.248 s; at 1000 x 1000 a 1 s solve took 16 s and 1.2 GB, and N = 10^6
+#: with the default K was a 19.5 GiB MemoryError. The roadmap is bounded separately
+#: (``roadmap.ROADMAP_MAX_SAMPLES`` draws).
+MAX_SWARM_WAYPOINTS = 100_000
+
 #: A rule on a whole tuple value: None when it holds, else why not.
 Rule = Callable[[tuple[float, ...]], str | None]
 
@@ -206,6 +217,12 @@ class IMPSOParams:
     def __post_init__(self) -> None:
         for row in PARAMS:
             object.__setattr__(self, row.name, row.check(getattr(self, row.name)))
+        if self.swarm_size * self.waypoints > MAX_SWARM_WAYPOINTS:
+            raise ValueError(
+                f"IMPSOParams: swarm_size x waypoints must be at most {MAX_SWARM_WAYPOINTS:,} "
+                f"(the swarm's memory and work ceiling), got {self.swarm_size} x "
+                f"{self.waypoints} = {self.swarm_size * self.waypoints:,}"
+            )
 
     def replace(self, **changes: Any) -> IMPSOParams:
         """A copy with ``changes`` applied (validated); unknown names raise ``ValueError``."""
