@@ -18,7 +18,6 @@ from typing import Any
 
 from impso_ompl.cli import OneLineParser
 
-
 #: ``argparse.ArgumentParser`` with one-line errors (exit status 2), as ``impso-ompl``'s.
 Parser = OneLineParser
 
