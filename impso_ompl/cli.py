@@ -53,7 +53,7 @@ EXIT_UNSOLVED = 1
 EXIT_BAD_INPUT = 2
 
 SMOOTHERS = ("none", "hypocycloid", "pathsimplifier", "both")
-DEFAULT_TIME = 10.0  # seconds, the planning time limit handed to SimpleSetup.solve
+DEFAULT_TIME = 1.0  # seconds, SimpleSetup.solve's limit: IMPSO (anytime) improves until it fires
 # Time budgets of the exact optimum, seconds. Measured (2 cores): the shipped worlds take
 # 0.05-0.4 s plus ~0.3 s to start the child process; 200 scattered boxes about 10 s; a ROS map
 # of ~1,000 rectangles exhausts memory. So the plan's yardstick gets a few seconds by default
