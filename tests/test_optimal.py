@@ -888,3 +888,29 @@ def test_loose_start_leaves_either_way_round(goal: tuple[float, float]) -> None:
     fast = shortest_path(world, arc_segments=8)
     assert fast.upper == pytest.approx(slow.upper, rel=1e-12)
     assert opt.upper == pytest.approx(exact, rel=1e-4)
+
+
+@pytest.mark.parametrize("center_y, rotation", [(0.9, 0.0), (0.5, 45.0), (0.2, 30.0)])
+def test_a_sliver_far_from_the_origin_does_not_break_the_overlay(
+    center_y: float, rotation: float
+) -> None:
+    # compare.fuzz's find: a 1e-5 wide box grown by the radius 0.3 at x = 1e6 makes GEOS's
+    # floating overlay raise "side location conflict"; the snap-rounded retry solves it.
+    # The box lies beyond the goal, so the optimum is the straight line (1e6 - 3).
+    world = World.from_dict(
+        {
+            "name": "sliver",
+            "description": "",
+            "bounds": [0.0, 0.0, 1e6, 1.0],
+            "robot_radius": 0.3,
+            "start": [1.0, 0.5],
+            "goal": [1e6 - 2.0, 0.5],
+            "rectangles": [
+                {"center": [1e6 + 0.2, center_y], "size": [1e-5, 0.1], "rotation_deg": rotation}
+            ],
+        }
+    )
+    result = shortest_path(world)
+    assert result.lower == pytest.approx(1e6 - 3.0, rel=1e-12)
+    assert result.upper == pytest.approx(1e6 - 3.0, rel=1e-12)
+    assert verify_path(result.path, world).valid

@@ -29,6 +29,8 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
+#: Grid of the snap-rounded retry of the overlay, relative to the coordinates' magnitude.
+SNAP_GRID = 1e-12
 #: Node ids of the two end points; polygon vertices follow.
 START, GOAL = 0, 1
 
@@ -40,7 +42,19 @@ def free_space(polys: PolygonSet, bounds: FloatArray, slack: float) -> shapely.G
     if len(polys) == 0:
         return box
     shapes = shapely.polygons(polys.offset_vertices(2.0 * polys.shrink))
-    return shapely.difference(box, shapely.unary_union(shapes))
+    try:
+        return shapely.difference(box, shapely.unary_union(shapes))
+    except shapely.errors.GEOSException:
+        # GEOS's floating-point overlay can fail on nearly degenerate polygons far from the
+        # origin (a 1e-5 wide box grown by 0.3 at x = 1e6: "side location conflict"); redo
+        # it snap-rounded to a grid of SNAP_GRID x the coordinates' magnitude, far below the
+        # geometry the world's limits allow (1e-9 x it), after repairing polygons that
+        # rounding made self-touching (make_valid). The solver checks its upper path
+        # exactly afterwards, so the snapping cannot pass off a colliding path.
+        grid = SNAP_GRID * float(max(np.abs(bounds).max() + slack, 1e-300))
+        shapes = shapely.set_precision(shapely.make_valid(shapes), grid, mode="pointwise")
+        union = shapely.unary_union(shapely.make_valid(shapes), grid_size=grid)
+        return shapely.difference(shapely.set_precision(box, grid), union, grid_size=grid)
 
 
 def components_of(region: shapely.Geometry, points: FloatArray) -> list[int]:
