@@ -201,21 +201,25 @@ class OptimalReplanner:
         return PlanResult(path, PLAN_EXACT, time.perf_counter() - t0)
 
 
-class _OMPLPlanning:
-    """Shared plan step of the OMPL-backed replanners: a fresh setup per plan."""
+class OMPLReplanner:
+    """An OMPL geometric planner (``ompl.geometric.<name>``) on a fresh setup per plan.
 
-    name: str
+    Args:
+        name: the planner's class name in ``ompl.geometric`` (exact spelling).
+        seed: base seed (module docstring); None: drawn once from the operating system.
+    """
 
-    def __init__(self, seed: int | None) -> None:
+    def __init__(self, name: str, seed: int | None = None) -> None:
+        from ompl import geometric as og
+
+        self.name = name
+        self._cls = getattr(og, name)
         self._seed = base_seed(seed)
         self._count = 0
 
     def reset(self) -> None:
         """Restart the plan counter (plan seeds repeat from the first)."""
         self._count = 0
-
-    def _create(self, si: Any, seed: int) -> Any:
-        raise NotImplementedError
 
     def plan(self, known: World, time_limit: float) -> PlanResult:
         """Solve a fresh ``make_setup(known)`` for ``time_limit`` s; exact solutions only.
@@ -244,7 +248,7 @@ class _OMPLPlanning:
 
         _seed_ompl(seed)  # before the setup and planner create their random generators
         ss = make_setup(known)
-        planner = self._create(ss.getSpaceInformation(), seed)
+        planner = self._cls(ss.getSpaceInformation())
         ss.setPlanner(planner)
         status = ss.solve(float(time_limit))
         path = None
@@ -254,25 +258,6 @@ class _OMPLPlanning:
         ss.clear()
         del planner, ss
         return path, text
-
-
-class OMPLReplanner(_OMPLPlanning):
-    """An OMPL geometric planner (``ompl.geometric.<name>``) on a fresh setup per plan.
-
-    Args:
-        name: the planner's class name in ``ompl.geometric`` (exact spelling).
-        seed: base seed (module docstring); None: drawn once from the operating system.
-    """
-
-    def __init__(self, name: str, seed: int | None = None) -> None:
-        super().__init__(seed)
-        from ompl import geometric as og
-
-        self.name = name
-        self._cls = getattr(og, name)
-
-    def _create(self, si: Any, seed: int) -> Any:
-        return self._cls(si)
 
 
 def ompl_planner_names() -> tuple[str, ...]:
