@@ -56,6 +56,7 @@ import numpy as np
 
 from compare import executor
 from compare.options import Parser, at_least, out_dir
+from impso_ompl.limits import MAX_SECONDS
 
 __all__ = ["ABLATIONS", "Task", "WorldSpec", "main", "run_sweep", "run_task", "summary", "tasks"]
 
@@ -704,8 +705,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             variants = _list(args.ablate, "ablate", tuple(ABLATIONS)) if args.ablate else []
         except ValueError as exc:
             parser.error(str(exc))
-        if any(not (math.isfinite(b) and b > 0) for b in budgets):
-            parser.error(f"--budgets: must be > 0 seconds, got {args.budgets!r}")
+        if any(not (math.isfinite(b) and 0 < b <= MAX_SECONDS) for b in budgets):
+            parser.error(
+                f"--budgets: must be > 0 and at most {MAX_SECONDS:g} seconds (OMPL's clock "
+                f"overflows beyond about 7.4e9 s), got {args.budgets!r}"
+            )
         per_kind, runs = (1, 1) if args.quick else (args.per_kind, args.runs)
         specs = world_specs(kinds, per_kind, args.seed_base)
         lowers = [optimum_lower(s) for s in specs]

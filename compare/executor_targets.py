@@ -32,7 +32,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from compare.executor import Executor, Part
-from compare.options import Parser, out_dir
+from compare.options import Parser, out_dir, seconds
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -140,7 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="workers (default 2)")
     parser.add_argument("--parts", type=int, default=200, help="empty parts (default 200)")
     parser.add_argument("--runs", type=int, default=20, help="README benchmark runs")
-    parser.add_argument("--time", type=float, default=1.0, help="README benchmark time limit")
+    parser.add_argument("--time", type=seconds, default=1.0, help="README benchmark time limit")
     parser.add_argument("--skip-bench", action="store_true", help="only the overhead")
     parser.add_argument(
         "--out", type=out_dir, help="where the benchmarks write (default: a temp dir)"

@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from compare import executor
-from compare.options import Parser, at_least, out_dir
+from compare.options import Parser, at_least, out_dir, seconds
 from compare.progress import ProgressBar
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -467,7 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--time-per-plan",
-        type=float,
+        type=seconds,
         default=0.5,
         help="seconds per plan, the same for every planner (default 0.5)",
     )

@@ -192,6 +192,11 @@ CASES = [
          5),
     Case("bench-time-1e10", f"compare.bench {T1} --time 1e10 --out {{tmp}}/b", 2,
          "argument --time: must be at most 1e+09 seconds", 5),
+    Case("compare-navigate-time-per-plan-1e10",
+         "compare.navigate --time-per-plan 1e10 --out {tmp}/n", 2,
+         "argument --time-per-plan: must be at most 1e+09 seconds", 5),
+    Case("anytime-budget-1e10", "compare.anytime --budgets 0.1,1e10 --out {tmp}/a", 2,
+         "--budgets: must be > 0 and at most 1e+09 seconds", 5),
 ]  # fmt: skip
 
 
