@@ -197,10 +197,9 @@ def _added_rectangles(before: World, now: World) -> tuple[Rectangle, ...] | None
     )  # fmt: skip
     if not same:
         return None
-    have = set(now.rectangles)
-    if not set(before.rectangles) <= have:
-        return None
     old = set(before.rectangles)
+    if not old <= set(now.rectangles):
+        return None
     return tuple(r for r in now.rectangles if r not in old)
 
 
