@@ -56,6 +56,7 @@ import numpy as np
 
 from compare import executor
 from compare.options import Parser, at_least, out_dir
+from compare.study import write_runs_csv
 from impso_ompl.limits import MAX_SECONDS
 
 __all__ = ["ABLATIONS", "Task", "WorldSpec", "main", "run_sweep", "run_task", "summary", "tasks"]
@@ -623,14 +624,6 @@ def generic_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_rows(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-
-
 def read_rows(path: Path) -> list[dict[str, Any]]:
     """Rows of a ``runs.csv`` with numbers read back."""
     out = []
@@ -685,6 +678,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
     if args.generic:
         rows = [
             row
@@ -692,7 +686,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for planner in ("IMPSO", "RRTstar")
             for row in run_generic(seed, planner)
         ]
-        write_rows(rows, out / "generic.csv")
+        write_runs_csv(out / "generic.csv", rows)
         text = generic_markdown(rows)
         (out / "generic.md").write_text(text, encoding="utf-8")
         print(text)
@@ -722,7 +716,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not rows:
             print("error: no part produced rows", file=sys.stderr)
             return 1
-        write_rows(rows, out / "runs.csv")
+        write_runs_csv(out / "runs.csv", rows)
     rows = read_rows(out / "runs.csv")
     text = summary_markdown(summary(rows))
     bad = monotone_violations(rows)

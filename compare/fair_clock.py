@@ -21,7 +21,6 @@ table of docs/results.md).
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -32,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from compare.options import Parser, out_dir, seconds
+from compare.study import write_runs_csv
 
 __all__ = ["binding_cost", "main", "timed_solve"]
 
@@ -226,10 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     binding = [(w.name, binding_cost(w)) for w in worlds]
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "fair_clock.csv").open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_runs_csv(out / "fair_clock.csv", rows)
     text = markdown(rows, binding)
     (out / "fair_clock.md").write_text(text, encoding="utf-8")
     print(text)
