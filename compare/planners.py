@@ -13,22 +13,21 @@ A list of planners is comma separated; a ``key=value`` item belongs to the IMPSO
 configuration before it, so ``IMPSO:N=40,vrs=off,RRT`` is two planners. Every problem raises
 :class:`PlannerSpecError` naming the planner text, the key and the value.
 
-Python planners (IMPSO, the test planners) are wrapped so that an exception escaping
+Python planners (IMPSO and those of :data:`PLANNERS_ENV`) are wrapped so that an exception escaping
 ``solve`` becomes a ``CRASH`` status of that run instead of aborting the whole
 ``ompl.tools.Benchmark`` (a Python exception is no ``std::runtime_error``; see
 ``OMPL_NOTES.md``). The last such error is kept on the planner as ``last_error``.
 
-Setting the environment variable :data:`TEST_PLANNERS_ENV` to ``1`` registers three planners
-that exist only to test the benchmark machinery: ``TestRaise`` (``solve`` raises),
-``TestSegfault`` (``solve`` kills its process with SIGSEGV) and ``TestExit`` (``os._exit``).
+More Python planners come from the modules named in :data:`PLANNERS_ENV` (the tests' crash
+planners, ``tests/crash_planners.py``), wrapped like IMPSO.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
 import os
-import signal
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -39,8 +38,9 @@ from ompl import util as ou
 #: Short names accepted in IMPSO configurations.
 ALIASES: Mapping[str, str] = {"N": "swarm_size", "K": "waypoints", "it": "iterations"}
 
-#: Environment variable that registers the test-only planners when set to ``1``.
-TEST_PLANNERS_ENV = "IMPSO_COMPARE_TEST_PLANNERS"
+#: Environment variable: comma-separated modules whose ``PLANNERS`` mapping (name ->
+#: ``ob.Planner`` subclass) adds Python planners (read by every process, workers included).
+PLANNERS_ENV = "IMPSO_COMPARE_PLANNERS"
 
 #: Base name of :meth:`PlannerSpec.stand_in` planners (not a name users can give).
 STAND_IN = "crashed stand-in"
@@ -56,7 +56,7 @@ class PlannerSpec:
 
     Attributes:
         text: the planner as written (``"IMPSO:N=80"``).
-        base: the canonical planner name (``"IMPSO"``, ``"RRTstar"``, ``"TestRaise"``).
+        base: the canonical planner name (``"IMPSO"``, ``"RRTstar"``).
         params: parsed IMPSO parameters (full names), empty for other planners.
     """
 
@@ -112,24 +112,6 @@ def _guarded_impso() -> type:
     return _guarded(IMPSO)
 
 
-class _TestPlanner(ob.Planner):
-    """Test-only planners: ``solve`` raises (``TestRaise``), kills its own process with SIGSEGV
-    (``TestSegfault``) or ends it with ``os._exit(70)`` (``TestExit``)."""
-
-    def __init__(self, si: ob.SpaceInformation) -> None:
-        super().__init__(si, type(self).__name__)
-
-    def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
-        if self.getName() == "TestSegfault":
-            os.kill(os.getpid(), signal.SIGSEGV)
-        if self.getName() == "TestExit":
-            os._exit(70)
-        raise RuntimeError(f"{self.getName()} fails on purpose")
-
-    def clear(self) -> None:
-        ob.Planner.clear(self)
-
-
 class _StandIn(ob.Planner):
     """Stands in for a planner whose part crashed (its worker died): every run ends at once
     with status CRASH, so that the database records the part's runs as crashed."""
@@ -142,17 +124,17 @@ class _StandIn(ob.Planner):
 
 
 def _classes() -> dict[str, type]:
-    """Planner name -> class: OMPL's geometric planners (sorted), IMPSO (guarded), and the test
-    planners when :data:`TEST_PLANNERS_ENV` is ``1``."""
+    """Planner name -> class: OMPL's geometric planners (sorted), IMPSO and the planners of the
+    :data:`PLANNERS_ENV` modules (guarded)."""
     table = {
         name: cls
         for name, cls in sorted(vars(og).items())
         if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner
     }
     table["IMPSO"] = _guarded_impso()
-    if os.environ.get(TEST_PLANNERS_ENV) == "1":
-        for name in ("TestRaise", "TestSegfault", "TestExit"):
-            table[name] = _guarded(type(name, (_TestPlanner,), {}))
+    for module in filter(None, os.environ.get(PLANNERS_ENV, "").split(",")):
+        for name, cls in importlib.import_module(module.strip()).PLANNERS.items():
+            table[name] = _guarded(cls)
     return table
 
 

@@ -28,12 +28,15 @@ from compare.benchdb import EXPERIMENT_PARAMETERS, EXTRA_RUN_COLUMNS, column_nam
 from compare.executor import SCHEDULER_ENV
 from compare.experiment import BenchSettings, WorldInfo, experiment_properties, impso_seed
 from compare.ompl_log import merge_logs
-from compare.planners import TEST_PLANNERS_ENV, PlannerSpecError, parse_planner_list
+from compare.planners import PLANNERS_ENV, PlannerSpecError, parse_planner_list
 from compare.plot import _quantiles, step_matrix
 from compare.progress import ProgressBar
 from impso_ompl.world import Rectangle, World
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The environment that registers tests/crash_planners.py's planners in every process.
+_PATH = os.pathsep.join(filter(None, (str(ROOT / "tests"), os.environ.get("PYTHONPATH"))))
+CRASH_PLANNERS = {PLANNERS_ENV: "crash_planners", "PYTHONPATH": _PATH}
 SEED = 7
 RUNS = 2
 #: Time limit per run, s: PRM uses all of it; IMPSO's 15 iterations take < 0.05 s on an idle
@@ -81,7 +84,7 @@ def _bench(
     """``python -m compare.bench`` as users run it (no timeout: the results take what they take
     on a loaded machine)."""
     base = {k: v for k, v in os.environ.items() if k != SCHEDULER_ENV}
-    env = {**base, TEST_PLANNERS_ENV: "1", **(env or {})}
+    env = {**base, **CRASH_PLANNERS, **(env or {})}
     cmd = [sys.executable, "-m", "compare.bench", str(world), "--runs", str(RUNS)]
     cmd += ["--time", str(TIME), "--seed", str(SEED), "--out", str(out), "--no-progress", *args]
     return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
@@ -291,7 +294,7 @@ def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
     dask = Path(sys.executable).with_name("dask")
     address = f"tcp://127.0.0.1:{_free_port()}"
-    env = {**os.environ, TEST_PLANNERS_ENV: "1"}
+    env = {**os.environ, **CRASH_PLANNERS}
     logs = tmp_path_factory.mktemp("dask")
     port = address.rsplit(":")[-1]
     commands = [[str(dask), "scheduler", "--host", "127.0.0.1", "--port", port, "--no-dashboard"]]
