@@ -36,14 +36,10 @@ from compare.planners import STAND_IN, PlannerSpec, parse_planner_list
 _LOG_NAMES = {benchdb.column_name(log): log for log in benchdb.EXTRA_RUN_COLUMNS}
 
 
-def _integer(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
 @dataclasses.dataclass(frozen=True)
 class BenchSettings:
-    """Settings shared by every experiment of a sweep (a bad value raises ``ValueError``
-    naming the field).
+    """Settings shared by every experiment of a sweep, as the command lines checked them
+    (:mod:`compare.options`; ``bench --smoother`` takes ``impso_ompl.smoothing.METHODS``).
 
     Attributes:
         runs: runs per planner (>= 1).
@@ -58,21 +54,6 @@ class BenchSettings:
     seed: int
     smoother: str = "hypocycloid"
     memory_mb: float = 4096.0
-
-    def __post_init__(self) -> None:
-        from impso_ompl.smoothing import METHODS
-
-        limit = self.time_limit
-        time_ok = isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0
-        checks = (
-            ("runs", _integer(self.runs) and self.runs >= 1, "an integer >= 1"),
-            ("time_limit", time_ok, "a finite number of seconds > 0"),
-            ("seed", _integer(self.seed) and self.seed >= 1, "an integer >= 1 (OMPL ignores 0)"),
-            ("smoother", self.smoother in METHODS, f"one of {', '.join(METHODS)}"),
-        )
-        for name, ok, what in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {what}, got {getattr(self, name)!r}")
 
 
 @dataclasses.dataclass(frozen=True)
