@@ -7,7 +7,8 @@ prints them next to its own numbers, labelled as printed.
 
 :func:`printed` ``(terrain, method, quantity, n=None) -> Printed`` (value plus reference) looks
 up any number; a number the paper does not print raises ``KeyError`` naming the cell. The
-constants are the same data as Python values (Table 2's NaN smoothness of RRT is ``math.nan``).
+constants are the pieces :mod:`compare.paper` lays its tables out by; :data:`DATA` is the
+whole file as read.
 """
 
 from __future__ import annotations
@@ -23,35 +24,22 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 PAPER = "Kumar & Sikander (2022)"
-_DATA: dict[str, Any] = tomllib.loads(
+DATA: dict[str, Any] = tomllib.loads(
     Path(__file__).with_name("paper_numbers.toml").read_text(encoding="utf-8")
 )
 
 
-def _rows(table: Mapping[str, list[float]]) -> dict[str, tuple[float, ...]]:
-    return {method: tuple(float(v) for v in values) for method, values in table.items()}
-
-
 #: Runs per configuration and iteration budget of section 4.
-RUNS: int = _DATA["protocol"]["runs"]
-ITERATIONS: int = _DATA["protocol"]["iterations"]
+RUNS: int = DATA["protocol"]["runs"]
+ITERATIONS: int = DATA["protocol"]["iterations"]
 #: terrain -> the N of section 4's text; terrain -> the N Tables 4 and 5 print.
-POPULATION_TEXT = {int(t): tuple(ns) for t, ns in _DATA["population"]["text"].items()}
-POPULATION_TABLE = {int(t): n for t, n in _DATA["population"]["table"].items()}
-#: Table 2: N -> method -> (length m, time s, smoothness rad), methods in the table's order.
-TABLE2 = {int(n[1:]): _rows(rows) for n, rows in _DATA["table2"]["rows"].items()}
-TABLE2_METHODS: tuple[str, ...] = tuple(TABLE2[POPULATION_TEXT[1][0]])
-#: Tables 3-5: method -> the values of the table's ``columns`` (see the data file).
-TABLE3, TABLE4, TABLE5 = (_rows(_DATA[f"table{k}"]["rows"]) for k in (3, 4, 5))
-#: name -> (claimed %, conventional, proposed, reference), eq. (3) on two printed numbers.
-CLAIMED_IMPROVEMENTS = {
-    name: (c["claimed"], c["conventional"], c["proposed"], c["ref"])
-    for name, c in _DATA["claimed_improvements"].items()
-}
-#: The paper's planners that OMPL has (paper name -> ``ompl.geometric`` name), and the others.
-OMPL_COUNTERPART: Mapping[str, str] = _DATA["ompl"]["counterpart"]
-NOT_IN_OMPL: tuple[str, ...] = tuple(_DATA["ompl"]["not_in_ompl"])
-INCONSISTENCIES: tuple[str, ...] = tuple(_DATA["inconsistencies"]["items"])
+POPULATION_TEXT = {int(t): tuple(ns) for t, ns in DATA["population"]["text"].items()}
+POPULATION_TABLE = {int(t): n for t, n in DATA["population"]["table"].items()}
+#: Table 2's methods, in the table's order (the same in every N block).
+TABLE2_METHODS: tuple[str, ...] = tuple(DATA["table2"]["rows"][f"N{POPULATION_TEXT[1][0]}"])
+#: The paper's planners that OMPL has (paper name -> ``ompl.geometric`` name).
+OMPL_COUNTERPART: Mapping[str, str] = DATA["ompl"]["counterpart"]
+INCONSISTENCIES: tuple[str, ...] = tuple(DATA["inconsistencies"]["items"])
 
 _QUANTITIES = ("length", "time", "smoothness", "convergence", "population", "runs")
 
@@ -82,10 +70,10 @@ def printed(terrain: int, method: str, quantity: str, n: int | None = None) -> P
         raise ValueError(f"printed: quantity must be one of {_QUANTITIES}, got {quantity!r}")
     if terrain not in (1, 2, 3, 4):
         raise ValueError(f"printed: terrain must be 1..4, got {terrain!r}")
-    for text in _DATA["text"]:
+    for text in DATA["text"]:
         if (text["terrain"], text["method"], text["quantity"]) == (terrain, method, quantity):
             return Printed(float(text["value"]), text["ref"])
-    table = _DATA[f"table{terrain + 1}"]
+    table = DATA[f"table{terrain + 1}"]
     rows = table["rows"].get(f"N{n}", {}) if terrain == 1 else table["rows"]
     if method in rows and quantity in table["columns"]:
         value = rows[method][table["columns"].index(quantity)]

@@ -124,6 +124,20 @@ def section(markdown: str, title_start: str) -> str:
 #: Every number of the former ``compare/paper_numbers.py`` (commit 82ea1cd, before the numbers
 #: moved to ``compare/paper_numbers.toml``), as (terrain, method, quantity, N, value, reference).
 NAN = math.nan
+
+
+def _rows(table: dict[str, list[float]]) -> dict[str, tuple[float, ...]]:
+    return {method: tuple(float(v) for v in values) for method, values in table.items()}
+
+
+# The data file's tables as Python values (Table 2's NaN smoothness of RRT is math.nan).
+TABLE2 = {int(n[1:]): _rows(rows) for n, rows in pn.DATA["table2"]["rows"].items()}
+TABLE3, TABLE4, TABLE5 = (_rows(pn.DATA[f"table{k}"]["rows"]) for k in (3, 4, 5))
+CLAIMED_IMPROVEMENTS = {  # name -> (claimed %, conventional, proposed, reference)
+    name: (c["claimed"], c["conventional"], c["proposed"], c["ref"])
+    for name, c in pn.DATA["claimed_improvements"].items()
+}
+NOT_IN_OMPL = tuple(pn.DATA["ompl"]["not_in_ompl"])  # the paper's planners OMPL lacks
 _TABLE2 = {  # N -> method -> (length, time, smoothness)
     40: {"RRT": (237.52, 59.44, NAN), "Dynamic programming": (197.09, 124.73, 2.7949),
          "A-star": (193.74, 98.65, 2.3746), "Dijkstra": (193.74, 104.30, 2.3746),
@@ -179,11 +193,11 @@ def test_every_number_of_the_paper_is_in_the_data_file() -> None:
         assert got.ref == ref, (terrain, method, quantity, n)
         assert got.value == value or (math.isnan(got.value) and math.isnan(value)), got
     assert pn.TABLE2_METHODS == tuple(_TABLE2[40])
-    assert all(tuple(pn.TABLE2[n]) == pn.TABLE2_METHODS for n in pn.TABLE2)
+    assert all(tuple(TABLE2[n]) == pn.TABLE2_METHODS for n in TABLE2)
     assert (pn.RUNS, pn.ITERATIONS) == (50, 100)
     assert pn.POPULATION_TEXT == {1: (40, 80, 120, 160), 2: (50,), 3: (15,), 4: (15,)}
     assert pn.POPULATION_TABLE == {3: 80, 4: 50}
-    claimed = {name: c[:3] for name, c in pn.CLAIMED_IMPROVEMENTS.items()}
+    claimed = {name: c[:3] for name, c in CLAIMED_IMPROVEMENTS.items()}
     assert claimed == {
         "length vs GA-PSO": (6.18, 76.94, 72.18),
         "length vs Advance PSO": (17.59, 659.8, 543.71),
@@ -195,14 +209,14 @@ def test_every_number_of_the_paper_is_in_the_data_file() -> None:
 
 
 def test_claimed_improvements_follow_from_the_printed_numbers_by_eq3() -> None:
-    for name, (claimed, conventional, proposed, _ref) in pn.CLAIMED_IMPROVEMENTS.items():
+    for name, (claimed, conventional, proposed, _ref) in CLAIMED_IMPROVEMENTS.items():
         value = improvement(conventional, proposed)
         # The paper truncates to two decimals (6.1866 -> 6.18).
         assert math.floor(value * 100.0 + 1e-9) / 100.0 == pytest.approx(claimed), name
 
 
 def test_printed_returns_every_table_cell_and_refuses_unprinted_ones() -> None:
-    for n, methods in pn.TABLE2.items():
+    for n, methods in TABLE2.items():
         assert tuple(methods) == pn.TABLE2_METHODS
         for method, (length, seconds, smooth) in methods.items():
             assert pn.printed(1, method, "length", n).value == length
@@ -210,7 +224,7 @@ def test_printed_returns_every_table_cell_and_refuses_unprinted_ones() -> None:
             got = pn.printed(1, method, "smoothness", n).value
             assert got == smooth or (math.isnan(got) and math.isnan(smooth))
             assert pn.printed(1, method, "time", n).ref == f"Table 2, N = {n}"
-    assert pn.printed(2, "GA-PSO", "convergence").value == pn.TABLE3["GA-PSO"][1]
+    assert pn.printed(2, "GA-PSO", "convergence").value == TABLE3["GA-PSO"][1]
     assert pn.printed(3, "Proposed IMPSO", "population").value == pn.POPULATION_TABLE[3]
     assert pn.printed(4, "Proposed IMPSO", "population").value == pn.POPULATION_TABLE[4]
     assert pn.printed(3, "Proposed IMPSO", "convergence").ref.startswith("Sect. 4.3")
@@ -224,9 +238,9 @@ def test_printed_returns_every_table_cell_and_refuses_unprinted_ones() -> None:
 
 
 def test_the_paper_comparators_without_ompl_counterpart_are_all_listed() -> None:
-    in_tables = set(pn.TABLE2_METHODS) | set(pn.TABLE3) | set(pn.TABLE4) | set(pn.TABLE5)
-    assert in_tables - {"Proposed IMPSO"} == set(pn.NOT_IN_OMPL) | set(pn.OMPL_COUNTERPART)
-    assert not set(pn.NOT_IN_OMPL) & set(pn.OMPL_COUNTERPART)
+    in_tables = set(pn.TABLE2_METHODS) | set(TABLE3) | set(TABLE4) | set(TABLE5)
+    assert in_tables - {"Proposed IMPSO"} == set(NOT_IN_OMPL) | set(pn.OMPL_COUNTERPART)
+    assert not set(NOT_IN_OMPL) & set(pn.OMPL_COUNTERPART)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -340,11 +354,11 @@ def test_paper_terrain1_table_is_shaped_like_table2(outputs, optimum_lower) -> N
     header, rows = table_with(section(md, "Terrain #1"), "N (Table 2 block)", "length (printed)")
     assert "length smoothed ± sd (ours)" in header and "turn sum smoothed rad (ours)" in header
     col = {name: k for k, name in enumerate(header)}
-    expected = [(n, m) for n in pn.TABLE2 for m in (*pn.TABLE2_METHODS, "RRT*")]
+    expected = [(n, m) for n in TABLE2 for m in (*pn.TABLE2_METHODS, "RRT*")]
     assert [(int(r[0]), r[col["method"]]) for r in rows] == expected
     for row in rows:
         n, method = int(row[0]), row[col["method"]]
-        if method in pn.NOT_IN_OMPL:
+        if method in NOT_IN_OMPL:
             assert row[col["rows"]].startswith("printed only")
             assert row[col["success (ours)"]] == DASH
         else:
@@ -404,7 +418,7 @@ def test_paper_optimum_and_improvement_tables(outputs, optimum_lower) -> None:
     printed_col = next(h for h in header if h.startswith("improvement % in length (printed"))
     for row in rows:
         terrain, n, versus = int(row[0][1:]), int(row[col["IMPSO N"]]), row[col["versus"]]
-        paper_method = versus if versus in pn.NOT_IN_OMPL or versus in pn.OMPL_COUNTERPART else None
+        paper_method = versus if versus in NOT_IN_OMPL or versus in pn.OMPL_COUNTERPART else None
         got = number(row[col[printed_col]])
         if paper_method is None or (terrain > 1 and paper_method in pn.OMPL_COUNTERPART):
             assert got is None, row
