@@ -445,8 +445,7 @@ def figures(rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from compare.plot import planner_colors
-    from impso_ompl.plotting import save_figure
+    from impso_ompl.plotting import planner_colors, save_figure
 
     table = summary(rows)
     kinds = [k for k in KINDS if any(r["kind"] == k for r in rows)]

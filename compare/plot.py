@@ -2,7 +2,7 @@
 
 Reads only the SQLite database (:func:`compare.benchdb.read_results`), its best-path sidecar
 and the world files named in the experiments table; OMPL is not needed. For every experiment
-(world) it writes, as PNG and PDF:
+(world) it writes, as PNG and PDF (drawn by :mod:`impso_ompl.plotting`):
 
 * ``<world>_time`` -- boxplots of planning time per planner (s);
 * ``<world>_length`` -- boxplots of path length, raw solution beside smoothed path (m), with
@@ -30,295 +30,30 @@ import math
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Union
 
-import matplotlib
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 from numpy.typing import NDArray
 
 from compare.benchdb import ExperimentResults, PlannerResults, read_results, sidecar_path
 from compare.options import Parser, at_least, out_dir
+from impso_ompl.plotting import (
+    Runs,
+    benchmark_style,
+    boxes_figure,
+    convergence_figure,
+    paths_figure,
+    planner_colors,
+    success_figure,
+)
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 FloatArray = NDArray[np.float64]
-Runs = Sequence[tuple[FloatArray, FloatArray]]  # per run: (x (T,), best cost (T,))
-
-#: Colours of OMPL's planners and of IMPSO; IMPSO configurations get :data:`_IMPSO_SHADES`.
-_FIXED_COLORS = {
-    "IMPSO": "#d62728",
-    "PRM": "#1f77b4",
-    "RRT": "#2ca02c",
-    "RRTstar": "#ff7f0e",
-    "PRMstar": "#9467bd",
-    "RRTConnect": "#8c564b",
-    "InformedRRTstar": "#e377c2",
-    "BITstar": "#17becf",
-    "SORRTstar": "#bcbd22",
-    "AORRTC": "#7f7f7f",
-}
-_IMPSO_SHADES = ("#a50f15", "#fb6a4a", "#67000d", "#f768a1", "#cb181d", "#fcae91")
-_OTHER_COLORS = ("#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd")
-
-_FONT = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 9}
-_NO_DATA = {"ha": "center", "va": "center", "rotation": 90, "fontsize": 8, "color": "#666666"}
-_DASHED = {"color": "black", "linestyle": "--", "linewidth": 0.9}
-
-
-def planner_colors(labels: Sequence[str]) -> dict[str, str]:
-    """One colour per planner label, stable for a given list of labels."""
-    colors: dict[str, str] = {}
-    impso = other = 0
-    for label in labels:
-        if label in colors:
-            continue
-        if label in _FIXED_COLORS:
-            colors[label] = _FIXED_COLORS[label]
-        elif label.startswith("IMPSO"):
-            colors[label] = _IMPSO_SHADES[impso % len(_IMPSO_SHADES)]
-            impso += 1
-        else:
-            colors[label] = _OTHER_COLORS[other % len(_OTHER_COLORS)]
-            other += 1
-    return colors
-
-
-def _figure(width: float, height: float, ncols: int = 1) -> tuple[Figure, list[Axes]]:
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig, [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
-
-
-def _style_labels(ax: Axes, labels: Sequence[str]) -> None:
-    long = max((len(t) for t in labels), default=0) > 9 or len(labels) > 6
-    ax.set_xticks(range(1, len(labels) + 1))
-    ax.set_xticklabels(labels, rotation=30 if long else 0, ha="right" if long else "center")
-    ax.grid(axis="y", alpha=0.3)
-
-
-def _finite(values: FloatArray) -> FloatArray:
-    values = np.asarray(values, dtype=np.float64)
-    return values[np.isfinite(values)]
-
-
-def _draw_boxes(
-    ax: Axes,
-    data: Sequence[FloatArray],
-    positions: Sequence[float],
-    colors: Sequence[str],
-    width: float,
-    light: bool = False,
-) -> None:
-    for values, x, color in zip(data, positions, colors, strict=True):
-        finite = _finite(values)
-        if finite.size == 0:
-            ax.text(x, 0.5, "no data", transform=ax.get_xaxis_transform(), **_NO_DATA)
-            continue
-        style = {"facecolor": color, "edgecolor": color, "alpha": 0.35 if light else 0.8}
-        ax.boxplot(
-            [finite],
-            positions=[x],
-            widths=width,
-            patch_artist=True,
-            manage_ticks=False,
-            boxprops={**style, "hatch": "///"} if light else style,
-            flierprops={"marker": ".", "markersize": 4, "markeredgecolor": color},
-            medianprops={"color": "black", "linewidth": 1.2},
-        )
-
-
-def boxes_figure(
-    labels: Sequence[str],
-    panels: Sequence[tuple[Sequence[Sequence[FloatArray]], str]],
-    colors: Mapping[str, str],
-    title: str,
-    *,
-    reference: tuple[float, str] | None = None,
-) -> Figure:
-    """One panel per ``(series, y label)``: a box per planner, or two per planner when
-    ``series`` holds two lists (hatched: the first, raw; solid: the second, smoothed).
-
-    Args:
-        labels: planner labels (P,); ``series``: one or two lists of P arrays (NaN ignored).
-        colors: label -> colour.
-        title: figure title.
-        reference: optional (y value, legend text) dashed line on every panel.
-
-    Single boxes get a log axis when their positive values span more than 30x.
-    """
-    n, paired = len(labels), len(panels[0][0]) == 2
-    width = max(4.5, 1.2 + 1.1 * n) if paired else max(4.0, 1.0 + 0.9 * n)
-    fig, axes = _figure(width * len(panels), 3.6 if paired else 3.4, ncols=len(panels))
-    x = np.arange(1, n + 1, dtype=np.float64)
-    cols = [colors[t] for t in labels]
-    for ax, (series, ylabel) in zip(axes, panels, strict=True):
-        handles: list[Any] = []
-        if paired:
-            _draw_boxes(ax, series[0], x - 0.2, cols, 0.36, light=True)
-            _draw_boxes(ax, series[1], x + 0.2, cols, 0.36)
-            handles += [
-                Patch(facecolor="#999999", alpha=0.35, hatch="///", label="raw"),
-                Patch(facecolor="#999999", alpha=0.8, label="smoothed"),
-            ]
-        else:
-            _draw_boxes(ax, series[0], x, cols, 0.6)
-            values = np.concatenate([_finite(d) for d in series[0]]) if n else np.zeros(0)
-            positive = values[values > 0]
-            if positive.size and positive.max() / positive.min() > 30.0:
-                ax.set_yscale("log")
-        if reference is not None and math.isfinite(reference[0]):
-            handles.append(ax.axhline(reference[0], label=reference[1], **_DASHED))
-        if handles:
-            ax.legend(handles=handles, loc="best", frameon=False)
-        _style_labels(ax, labels)
-        ax.set_xlim(0.4, n + 0.6)
-        ax.set_ylabel(ylabel)
-    fig.suptitle(title)
-    return fig
-
-
-def success_figure(
-    labels: Sequence[str],
-    solved: Sequence[int],
-    runs: Sequence[int],
-    colors: Mapping[str, str],
-    title: str,
-) -> Figure:
-    """Bars of the fraction of runs with an exact solution (%), annotated ``solved/runs``."""
-    fig, (ax,) = _figure(max(4.0, 1.0 + 0.9 * len(labels)), 3.2)
-    rate = [100.0 * s / r if r else 0.0 for s, r in zip(solved, runs, strict=True)]
-    x = np.arange(1, len(labels) + 1)
-    ax.bar(x, rate, width=0.6, color=[colors[t] for t in labels], alpha=0.85)
-    for xi, r, s, n in zip(x, rate, solved, runs, strict=True):
-        ax.text(xi, r + 2.0, f"{s}/{n}", ha="center", va="bottom", fontsize=8)
-    ax.set_ylim(0, 112)
-    _style_labels(ax, labels)
-    ax.set_ylabel("runs with an exact solution (%)")
-    ax.set_title(title)
-    return fig
-
-
-def _quantiles(matrix: FloatArray) -> FloatArray:
-    """(3, T) 25/50/75 % quantiles over the rows of (R, T); NaN counts as +inf (not solved)."""
-    filled = np.where(np.isnan(matrix), np.inf, matrix)
-    q = np.quantile(filled, [0.25, 0.5, 0.75], axis=0, method="inverted_cdf")
-    return np.where(np.isfinite(q), q, np.nan)
-
-
-def step_matrix(series: Runs, grid: FloatArray) -> FloatArray:
-    """(R, G) value of each run's step function (x (T,), y (T,)) at ``grid`` (G,).
-
-    The value at g is y at the last x <= g (NaN before the first sample); after the run's last
-    sample the last value holds (a run that stopped keeps its final best cost).
-    """
-    out = np.full((len(series), grid.size), np.nan)
-    for r, (x, y) in enumerate(series):
-        order = np.argsort(x, kind="stable")
-        x, y = x[order], y[order]
-        k = np.searchsorted(x, grid, side="right") - 1
-        valid = k >= 0
-        out[r, valid] = y[k[valid]]
-    return out
-
-
-def convergence_figure(
-    by_iteration: Mapping[str, Runs],
-    by_time: Mapping[str, Runs],
-    colors: Mapping[str, str],
-    title: str,
-    *,
-    optimum: float = math.nan,
-    finals: Mapping[str, tuple[float, float, float]] | None = None,
-) -> Figure:
-    """Best cost vs iteration (left) and vs time (right): median line, interquartile band.
-
-    Each curve ends where the planner's longest run ends (a run that stopped earlier keeps its
-    last value).
-
-    Args:
-        by_iteration: label -> runs of (iterations (T,), best cost (T,)); NaN = infeasible.
-        by_time: label -> runs of (time (T,) s, best cost (T,)).
-        colors: label -> colour.
-        title: figure title.
-        optimum: lower bound of the optimum (dashed line), world units.
-        finals: label -> (iterations, time s, length m) medians of the solutions the planner
-            reported, drawn as a diamond on both panels (IMPSO reports its swarm's best after
-            a final refinement, which the per-iteration history does not include).
-    """
-    fig, axes = _figure(10.0, 3.8, ncols=2)
-    panels = ((0, axes[0], by_iteration, "iteration"), (1, axes[1], by_time, "time (s)"))
-    for k, ax, data, xlabel in panels:
-        for label, runs in data.items():
-            tops = [float(np.nanmax(x)) for x, _y in runs if x.size]
-            if not tops:
-                continue
-            top = max(tops)
-            grid = np.arange(0.0, top + 1.0) if k == 0 else np.linspace(0.0, top, 400)
-            q = _quantiles(step_matrix(runs, grid))
-            color = colors[label]
-            ax.plot(grid, q[1], color=color, linewidth=1.6, label=f"{label} (n={len(runs)})")
-            ax.fill_between(grid, q[0], q[2], color=color, alpha=0.2, linewidth=0)
-        for label, final in (finals or {}).items():
-            if all(math.isfinite(v) for v in final):
-                ax.plot(
-                    [final[k]], [final[2]], marker="D", ms=6, color=colors[label], ls="none",
-                    markeredgecolor="black", label=f"{label}: reported solution (median)",
-                )  # fmt: skip
-        if math.isfinite(optimum):
-            ax.axhline(optimum, label="optimum (lower bound)", **_DASHED)
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("best path length (m)")
-        ax.grid(alpha=0.3)
-        if ax.has_data():
-            ax.legend(loc="best", frameon=False)
-        else:
-            ax.text(0.5, 0.5, "no progress data", transform=ax.transAxes, ha="center")
-    axes[0].set_title("IMPSO: best cost per iteration")
-    axes[1].set_title("best cost over time")
-    fig.suptitle(title)
-    return fig
-
-
-def paths_figure(
-    world: Any,
-    paths: Mapping[str, tuple[FloatArray, FloatArray]],
-    colors: Mapping[str, str],
-    title: str,
-) -> Figure:
-    """The world with each planner's best smoothed path (solid) and its raw solution (faint).
-
-    Args:
-        world: an :class:`impso_ompl.world.World`.
-        paths: label -> (raw (L, 2), smoothed (L', 2)).
-        colors: label -> colour.
-        title: axes title.
-    """
-    from impso_ompl.plotting import draw_world
-
-    xmin, ymin, xmax, ymax = (float(v) for v in world.bounds)
-    aspect = float(np.clip((ymax - ymin) / (xmax - xmin), 0.3, 3.0))
-    fig, (ax,) = _figure(7.0, 5.6 * aspect)
-    draw_world(ax, world)
-    for label, (raw, smoothed) in paths.items():
-        color = colors[label]
-        # IMPSO's paths on top: shortest paths of different planners often coincide
-        top = 2 if label.startswith("IMPSO") else 0
-        ax.plot(raw[:, 0], raw[:, 1], color=color, linewidth=0.8, alpha=0.35, zorder=4 + top)
-        ax.plot(
-            smoothed[:, 0], smoothed[:, 1], color=color, linewidth=1.6, zorder=5 + top, label=label
-        )
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
-    ax.set_title(title)
-    return fig
-
-
-# ---------------------------------------------------------------------------------------------
-# The database's figures.
 
 #: What a figure function of one experiment returns: the figure, or why it cannot be drawn.
-Drawn = Figure | str
+Drawn = Union["Figure", str]
 
 
 def _progress_runs(planner: PlannerResults, x_column: str) -> list[tuple[FloatArray, FloatArray]]:
@@ -491,7 +226,7 @@ def plot_database(
     skipped: dict[str, list[str]] = {}
     for exp in experiments:
         stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in exp.name)
-        with matplotlib.rc_context(_FONT):  # text takes the sizes when it is created
+        with benchmark_style():
             figures = _experiment_figures(exp, db, colors)
         for kind, fig in figures.items():
             if isinstance(fig, str):

@@ -29,8 +29,8 @@ from compare.executor import SCHEDULER_ENV
 from compare.experiment import BenchSettings, WorldInfo, experiment_properties, impso_seed
 from compare.ompl_log import merge_logs
 from compare.planners import PLANNERS_ENV, PlannerSpecError, parse_planner_list
-from compare.plot import _quantiles, step_matrix
 from compare.progress import ProgressBar
+from impso_ompl.plotting import _quantiles, step_matrix
 from impso_ompl.world import Rectangle, World
 
 ROOT = Path(__file__).resolve().parents[1]
