@@ -33,26 +33,23 @@ def norms(a: FloatArray) -> FloatArray:
 # ----------------------------------------------------------------------------------------
 
 
-def constriction_factor(eta: float, kappa: float = 1.0) -> float:
-    """Regularized factor RF of eq. (11) by Clerc's general constriction rule.
+def constriction_factor(eta: float) -> float:
+    """Regularized factor RF of eq. (11) by Clerc's constriction rule (kappa = 1).
 
-    ``chi = 2 kappa / |2 - phi - sqrt(phi^2 - 4 phi)|`` for ``phi > 4`` and ``sqrt(kappa)``
-    otherwise (where eq. (11)'s root is imaginary and the modulus of the complex value is 1).
+    ``chi = 2 / |2 - phi - sqrt(phi^2 - 4 phi)|`` for ``phi > 4`` and 1 otherwise (where eq.
+    (11)'s root is imaginary and the modulus of the complex value is 1).
 
     Args:
         eta: ``eta1 + eta2`` (eq. 12), >= 0.
-        kappa: Clerc's kappa in (0, 1].
 
     Returns:
         RF; 1 for the paper's eta = 3, 0.7298 for eta = 4.1.
     """
     if not (math.isfinite(eta) and eta >= 0.0):
         raise ValueError(f"constriction_factor: eta must be finite and >= 0, got {eta!r}")
-    if not (0.0 < kappa <= 1.0):
-        raise ValueError(f"constriction_factor: kappa must lie in (0, 1], got {kappa!r}")
     if eta <= 4.0:
-        return math.sqrt(kappa)
-    return 2.0 * kappa / abs(2.0 - eta - math.sqrt(eta * eta - 4.0 * eta))
+        return 1.0
+    return 2.0 / abs(2.0 - eta - math.sqrt(eta * eta - 4.0 * eta))
 
 
 def vrs_coefficients(inertia: float, eta1: float, eta2: float) -> tuple[float, float, float]:
