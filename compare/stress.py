@@ -106,8 +106,6 @@ def make_tasks(
     World ``k`` of spec ``s`` gets ``random_world`` seed ``seed * 1_000_003 + k``; planner seeds
     are consecutive from ``seed * 100_000_007`` so that every solve has its own seed.
     """
-    if solves < 1 or per_world < 1:
-        raise ValueError(f"solves and per_world must be >= 1, got {solves!r}, {per_world!r}")
     tasks: list[WorldTask] = []
     planner_seed = seed * 100_000_007
     files = [p for p in TERRAINS if p.exists()] if terrains else []

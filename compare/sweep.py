@@ -113,8 +113,6 @@ def run_experiments(
     """Run every experiment's parts on ``executor``; write each merged log (and OMPL's
     messages, ``.console``, when there were any) to ``logs_dir``. A progress bar on stderr
     counts runs as parts finish (``progress``); failed parts are said as they end."""
-    if block < 1:
-        raise ValueError(f"block: must be >= 1, got {block}")
     numbered = _parts(experiments, block)
     total = sum(part.weight for _e, part in numbered)
     bar = ProgressBar(total, enabled=progress)
