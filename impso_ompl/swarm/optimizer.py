@@ -137,7 +137,6 @@ class SwarmOptimizer:
             personal bests, the archive and the polished incumbent, and never gets worse.
         x, v, pb_x: (N, K, D) positions, velocities, personal bests (after initialisation).
         roadmap: the :class:`~impso_ompl.swarm.roadmap.Roadmap` (None before one is built).
-        refine_time: seconds spent in the refinement so far.
     """
 
     def __init__(
@@ -170,7 +169,6 @@ class SwarmOptimizer:
         self.objective, self.params, self.rng, self.dim = objective, params, rng, d
         self.iteration = self.rounds = self.improve_rounds = 0
         self.k = params.waypoints
-        self.refine_time = 0.0
         self.best_cost = self.best_violation = float("inf")
         self.roadmap: Roadmap | None = None
         self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
@@ -640,7 +638,6 @@ class SwarmOptimizer:
         feasible and never longer)."""
         if not self.params.refine or self._check is None:
             return
-        t = time.perf_counter()
         pick = np.zeros(0, dtype=np.int64)  # before the swarm exists: the archive alone
         if self._ready:
             feasible = np.nonzero((self.pb_viol <= 0.0) & (self._pb_fresh | (not fresh_only)))[0]
@@ -686,7 +683,6 @@ class SwarmOptimizer:
             self._a_fresh[a_ok] = False
             self._know(paths)
         self._update_gbest()
-        self.refine_time += time.perf_counter() - t
 
     # ------------------------------------------------------------------ anytime stages
 
@@ -925,10 +921,7 @@ class SwarmOptimizer:
         b = x.shape[0]
         checked = np.zeros(b, dtype=bool)
         if not self._lazy:  # an objective without lengths: the whole objective, row chunks
-            if partial:
-                out, m = yield from self._evaluate_rows.prefix(x)
-            else:
-                out, m = (yield from self._evaluate_rows(x)), b
+            out, m = yield from _rows(self._evaluate_rows, x, partial)
             cost, viol = np.full(b, np.inf), np.full(b, UNKNOWN)
             if m:
                 cost[:m] = np.asarray(out[0], dtype=np.float64).reshape(m)
@@ -947,11 +940,7 @@ class SwarmOptimizer:
                 viol[rows[done]], checked[rows[done]] = values[done], True
             else:
                 assert self._violation_rows is not None
-                check = self._violation_rows
-                if partial:
-                    out, m = yield from check.prefix(paths)
-                else:
-                    out, m = (yield from check(paths)), rows.shape[0]
+                out, m = yield from _rows(self._violation_rows, paths, partial)
                 if m:
                     viol[rows[:m]] = np.asarray(out, dtype=np.float64).reshape(m)
                     checked[rows[:m]] = True
@@ -970,10 +959,7 @@ class SwarmOptimizer:
         flat = segs.reshape(segs.shape[0], -1)
         unique, inverse = np.unique(flat, axis=0, return_inverse=True)
         assert self._segment_rows is not None
-        if partial:
-            out, m = yield from self._segment_rows.prefix(unique.reshape(-1, 2, d))
-        else:
-            out, m = (yield from self._segment_rows(unique.reshape(-1, 2, d))), unique.shape[0]
+        out, m = yield from _rows(self._segment_rows, unique.reshape(-1, 2, d), partial)
         values = np.full(unique.shape[0], np.nan)
         if m:
             values[:m] = np.asarray(out, dtype=np.float64).reshape(m)
@@ -1082,6 +1068,14 @@ def _rerooted(path: FloatArray, start: FloatArray) -> FloatArray:
 def _padded(path: FloatArray, width: int) -> FloatArray:
     """(width, D) ``path`` with its last vertex repeated."""
     return np.concatenate((path, np.repeat(path[-1:], width - path.shape[0], axis=0)))
+
+
+def _rows(batch: Batch, x: FloatArray, partial: bool) -> Work[tuple[Any, int]]:
+    """``(out, m)``: ``batch`` of the rows ``0 .. m-1`` of ``x``, all of them unless
+    ``partial``, where a stop ends it with the rows done (:meth:`Batch.prefix`)."""
+    if partial:
+        return (yield from batch.prefix(x))
+    return (yield from batch(x)), x.shape[0]
 
 
 def _pair(opt: SwarmOptimizer) -> tuple[FloatArray, FloatArray]:
