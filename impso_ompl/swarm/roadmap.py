@@ -793,16 +793,11 @@ class Roadmap:
     # ------------------------------------------------------------------ internals
 
     def _polylines(self, seq: IntArray) -> FloatArray:
-        """(B, W, D) vertices of node sequences, repeated padding dropped, goal-padded."""
+        """(B, W, D) vertices of node sequences (each ending at the goal), repeated padding
+        dropped, goal-padded."""
         keep = np.ones_like(seq, dtype=bool)
         keep[:, 1:] = seq[:, 1:] != seq[:, :-1]
-        length = keep.sum(axis=1)
-        order = np.argsort(~keep, axis=1, kind="stable")
-        seq = np.take_along_axis(seq, order, axis=1)
-        width = int(length.max())
-        seq = seq[:, :width]
-        seq = np.where(np.arange(width)[None, :] < length[:, None], seq, 1)  # pad with goal
-        return self.nodes[seq]
+        return kept_first(self.nodes[seq], keep)[:, : int(keep.sum(axis=1).max())]
 
     def _simplified(self, polys: FloatArray) -> Work[tuple[FloatArray, BoolArray]]:
         """:func:`simplify`: the first polyline alone first (a stop there unwinds), then the
