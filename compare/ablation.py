@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from compare import study
 from compare.options import at_least
 from compare.sweep import Experiment
+from impso_ompl.planner import label_value
 
 FloatArray = NDArray[np.float64]
 #: terrain -> variant key -> per-run arrays
@@ -371,9 +372,7 @@ _VERDICT_TEXT = (
 def _variants_table() -> str:
     rows = []
     for v in VARIANTS:
-        params = (
-            ", ".join(f"{k}={study.param_text(val)}" for k, val in v.params.items()) or study.DASH
-        )
+        params = ", ".join(f"{k}={label_value(val)}" for k, val in v.params.items()) or study.DASH
         final = ("smoothed" if v.smoothed else "raw") + (
             f" (runs of {v.runs_of})" if v.runs_of else ""
         )
@@ -449,8 +448,7 @@ def run(s: study.Study) -> str:
     """Every variant on every terrain; the report."""
     base = {"swarm_size": s.args.swarm_size, "iterations": s.args.iterations, **study.PROTOCOL}
     texts = {
-        v.key: "IMPSO:"
-        + ",".join(f"{k}={study.param_text(x)}" for k, x in {**base, **v.params}.items())
+        v.key: "IMPSO:" + ",".join(f"{k}={label_value(x)}" for k, x in {**base, **v.params}.items())
         for v in VARIANTS
         if v.runs_of is None
     }

@@ -173,26 +173,16 @@ def load_average() -> str:
         return "unknown"
 
 
-def param_text(value: Any) -> str:
-    """A parameter value as the planner texts write it (``on``/``off``, ``a/b/c``, ``%g``)."""
-    if isinstance(value, bool):
-        return "on" if value else "off"
-    if isinstance(value, tuple):
-        return "/".join(param_text(v) for v in value)
-    if isinstance(value, float):
-        return f"{value:g}"
-    return str(value)
-
-
 def impso_defaults_text(
     skip: Sequence[str] = ("swarm_size", "iterations", "seed", *PROTOCOL),
 ) -> str:
     """Every default of ``IMPSOParams`` but ``skip``, as ``name=value`` text."""
+    from impso_ompl.planner import label_value
     from impso_ompl.swarm.params import IMPSOParams
 
     defaults = IMPSOParams()
     return ", ".join(
-        f"{f.name}={param_text(getattr(defaults, f.name))}"
+        f"{f.name}={label_value(getattr(defaults, f.name))}"
         for f in dataclasses.fields(defaults)
         if f.name not in skip
     )

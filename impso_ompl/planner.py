@@ -108,11 +108,13 @@ def accessor_names(name: str) -> tuple[str, str]:
     return f"set{suffix}", f"get{suffix}"
 
 
-def _label_value(value: object) -> str:
+def label_value(value: object) -> str:
+    """A parameter value as configuration names and planner texts write it (``on``/``off``,
+    ``a/b/c``, ``%g``)."""
     if isinstance(value, bool):
         return "on" if value else "off"
     if isinstance(value, (tuple, list)):
-        return "/".join(_label_value(v) for v in value)
+        return "/".join(label_value(v) for v in value)
     if isinstance(value, float):
         return f"{value:g}"
     return str(value)
@@ -123,7 +125,7 @@ def configuration_name(params: IMPSOParams, base: str = BASE_NAME) -> str:
     changed = {k: v for k, v in params.non_default().items() if k != "seed"}
     if not changed:
         return base
-    parts = [f"{SHORT_LABELS.get(k, k)}={_label_value(v)}" for k, v in changed.items()]
+    parts = [f"{SHORT_LABELS.get(k, k)}={label_value(v)}" for k, v in changed.items()]
     return f"{base}[{','.join(parts)}]"
 
 
