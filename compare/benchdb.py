@@ -27,9 +27,6 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-#: Tables every OMPL benchmark database has.
-OMPL_TABLES = ("experiments", "plannerConfigs", "enums", "runs", "progress")
-
 #: Run properties the benchmark adds to every run: log name ("words TYPE") -> meaning.
 #: In the database the words are joined by ``_`` (``"raw length REAL"`` -> ``raw_length``).
 #: Empty (NULL) when the run found no exact solution; IMPSO-only ones are NULL for others.

@@ -217,7 +217,7 @@ class _Recorder:
 
     def post_run(self, planner: Any, _run_properties: Any) -> None:
         try:
-            i = self.index[planner.getName()]  # names are unique (checked in run_world)
+            i = self.index[planner.getName()]  # names are unique (parse_planner_list)
             run = self.first_run + len(self.columns[i])
             try:
                 columns, series = self._measure(i, run)
@@ -311,11 +311,11 @@ def run_world(
     first_run: int = 0,
     runs: int | None = None,
 ) -> PartResult:
-    """Benchmark ``specs`` on ``world`` (``runs`` runs each, default ``settings.runs``, numbered
-    from ``first_run``); OMPL's RNG is seeded by the caller (:func:`compare.executor.call_part`).
+    """Benchmark ``specs`` (distinct names, as :func:`compare.planners.parse_planner_list`
+    makes them) on ``world`` (``runs`` runs each, default ``settings.runs``, numbered from
+    ``first_run``); OMPL's RNG is seeded by the caller (:func:`compare.executor.call_part`).
 
     Raises:
-        ValueError: two planners with the same name.
         OSError: OMPL could not write its log.
     """
     from ompl import tools as ot
@@ -325,12 +325,6 @@ def run_world(
     ss = make_setup(world)
     planners = [spec.create(ss.getSpaceInformation()) for spec in specs]
     names = [p.getName() for p in planners]
-    for k, name in enumerate(names):
-        if name in names[:k]:
-            first = specs[names.index(name)].text
-            raise ValueError(
-                f"{info.name}: planners {first!r} and {specs[k].text!r} have the same name {name!r}"
-            )
     bench = ot.Benchmark(ss, info.name)
     for planner in planners:
         bench.addPlanner(planner)
