@@ -108,24 +108,17 @@ def initial_positions(
     rng: np.random.Generator,
 ) -> FloatArray:
     """(n, K, D) initial waypoints by ``strategy`` ("uniform", "line", "mixed"), in bounds."""
-    d = start.shape[0]
     if strategy == "uniform":
-        x = rng.uniform(lower, upper, size=(n, k, d))
-    elif strategy == "line":
+        return np.clip(rng.uniform(lower, upper, size=(n, k, start.shape[0])), lower, upper)
+    if strategy == "line":
         x = line_noise(n, k, start, goal, rng)
-        x[0] = straight_line(start, goal, k)
     elif strategy == "mixed":
         n_line = round(LINE_SHARE * n)
-        x = np.concatenate(
-            (
-                line_noise(n_line, k, start, goal, rng),
-                via_paths(n - n_line, k, start, goal, lower, upper, rng),
-            ),
-            axis=0,
-        )
-        x[0] = straight_line(start, goal, k)
+        lines = line_noise(n_line, k, start, goal, rng)
+        x = np.concatenate((lines, via_paths(n - n_line, k, start, goal, lower, upper, rng)))
     else:
         raise ValueError(f"initial_positions: unknown strategy {strategy!r}")
+    x[0] = straight_line(start, goal, k)  # the straight line itself is one particle
     return np.clip(x, lower, upper)
 
 
