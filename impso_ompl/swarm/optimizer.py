@@ -834,8 +834,9 @@ class SwarmOptimizer:
             b = op.best_index(cost, viol)
             self.best_x = xs[0] if b < len(xs) else a_x[b - len(xs)].copy()
             self.best_cost, self.best_violation = float(cost[b]), float(viol[b])
-        line_wins = self._line is not None and bool(
-            op.better(np.array([self._line_cost]), np.zeros(1), *_pair(self))[0]
+        # the incumbent (feasible) beats an infeasible best, or a feasible one that is longer
+        line_wins = self._line is not None and (
+            not self.feasible or self._line_cost < self.best_cost
         )
         self._best_is_line = line_wins or (self._line is not None and cost.shape[0] == 0)
         if self._best_is_line:
@@ -1076,11 +1077,6 @@ def _rows(batch: Batch, x: FloatArray, partial: bool) -> Work[tuple[Any, int]]:
     if partial:
         return (yield from batch.prefix(x))
     return (yield from batch(x)), x.shape[0]
-
-
-def _pair(opt: SwarmOptimizer) -> tuple[FloatArray, FloatArray]:
-    """(cost (1,), violation (1,)) of the best particle or archive path (inf before any)."""
-    return np.array([opt.best_cost]), np.array([opt.best_violation])
 
 
 def _vector(name: str, value: ArrayLike) -> FloatArray:
