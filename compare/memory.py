@@ -17,7 +17,6 @@ results), which is real growth of a few kB per run, not a leak.
 
 from __future__ import annotations
 
-import argparse
 import gc
 import json
 import sys
@@ -26,7 +25,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from compare.options import Parser, at_least, impso_params, seconds
+from compare.options import Parser, at_least, checked, impso_params, seconds
+from impso_ompl.world import load_world
 
 Samples = list[tuple[int, float]]  # (solves done, RSS MB)
 
@@ -43,16 +43,6 @@ def rss_mb() -> float:
     import resource
 
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
-
-def _world_file(text: str) -> Any:
-    """``--world``: a world file, loaded (a bad one exits 2 naming it)."""
-    from impso_ompl.world import WorldError, load_world
-
-    try:
-        return load_world(text)
-    except WorldError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _growth(samples: Samples, warmup: int, alive: int) -> dict[str, Any]:
@@ -141,7 +131,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--every", type=at_least(1), default=100, help="sample RSS every N solves")
     parser.add_argument("--warmup", type=at_least(0), default=100, help="solves before the base")
     parser.add_argument("--time", type=seconds, default=10.0, help="time limit per solve, s")
-    parser.add_argument("--world", type=_world_file, help="world file (default: a random world)")
+    parser.add_argument(
+        "--world", type=checked(load_world), help="world file (default: a random world)"
+    )
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--limit", type=float, default=20.0, help="growth limit, MB")
     parser.add_argument("--json", action="store_true", help="print one JSON object")

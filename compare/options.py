@@ -3,8 +3,9 @@
 :class:`Parser` is an ``argparse.ArgumentParser`` whose errors are one line on stderr
 (``prog: error: argument --out: ...``) and exit status 2, without the usage block. The
 ``type=`` functions check a value when the command line is parsed, before any work: an output
-directory or file that can be written (:func:`out_dir`, :func:`out_file`), an integer bound
-below (:func:`at_least`), a finite positive number of seconds (:func:`seconds`);
+directory or file that can be written (:data:`out_dir`, :data:`out_file`), an integer bound
+below (:func:`at_least`), a finite positive number of seconds (:func:`seconds`), any check
+that raises ``ValueError`` (:func:`checked`);
 :func:`impso_params` reads and checks ``--param KEY=VALUE`` items.
 """
 
@@ -17,29 +18,29 @@ from pathlib import Path
 from typing import Any
 
 from impso_ompl.cli import OneLineParser
+from impso_ompl.outputs import check_output_dir, check_output_file
 
 #: ``argparse.ArgumentParser`` with one-line errors (exit status 2), as ``impso-ompl``'s.
 Parser = OneLineParser
 
 
-def out_dir(text: str) -> Path:
-    """An output directory: an existing writable one, or one that can be created."""
-    from impso_ompl.outputs import check_output_dir
+def checked(check: Callable[[str], Any]) -> Callable[[str], Any]:
+    """A ``type=`` that returns ``check(text)``; its ``ValueError`` (a ``WorldError`` too)
+    becomes argparse's one-line error naming the option."""
 
-    try:
-        return check_output_dir(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+    def parse(text: str) -> Any:
+        try:
+            return check(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
 
 
-def out_file(text: str) -> Path:
-    """An output file: not a directory, in a directory that exists or can be created."""
-    from impso_ompl.outputs import check_output_file
-
-    try:
-        return check_output_file(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+#: An output directory: an existing writable one, or one that can be created.
+out_dir: Callable[[str], Path] = checked(check_output_dir)
+#: An output file: not a directory, in a directory that exists or can be created.
+out_file: Callable[[str], Path] = checked(check_output_file)
 
 
 def at_least(least: int) -> Callable[[str], int]:
