@@ -246,30 +246,19 @@ def _optimum_table(p: Protocol) -> str:
         )
         straight = float(np.hypot(*np.subtract(world.goal, world.start)))
         rows.append(
-            [
-                f"#{terrain}",
-                f"`worlds/terrain{terrain}.toml` (reconstructed)",
-                f"{info.optimal_lower:.4f}",
-                f"{info.optimal_upper:.4f}",
-                f"{straight:.4f}",
-                fmt(length),
-                DASH if n is None else str(n),
-                fmt(gap),
-                printed,
-            ]
+            {
+                "terrain": f"#{terrain}",
+                "map": f"`worlds/terrain{terrain}.toml` (reconstructed)",
+                "L* lower (exact optimum)": f"{info.optimal_lower:.4f}",
+                "L* upper": f"{info.optimal_upper:.4f}",
+                "straight line (blocked)": f"{straight:.4f}",
+                "best mean smoothed IMPSO length (ours)": fmt(length),
+                "at N": DASH if n is None else str(n),
+                "gap % to L* (ours)": fmt(gap),
+                "IMPSO length (printed, paper's map)": printed,
+            }
         )
-    header = (
-        "terrain",
-        "map",
-        "L* lower (exact optimum)",
-        "L* upper",
-        "straight line (blocked)",
-        "best mean smoothed IMPSO length (ours)",
-        "at N",
-        "gap % to L* (ours)",
-        "IMPSO length (printed, paper's map)",
-    )
-    return markdown_table(header, rows)
+    return markdown_table(tuple(rows[0]), [list(row.values()) for row in rows])
 
 
 def _improvement_rows(p: Protocol, g: Group, n: int) -> list[list[str]]:
