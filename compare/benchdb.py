@@ -81,14 +81,6 @@ def column_name(log_name: str) -> str:
     return "_".join(log_name.split()[:-1])
 
 
-def planner_label(db_name: str) -> str:
-    """Display name of a planner: the database's ``geometric_RRTstar`` -> ``RRTstar``."""
-    for prefix in ("geometric_", "control_"):
-        if db_name.startswith(prefix):
-            return db_name[len(prefix) :]
-    return db_name
-
-
 # ---------------------------------------------------------------------------------------------
 # The database.
 
@@ -191,7 +183,8 @@ class PlannerResults:
 
     @property
     def label(self) -> str:
-        return planner_label(self.name)
+        """Display name: the database's ``geometric_RRTstar`` -> ``RRTstar``."""
+        return self.name.removeprefix("geometric_").removeprefix("control_")
 
     @property
     def run_count(self) -> int:
