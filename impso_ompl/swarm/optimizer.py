@@ -186,21 +186,18 @@ class SwarmOptimizer:
         self._polish_floor = float("inf")  # an incumbent this long is polished out
         self._best_is_line = False
         self._evaluate_rows = Batch(objective)
-        self._path_violation = getattr(objective, "path_violation", None)
-        pv = self._path_violation
+        self._path_violation = pv = getattr(objective, "path_violation", None)
         self._check = (
             None if pv is None else {site: Batch(pv) for site in ("shortcut", "pull", "split")}
         )
         self._violation_rows = None if pv is None else Batch(pv)
-        additive = bool(getattr(objective, "additive", False)) and hasattr(objective, "lengths")
-        self._segment_rows = (
-            Batch(objective.segment_violation)  # type: ignore[attr-defined]
-            if additive and getattr(objective, "expensive", False)
-            else None
-        )
-        lazy = all(hasattr(objective, m) for m in ("lengths", "paths")) and pv is not None
-        self._lazy = lazy  # lengths first, violations only where they can matter
         self._expensive = bool(getattr(objective, "expensive", False))
+        # an additive, expensive violation is checked in chunks of segments
+        segments = getattr(objective, "segment_violation", None)
+        additive = bool(getattr(objective, "additive", False)) and hasattr(objective, "lengths")
+        self._segment_rows = Batch(segments) if additive and segments and self._expensive else None
+        # lazy: lengths first, violations only where they can matter
+        self._lazy = all(hasattr(objective, m) for m in ("lengths", "paths")) and pv is not None
         self._marks = landmarks(getattr(objective, "landmarks", None), d)
         self._reference: FloatArray | None = None  # class signatures are relative to it
         self._classes: set[bytes] = set()  # homotopy classes seeded or refined
