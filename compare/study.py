@@ -355,11 +355,8 @@ def main(spec: Spec, run: Callable[[Study], str], argv: Sequence[str] | None = N
     from compare.experiment import world_info
 
     args = build_parser(spec).parse_args(argv)
-    quick = args.quick
-    defaults = {
-        **(spec.quick if quick else spec.defaults),
-        "impso_time": QUICK_IMPSO_CAP if quick else IMPSO_CAP,
-    }
+    defaults = dict(spec.quick if args.quick else spec.defaults)
+    defaults["impso_time"] = QUICK_IMPSO_CAP if args.quick else IMPSO_CAP
     for name, value in defaults.items():
         if getattr(args, name) is None:
             setattr(args, name, value)
