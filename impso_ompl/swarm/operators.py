@@ -90,9 +90,7 @@ def vrs_clamp(v: FloatArray, v_at_max: FloatArray, v_at_min: FloatArray) -> Floa
     ``v_at_max``/``v_at_min`` are eqs. (6)/(7): the velocity the particle would get at the
     upper/lower position bound with the same random draws. All arrays broadcast together.
     """
-    lo = np.minimum(v_at_max, v_at_min)
-    hi = np.maximum(v_at_max, v_at_min)
-    return clip(v, lo, hi)
+    return clip(v, np.minimum(v_at_max, v_at_min), np.maximum(v_at_max, v_at_min))
 
 
 def vrs_velocity(
@@ -202,9 +200,8 @@ def reward(fitness: FloatArray, f_ref: float) -> FloatArray:
 def utilisation_probability(beta: FloatArray) -> FloatArray:
     """Eq. (14): ``Prob_i = beta_i / sum(beta)``; uniform when every reward is 0."""
     total = float(np.sum(beta))
-    n = beta.shape[0]
     if not total > 0.0 or not math.isfinite(total):
-        return np.full(n, 1.0 / n)
+        return np.full(beta.shape[0], 1.0 / beta.shape[0])
     return beta / total
 
 
