@@ -162,8 +162,7 @@ class SwarmOptimizer:
             )
         if not isinstance(params, IMPSOParams):
             raise ValueError(f"SwarmOptimizer.params: expected IMPSOParams, got {params!r}")
-        if rng is None:
-            rng = np.random.default_rng(params.seed)
+        rng = np.random.default_rng(params.seed) if rng is None else rng
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"SwarmOptimizer.rng: expected numpy.random.Generator, got {rng!r}")
         self.objective, self.params, self.rng, self.dim = objective, params, rng, d
@@ -953,9 +952,8 @@ class SwarmOptimizer:
         is a few segments, not a path), summed per path. ``partial``: a stop keeps the paths
         whose segments were all checked."""
         b, n_v, d = paths.shape
-        segs = np.stack((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2, d)
-        flat = segs.reshape(segs.shape[0], -1)
-        unique, inverse = np.unique(flat, axis=0, return_inverse=True)
+        flat = np.concatenate((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2 * d)
+        unique, inverse = np.unique(flat, axis=0, return_inverse=True)  # (S, 2 D) segments
         assert self._segment_rows is not None
         out, m = yield from _rows(self._segment_rows, unique.reshape(-1, 2, d), partial)
         values = np.full(unique.shape[0], np.nan)
