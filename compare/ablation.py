@@ -122,13 +122,11 @@ VARIANTS: tuple[Variant, ...] = _variants()
 def sign_test(wins: int, losses: int) -> float:
     """One-sided exact sign test: P(X >= wins) for X ~ Binomial(wins + losses, 1/2).
 
-    Ties are left out by the caller. 1.0 when there are no untied pairs.
+    Ties are left out by the caller. 1.0 when there are no untied pairs (C(0, 0) / 2^0).
     """
     n = wins + losses
     if wins < 0 or losses < 0:
         raise ValueError(f"sign_test: counts must be >= 0, got {wins}, {losses}")
-    if n == 0:
-        return 1.0
     return math.fsum(math.comb(n, k) for k in range(wins, n + 1)) / 2.0**n
 
 
