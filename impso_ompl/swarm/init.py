@@ -69,8 +69,7 @@ def line_noise(
     d = start.shape[0]
     base = straight_line(start, goal, k)
     dist = float(np.linalg.norm(goal - start)) or 1.0
-    lo, hi = np.log(NOISE_SCALES[0]), np.log(NOISE_SCALES[1])
-    scale = np.exp(rng.uniform(lo, hi, size=(n, 1, 1))) * dist
+    scale = np.exp(rng.uniform(*np.log(NOISE_SCALES), size=(n, 1, 1))) * dist
     t = np.arange(1, k + 1) / (k + 1)
     bump = np.sin(np.pi * t)[None, :, None] * rng.standard_normal((n, 1, d))
     jitter = 0.3 * rng.standard_normal((n, k, d))
