@@ -434,8 +434,7 @@ class Roadmap:
         self._carried = np.zeros((0, start.shape[0]))  # nodes of a previous roadmap
         # one chunked checker per kind of row, each learning its own chunk size
         self._check = {site: Batch(violation) for site in ("samples", "edges", "simplify")}
-        d = start.shape[0]
-        self.nodes = np.concatenate((start[None], goal[None], np.zeros((0, d))))
+        self.nodes = np.array((start, goal), dtype=np.float64)  # (V, D), samples from 2 on
         self.drawn = 0
         self._checked = np.zeros(0, dtype=np.int64)  # sorted pair codes already checked
         self.eu = np.zeros(0, dtype=np.int64)
