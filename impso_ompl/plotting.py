@@ -166,6 +166,13 @@ def _aspect(world: World) -> float:
     return float(np.clip((ymax - ymin) / (xmax - xmin), 0.3, 3.0))
 
 
+def _figure(width: float, height: float, ncols: int = 1) -> tuple[Figure, list[Axes]]:
+    """A figure of ``width`` x ``height`` inches on an Agg canvas with ``ncols`` axes in a row."""
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
+
+
 def world_figure(
     world: World,
     paths: Mapping[str, ArrayLike] | None = None,
@@ -175,9 +182,7 @@ def world_figure(
     width_in: float = 6.0,
 ) -> Figure:
     """A figure of one world with its paths (not saved; see :func:`save_figure`)."""
-    fig = Figure(figsize=(width_in, width_in * _aspect(world)), layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    fig, (ax,) = _figure(width_in, width_in * _aspect(world))
     draw_world(ax, world, inflation=inflation)
     if paths:
         draw_paths(ax, paths)
@@ -403,9 +408,8 @@ class _NavigationArtists:
 
 def _navigation_axes(world: World, width_in: float) -> tuple[Figure, Axes]:
     # 40 % wider than the map for the legend on the right (animations are not cropped)
-    fig = Figure(figsize=(1.4 * width_in, width_in * _aspect(world)), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig, fig.add_subplot()
+    fig, (ax,) = _figure(1.4 * width_in, width_in * _aspect(world))
+    return fig, ax
 
 
 def _frame_title(title: str, index: int, steps: int, known: NDArray[np.bool_]) -> str:
@@ -626,9 +630,7 @@ def plot_scaling(
         raise ValueError(f"is_map: expected {x.shape[0]} flags, got shape {maps.shape}")
     if labels is not None and len(labels) != x.size:
         raise ValueError(f"labels: expected {x.size} names, got {len(labels)}")
-    fig = Figure(figsize=(11.0, 4.2), layout="constrained")
-    FigureCanvasAgg(fig)
-    left, right = fig.subplots(1, 2)
+    fig, (left, right) = _figure(11.0, 4.2, ncols=2)
     _scaling_panel(left, x, times, maps, labels, "CPU seconds")
     _scaling_panel(right, x, per_segment, maps, labels, "checker CPU us per segment")
     left.set_title("solve times", fontsize="medium")
@@ -682,12 +684,6 @@ def planner_colors(labels: Sequence[str]) -> dict[str, str]:
             colors[label] = _OTHER_COLORS[other % len(_OTHER_COLORS)]
             other += 1
     return colors
-
-
-def _figure(width: float, height: float, ncols: int = 1) -> tuple[Figure, list[Axes]]:
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig, [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
 
 
 def _style_labels(ax: Axes, labels: Sequence[str]) -> None:
