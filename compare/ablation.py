@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from compare import study
 from compare.options import at_least
 from compare.sweep import Experiment
+from impso_ompl.planner import label_value
 
 FloatArray = NDArray[np.float64]
 #: terrain -> variant key -> per-run arrays
@@ -121,13 +122,11 @@ VARIANTS: tuple[Variant, ...] = _variants()
 def sign_test(wins: int, losses: int) -> float:
     """One-sided exact sign test: P(X >= wins) for X ~ Binomial(wins + losses, 1/2).
 
-    Ties are left out by the caller. 1.0 when there are no untied pairs.
+    Ties are left out by the caller. 1.0 when there are no untied pairs (C(0, 0) / 2^0).
     """
     n = wins + losses
     if wins < 0 or losses < 0:
         raise ValueError(f"sign_test: counts must be >= 0, got {wins}, {losses}")
-    if n == 0:
-        return 1.0
     return math.fsum(math.comb(n, k) for k in range(wins, n + 1)) / 2.0**n
 
 
@@ -371,9 +370,7 @@ _VERDICT_TEXT = (
 def _variants_table() -> str:
     rows = []
     for v in VARIANTS:
-        params = (
-            ", ".join(f"{k}={study.param_text(val)}" for k, val in v.params.items()) or study.DASH
-        )
+        params = ", ".join(f"{k}={label_value(val)}" for k, val in v.params.items()) or study.DASH
         final = ("smoothed" if v.smoothed else "raw") + (
             f" (runs of {v.runs_of})" if v.runs_of else ""
         )
@@ -449,8 +446,7 @@ def run(s: study.Study) -> str:
     """Every variant on every terrain; the report."""
     base = {"swarm_size": s.args.swarm_size, "iterations": s.args.iterations, **study.PROTOCOL}
     texts = {
-        v.key: "IMPSO:"
-        + ",".join(f"{k}={study.param_text(x)}" for k, x in {**base, **v.params}.items())
+        v.key: "IMPSO:" + ",".join(f"{k}={label_value(x)}" for k, x in {**base, **v.params}.items())
         for v in VARIANTS
         if v.runs_of is None
     }

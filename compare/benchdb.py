@@ -27,9 +27,6 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-#: Tables every OMPL benchmark database has.
-OMPL_TABLES = ("experiments", "plannerConfigs", "enums", "runs", "progress")
-
 #: Run properties the benchmark adds to every run: log name ("words TYPE") -> meaning.
 #: In the database the words are joined by ``_`` (``"raw length REAL"`` -> ``raw_length``).
 #: Empty (NULL) when the run found no exact solution; IMPSO-only ones are NULL for others.
@@ -82,14 +79,6 @@ EXPERIMENT_PARAMETERS: Mapping[str, tuple[str, str]] = {
 def column_name(log_name: str) -> str:
     """Database column of a log property: ``"smoothed length REAL"`` -> ``"smoothed_length"``."""
     return "_".join(log_name.split()[:-1])
-
-
-def planner_label(db_name: str) -> str:
-    """Display name of a planner: the database's ``geometric_RRTstar`` -> ``RRTstar``."""
-    for prefix in ("geometric_", "control_"):
-        if db_name.startswith(prefix):
-            return db_name[len(prefix) :]
-    return db_name
 
 
 # ---------------------------------------------------------------------------------------------
@@ -194,7 +183,8 @@ class PlannerResults:
 
     @property
     def label(self) -> str:
-        return planner_label(self.name)
+        """Display name: the database's ``geometric_RRTstar`` -> ``RRTstar``."""
+        return self.name.removeprefix("geometric_").removeprefix("control_")
 
     @property
     def run_count(self) -> int:

@@ -36,14 +36,10 @@ from compare.planners import STAND_IN, PlannerSpec, parse_planner_list
 _LOG_NAMES = {benchdb.column_name(log): log for log in benchdb.EXTRA_RUN_COLUMNS}
 
 
-def _integer(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
 @dataclasses.dataclass(frozen=True)
 class BenchSettings:
-    """Settings shared by every experiment of a sweep (a bad value raises ``ValueError``
-    naming the field).
+    """Settings shared by every experiment of a sweep, as the command lines checked them
+    (:mod:`compare.options`; ``bench --smoother`` takes ``impso_ompl.smoothing.METHODS``).
 
     Attributes:
         runs: runs per planner (>= 1).
@@ -58,21 +54,6 @@ class BenchSettings:
     seed: int
     smoother: str = "hypocycloid"
     memory_mb: float = 4096.0
-
-    def __post_init__(self) -> None:
-        from impso_ompl.smoothing import METHODS
-
-        limit = self.time_limit
-        time_ok = isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0
-        checks = (
-            ("runs", _integer(self.runs) and self.runs >= 1, "an integer >= 1"),
-            ("time_limit", time_ok, "a finite number of seconds > 0"),
-            ("seed", _integer(self.seed) and self.seed >= 1, "an integer >= 1 (OMPL ignores 0)"),
-            ("smoother", self.smoother in METHODS, f"one of {', '.join(METHODS)}"),
-        )
-        for name, ok, what in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {what}, got {getattr(self, name)!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -236,7 +217,7 @@ class _Recorder:
 
     def post_run(self, planner: Any, _run_properties: Any) -> None:
         try:
-            i = self.index[planner.getName()]  # names are unique (checked in run_world)
+            i = self.index[planner.getName()]  # names are unique (parse_planner_list)
             run = self.first_run + len(self.columns[i])
             try:
                 columns, series = self._measure(i, run)
@@ -330,11 +311,11 @@ def run_world(
     first_run: int = 0,
     runs: int | None = None,
 ) -> PartResult:
-    """Benchmark ``specs`` on ``world`` (``runs`` runs each, default ``settings.runs``, numbered
-    from ``first_run``); OMPL's RNG is seeded by the caller (:func:`compare.executor.call_part`).
+    """Benchmark ``specs`` (distinct names, as :func:`compare.planners.parse_planner_list`
+    makes them) on ``world`` (``runs`` runs each, default ``settings.runs``, numbered from
+    ``first_run``); OMPL's RNG is seeded by the caller (:func:`compare.executor.call_part`).
 
     Raises:
-        ValueError: two planners with the same name.
         OSError: OMPL could not write its log.
     """
     from ompl import tools as ot
@@ -344,12 +325,6 @@ def run_world(
     ss = make_setup(world)
     planners = [spec.create(ss.getSpaceInformation()) for spec in specs]
     names = [p.getName() for p in planners]
-    for k, name in enumerate(names):
-        if name in names[:k]:
-            first = specs[names.index(name)].text
-            raise ValueError(
-                f"{info.name}: planners {first!r} and {specs[k].text!r} have the same name {name!r}"
-            )
     bench = ot.Benchmark(ss, info.name)
     for planner in planners:
         bench.addPlanner(planner)

@@ -137,7 +137,6 @@ class SwarmOptimizer:
             personal bests, the archive and the polished incumbent, and never gets worse.
         x, v, pb_x: (N, K, D) positions, velocities, personal bests (after initialisation).
         roadmap: the :class:`~impso_ompl.swarm.roadmap.Roadmap` (None before one is built).
-        refine_time: seconds spent in the refinement so far.
     """
 
     def __init__(
@@ -163,14 +162,12 @@ class SwarmOptimizer:
             )
         if not isinstance(params, IMPSOParams):
             raise ValueError(f"SwarmOptimizer.params: expected IMPSOParams, got {params!r}")
-        if rng is None:
-            rng = np.random.default_rng(params.seed)
+        rng = np.random.default_rng(params.seed) if rng is None else rng
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"SwarmOptimizer.rng: expected numpy.random.Generator, got {rng!r}")
         self.objective, self.params, self.rng, self.dim = objective, params, rng, d
         self.iteration = self.rounds = self.improve_rounds = 0
         self.k = params.waypoints
-        self.refine_time = 0.0
         self.best_cost = self.best_violation = float("inf")
         self.roadmap: Roadmap | None = None
         self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
@@ -188,21 +185,18 @@ class SwarmOptimizer:
         self._polish_floor = float("inf")  # an incumbent this long is polished out
         self._best_is_line = False
         self._evaluate_rows = Batch(objective)
-        self._path_violation = getattr(objective, "path_violation", None)
-        pv = self._path_violation
+        self._path_violation = pv = getattr(objective, "path_violation", None)
         self._check = (
             None if pv is None else {site: Batch(pv) for site in ("shortcut", "pull", "split")}
         )
         self._violation_rows = None if pv is None else Batch(pv)
-        additive = bool(getattr(objective, "additive", False)) and hasattr(objective, "lengths")
-        self._segment_rows = (
-            Batch(objective.segment_violation)  # type: ignore[attr-defined]
-            if additive and getattr(objective, "expensive", False)
-            else None
-        )
-        lazy = all(hasattr(objective, m) for m in ("lengths", "paths")) and pv is not None
-        self._lazy = lazy  # lengths first, violations only where they can matter
         self._expensive = bool(getattr(objective, "expensive", False))
+        # an additive, expensive violation is checked in chunks of segments
+        segments = getattr(objective, "segment_violation", None)
+        additive = bool(getattr(objective, "additive", False)) and hasattr(objective, "lengths")
+        self._segment_rows = Batch(segments) if additive and segments and self._expensive else None
+        # lazy: lengths first, violations only where they can matter
+        self._lazy = all(hasattr(objective, m) for m in ("lengths", "paths")) and pv is not None
         self._marks = landmarks(getattr(objective, "landmarks", None), d)
         self._reference: FloatArray | None = None  # class signatures are relative to it
         self._classes: set[bytes] = set()  # homotopy classes seeded or refined
@@ -640,7 +634,6 @@ class SwarmOptimizer:
         feasible and never longer)."""
         if not self.params.refine or self._check is None:
             return
-        t = time.perf_counter()
         pick = np.zeros(0, dtype=np.int64)  # before the swarm exists: the archive alone
         if self._ready:
             feasible = np.nonzero((self.pb_viol <= 0.0) & (self._pb_fresh | (not fresh_only)))[0]
@@ -686,7 +679,6 @@ class SwarmOptimizer:
             self._a_fresh[a_ok] = False
             self._know(paths)
         self._update_gbest()
-        self.refine_time += time.perf_counter() - t
 
     # ------------------------------------------------------------------ anytime stages
 
@@ -838,8 +830,9 @@ class SwarmOptimizer:
             b = op.best_index(cost, viol)
             self.best_x = xs[0] if b < len(xs) else a_x[b - len(xs)].copy()
             self.best_cost, self.best_violation = float(cost[b]), float(viol[b])
-        line_wins = self._line is not None and bool(
-            op.better(np.array([self._line_cost]), np.zeros(1), *_pair(self))[0]
+        # the incumbent (feasible) beats an infeasible best, or a feasible one that is longer
+        line_wins = self._line is not None and (
+            not self.feasible or self._line_cost < self.best_cost
         )
         self._best_is_line = line_wins or (self._line is not None and cost.shape[0] == 0)
         if self._best_is_line:
@@ -925,10 +918,7 @@ class SwarmOptimizer:
         b = x.shape[0]
         checked = np.zeros(b, dtype=bool)
         if not self._lazy:  # an objective without lengths: the whole objective, row chunks
-            if partial:
-                out, m = yield from self._evaluate_rows.prefix(x)
-            else:
-                out, m = (yield from self._evaluate_rows(x)), b
+            out, m = yield from _rows(self._evaluate_rows, x, partial)
             cost, viol = np.full(b, np.inf), np.full(b, UNKNOWN)
             if m:
                 cost[:m] = np.asarray(out[0], dtype=np.float64).reshape(m)
@@ -947,11 +937,7 @@ class SwarmOptimizer:
                 viol[rows[done]], checked[rows[done]] = values[done], True
             else:
                 assert self._violation_rows is not None
-                check = self._violation_rows
-                if partial:
-                    out, m = yield from check.prefix(paths)
-                else:
-                    out, m = (yield from check(paths)), rows.shape[0]
+                out, m = yield from _rows(self._violation_rows, paths, partial)
                 if m:
                     viol[rows[:m]] = np.asarray(out, dtype=np.float64).reshape(m)
                     checked[rows[:m]] = True
@@ -966,14 +952,10 @@ class SwarmOptimizer:
         is a few segments, not a path), summed per path. ``partial``: a stop keeps the paths
         whose segments were all checked."""
         b, n_v, d = paths.shape
-        segs = np.stack((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2, d)
-        flat = segs.reshape(segs.shape[0], -1)
-        unique, inverse = np.unique(flat, axis=0, return_inverse=True)
+        flat = np.concatenate((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2 * d)
+        unique, inverse = np.unique(flat, axis=0, return_inverse=True)  # (S, 2 D) segments
         assert self._segment_rows is not None
-        if partial:
-            out, m = yield from self._segment_rows.prefix(unique.reshape(-1, 2, d))
-        else:
-            out, m = (yield from self._segment_rows(unique.reshape(-1, 2, d))), unique.shape[0]
+        out, m = yield from _rows(self._segment_rows, unique.reshape(-1, 2, d), partial)
         values = np.full(unique.shape[0], np.nan)
         if m:
             values[:m] = np.asarray(out, dtype=np.float64).reshape(m)
@@ -1084,9 +1066,12 @@ def _padded(path: FloatArray, width: int) -> FloatArray:
     return np.concatenate((path, np.repeat(path[-1:], width - path.shape[0], axis=0)))
 
 
-def _pair(opt: SwarmOptimizer) -> tuple[FloatArray, FloatArray]:
-    """(cost (1,), violation (1,)) of the best particle or archive path (inf before any)."""
-    return np.array([opt.best_cost]), np.array([opt.best_violation])
+def _rows(batch: Batch, x: FloatArray, partial: bool) -> Work[tuple[Any, int]]:
+    """``(out, m)``: ``batch`` of the rows ``0 .. m-1`` of ``x``, all of them unless
+    ``partial``, where a stop ends it with the rows done (:meth:`Batch.prefix`)."""
+    if partial:
+        return (yield from batch.prefix(x))
+    return (yield from batch(x)), x.shape[0]
 
 
 def _vector(name: str, value: ArrayLike) -> FloatArray:

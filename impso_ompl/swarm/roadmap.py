@@ -434,8 +434,7 @@ class Roadmap:
         self._carried = np.zeros((0, start.shape[0]))  # nodes of a previous roadmap
         # one chunked checker per kind of row, each learning its own chunk size
         self._check = {site: Batch(violation) for site in ("samples", "edges", "simplify")}
-        d = start.shape[0]
-        self.nodes = np.concatenate((start[None], goal[None], np.zeros((0, d))))
+        self.nodes = np.array((start, goal), dtype=np.float64)  # (V, D), samples from 2 on
         self.drawn = 0
         self._checked = np.zeros(0, dtype=np.int64)  # sorted pair codes already checked
         self.eu = np.zeros(0, dtype=np.int64)
@@ -793,16 +792,11 @@ class Roadmap:
     # ------------------------------------------------------------------ internals
 
     def _polylines(self, seq: IntArray) -> FloatArray:
-        """(B, W, D) vertices of node sequences, repeated padding dropped, goal-padded."""
+        """(B, W, D) vertices of node sequences (each ending at the goal), repeated padding
+        dropped, goal-padded."""
         keep = np.ones_like(seq, dtype=bool)
         keep[:, 1:] = seq[:, 1:] != seq[:, :-1]
-        length = keep.sum(axis=1)
-        order = np.argsort(~keep, axis=1, kind="stable")
-        seq = np.take_along_axis(seq, order, axis=1)
-        width = int(length.max())
-        seq = seq[:, :width]
-        seq = np.where(np.arange(width)[None, :] < length[:, None], seq, 1)  # pad with goal
-        return self.nodes[seq]
+        return kept_first(self.nodes[seq], keep)[:, : int(keep.sum(axis=1).max())]
 
     def _simplified(self, polys: FloatArray) -> Work[tuple[FloatArray, BoolArray]]:
         """:func:`simplify`: the first polyline alone first (a stop there unwinds), then the
