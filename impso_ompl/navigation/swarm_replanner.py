@@ -70,7 +70,11 @@ FloatArray = NDArray[np.float64]
 #: Names of the two IMPSO navigators.
 WARM, COLD = "IMPSO", "IMPSO-cold"
 #: Iterations of a warm-started replan (the cold plans use ``params.iterations``, 100).
-WARM_ITERATIONS = 10
+WARM_ITERATIONS = 5
+#: Share of the cold plans' ``init_roadmap`` a warm-started replan draws from the kept
+#: roadmap (its archive; the roadmap's detours around the new rectangles are its best
+#: candidates, and half of them cost half the simplification and refinement screen).
+WARM_ROADMAP_SHARE = 0.5
 #: Margin of the region where a warm start adds roadmap samples (fraction of the diagonal).
 REGION_MARGIN = 0.05
 #: Plan status when the time limit passed without a feasible path.
@@ -118,7 +122,9 @@ class IMPSOReplanner:
         self.params = dict(params)
         chosen = {"anytime": False, **self.params}
         self._cold = IMPSOParams().replace(**chosen)  # ValueError naming a bad parameter
-        self._warm = self._cold.replace(iterations=warm_iterations)
+        self._warm = self._cold.replace(
+            iterations=warm_iterations, init_roadmap=WARM_ROADMAP_SHARE * self._cold.init_roadmap
+        )
         self._seed = base_seed(seed)
         self._count = 0
         self._kept: tuple[Any, World] | None = None  # (optimizer, the world it planned on)

@@ -29,7 +29,7 @@ from impso_ompl.swarm.classes import class_keys, key_bytes, landmarks, path_angl
 from impso_ompl.swarm.init import fit_waypoints, initial_positions
 from impso_ompl.swarm.objective import Objective, ViolationFn, path_lengths
 from impso_ompl.swarm.params import IMPSOParams
-from impso_ompl.swarm.refine import pull, shortcut, split_bends
+from impso_ompl.swarm.refine import PULL_TOL, pull, shortcut, split_bends
 from impso_ompl.swarm.roadmap import (
     ROADMAP_ATTEMPTS,
     ROADMAP_MAX_SAMPLES,
@@ -106,6 +106,16 @@ POLISH_MAX_VERTICES = 4096
 UNKNOWN = np.inf
 #: Draws a warm start with a kept roadmap adds in the region where the world changed.
 WARM_REGION_DRAWS = ROADMAP_SAMPLES // 8
+#: The refinement of a warm start with a kept roadmap (``warm_start(added=...)``): the
+#: WARM_REFINE_SCREEN best distinct personal bests with the archive's paths shortcut (no
+#: screening pulls), the WARM_REFINE_TOP shortest of each source pulled until a sweep gains
+#: less than WARM_PULL_TOL (relative). Its candidates are roadmap detours of a plan that was
+#: refined already; measured on the terrains (docs/algorithm.md, section 13): the replan's
+#: time 31 -> 24 ms, the travelled length +0.1 % (median).
+WARM_REFINE_SCREEN = 8
+WARM_REFINE_TOP = 1
+WARM_SCREEN_SWEEPS = 0
+WARM_PULL_TOL = 1e-4
 
 _HISTORY_KEYS = (
     "iteration", "time", "best_cost", "best_violation", "feasible", "mean_cost", "checks"
@@ -174,6 +184,8 @@ class SwarmOptimizer:
         self.best_cost = self.best_violation = float("inf")
         self.roadmap: Roadmap | None = None
         self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
+        # warm_start's lighter refinement (screen, top, screen sweeps, pull tolerance)
+        self._refine_plan: tuple[int, int, int, float] | None = None
         self._t0: float | None = None
         self._ready = False  # the swarm exists
         self._hist: dict[str, list[float]] = {key: [] for key in _HISTORY_KEYS}
@@ -335,6 +347,8 @@ class SwarmOptimizer:
             new._carried_roadmap = self.roadmap.rerooted(
                 new.start, pv, added, new.rng, box, WARM_REGION_DRAWS if box else 0
             )
+            new._refine_plan = (WARM_REFINE_SCREEN, WARM_REFINE_TOP, WARM_SCREEN_SWEEPS,
+                                WARM_PULL_TOL)  # fmt: skip
         elif self.roadmap is not None and pv is not None:
             new._carried_roadmap = self.roadmap.rebased(new.start, new.goal, pv, new.rng)
         if self._t0 is not None and np.array_equal(goal_v, self.goal):
@@ -641,12 +655,14 @@ class SwarmOptimizer:
         if not self.params.refine or self._check is None:
             return
         t = time.perf_counter()
+        plan = self._refine_plan or (REFINE_SCREEN, REFINE_TOP, SCREEN_SWEEPS, PULL_TOL)
+        n_screen, n_top, screen_sweeps, tol = plan
         pick = np.zeros(0, dtype=np.int64)  # before the swarm exists: the archive alone
         if self._ready:
             feasible = np.nonzero((self.pb_viol <= 0.0) & (self._pb_fresh | (not fresh_only)))[0]
             order = feasible[np.argsort(self.pb_cost[feasible], kind="stable")]
             _, first = np.unique(np.round(self.pb_cost[order], 9), return_index=True)
-            pick = order[np.sort(first)][:REFINE_SCREEN]  # distinct costs, best first
+            pick = order[np.sort(first)][:n_screen]  # distinct costs, best first
         a_ok = np.nonzero((self._archive[2] <= 0.0) & (self._a_fresh | (not fresh_only)))[0]
         pb_x = self.pb_x[pick] if pick.size else self._archive[0][:0]
         cand = np.concatenate((pb_x, self._archive[0][a_ok]), axis=0)
@@ -658,15 +674,16 @@ class SwarmOptimizer:
         try:
             lazy = self._expensive
             paths, _ = yield from shortcut(paths, self._check["shortcut"], exact=True, lazy=lazy)
-            paths = yield from pull(paths, self._check["pull"], SCREEN_SWEEPS, lazy=lazy)
+            if screen_sweeps:
+                paths = yield from pull(paths, self._check["pull"], screen_sweeps, tol, lazy)
             length = path_lengths(paths)
             top = np.concatenate(
                 (
-                    np.argsort(length[:n_pb], kind="stable")[:REFINE_TOP],
-                    n_pb + np.argsort(length[n_pb:], kind="stable")[:REFINE_TOP],
+                    np.argsort(length[:n_pb], kind="stable")[:n_top],
+                    n_pb + np.argsort(length[n_pb:], kind="stable")[:n_top],
                 )
             )
-            paths[top] = yield from pull(paths[top], self._check["pull"], REFINE_SWEEPS, lazy=lazy)
+            paths[top] = yield from pull(paths[top], self._check["pull"], REFINE_SWEEPS, tol, lazy)
         except Stop:
             stopped = True  # keep what was reached
         refined = paths[:, 1:-1]

@@ -592,9 +592,11 @@ class Roadmap:
         first_new = 1 + int(keep.sum())  # the new start is 0; new samples from here on
         joins = np.concatenate(([0], np.arange(first_new, nodes.shape[0]))).astype(np.int64)
         k = min(prm_star_neighbours(nodes.shape[0], d), nodes.shape[0] - 1)
-        dist = norms(nodes[joins][:, None, :] - nodes[None, :, :])  # (J, V)
+        dist = np.zeros((joins.size, nodes.shape[0]))  # (J, V) squared: the same order
+        for axis in range(d):  # (per coordinate: no (J, V, D) temporary)
+            dist += np.square(nodes[joins, axis][:, None] - nodes[None, :, axis])
         dist[np.arange(joins.size), joins] = np.inf
-        near = np.argsort(dist, axis=1, kind="stable")[:, :k]
+        near = np.argpartition(dist, k - 1, axis=1)[:, :k]  # the k nearest (a set: sorted below)
         a = np.broadcast_to(joins[:, None], near.shape).ravel()
         b = near.ravel().astype(np.int64)
         new_codes = sorted_unique(np.minimum(a, b) * CODE_BASE + np.maximum(a, b))
