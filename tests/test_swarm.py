@@ -1327,3 +1327,56 @@ def test_warm_start_with_added_constraints_reuses_the_roadmap() -> None:
     assert {tuple(p) for p in new.roadmap.nodes[1:]} <= old_nodes
     path = new.best_path()
     assert np.array_equal(path[0], sensed.start) and objective.path_violation(path[None])[0] == 0
+
+
+class _Counted:
+    """A ``(B, L, D) -> (B,)`` violation that counts the segments it is asked about."""
+
+    def __init__(self, fn: Callable[[Any], Any]) -> None:
+        self.fn, self.segments = fn, 0
+
+    def __call__(self, paths: Any) -> Any:
+        self.segments += paths.shape[0] * (paths.shape[1] - 1)
+        return self.fn(paths)
+
+
+def test_warm_start_with_added_constraints_keeps_a_valid_incumbent_for_fewer_checks() -> None:
+    # The robot moved along its plan and sensed a box far from it: the rerooted incumbent is
+    # still valid, so the warm plan may only improve on it; its lighter refinement (a few
+    # candidates, no screening pulls) and short budget check far fewer segments than a
+    # cold optimizer on the same problem, and its path still avoids every known rectangle.
+    world = small_world()
+    old, _ = make(world, seed=6)
+    old.run()
+    plan = old.best_path()
+    moved = plan[0] + 0.5 * (plan[1] - plan[0])
+    box = Rectangle(center=(3.0, 18.0), size=(1.0, 1.0))
+    sensed = World(
+        name="sensed", description="small_world and a box far from the plan",
+        bounds=world.bounds, robot_radius=world.robot_radius, start=tuple(moved),
+        goal=world.goal, rectangles=(*world.rectangles, box),
+    )  # fmt: skip
+    warm_obj, cold_obj = PathObjective.from_world(sensed), PathObjective.from_world(sensed)
+    alone = BatchChecker(Obstacles.from_rectangles([box]), world.robot_radius, world.bounds)
+    added = _Counted(PenetrationViolation(alone))
+    region = (np.array([1.0, 16.0]), np.array([5.0, 20.0]))
+    params = old.params.replace(iterations=3)
+    new = old.warm_start(warm_obj, moved, params=params, added=added, region=region)
+    new.run()
+    rest = optimizer_module._rerooted(plan, moved)
+    assert np.array_equal(rest[0], moved) and cold_obj.path_violation(rest[None])[0] == 0.0
+    assert new.feasible and new.best_cost <= path_lengths(rest[None])[0] + 1e-9
+    path = new.best_path()
+    assert np.array_equal(path[0], moved) and np.array_equal(path[-1], sensed.goal)
+    assert BatchChecker.from_world(sensed).paths_valid(path[None])[0]  # every known box
+    b = np.asarray(world.bounds)
+    cold = SwarmOptimizer(cold_obj, moved, world.goal, b[:2], b[2:], old.params,
+                          np.random.default_rng(6))  # fmt: skip
+    cold.run()
+    assert new.best_cost <= 1.01 * cold.best_cost
+    assert new.checks + added.segments < 0.5 * cold.checks
+
+    def refinement_checks(opt: SwarmOptimizer) -> int:  # after the last iteration's
+        return opt.checks - int(opt.history["checks"][-1])
+
+    assert 0 < refinement_checks(new) < 0.5 * refinement_checks(cold)
