@@ -116,6 +116,8 @@ WARM_REFINE_SCREEN = 8
 WARM_REFINE_TOP = 1
 WARM_SCREEN_SWEEPS = 0
 WARM_PULL_TOL = 1e-4
+#: Initial paths drawn per particle by a warm start with a kept roadmap (INIT_OVERSAMPLE's).
+WARM_INIT_OVERSAMPLE = 1
 
 _HISTORY_KEYS = (
     "iteration", "time", "best_cost", "best_violation", "feasible", "mean_cost", "checks"
@@ -184,8 +186,7 @@ class SwarmOptimizer:
         self.best_cost = self.best_violation = float("inf")
         self.roadmap: Roadmap | None = None
         self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
-        # warm_start's lighter refinement (screen, top, screen sweeps, pull tolerance)
-        self._refine_plan: tuple[int, int, int, float] | None = None
+        self._light = False  # warm_start(added=...): the WARM_* initialisation and refinement
         self._t0: float | None = None
         self._ready = False  # the swarm exists
         self._hist: dict[str, list[float]] = {key: [] for key in _HISTORY_KEYS}
@@ -347,8 +348,7 @@ class SwarmOptimizer:
             new._carried_roadmap = self.roadmap.rerooted(
                 new.start, pv, added, new.rng, box, WARM_REGION_DRAWS if box else 0
             )
-            new._refine_plan = (WARM_REFINE_SCREEN, WARM_REFINE_TOP, WARM_SCREEN_SWEEPS,
-                                WARM_PULL_TOL)  # fmt: skip
+            new._light = True
         elif self.roadmap is not None and pv is not None:
             new._carried_roadmap = self.roadmap.rebased(new.start, new.goal, pv, new.rng)
         if self._t0 is not None and np.array_equal(goal_v, self.goal):
@@ -522,7 +522,7 @@ class SwarmOptimizer:
         velocities 0; paths added before the initialisation join the archive."""
         p = self.params
         n = p.swarm_size
-        m = n * (1 if self._expensive else INIT_OVERSAMPLE)
+        m = n * (1 if self._expensive else WARM_INIT_OVERSAMPLE if self._light else INIT_OVERSAMPLE)
         x = initial_positions(
             p.init, m, self.k, self.start, self.goal, self.lower, self.upper, self.rng
         )
@@ -655,8 +655,11 @@ class SwarmOptimizer:
         if not self.params.refine or self._check is None:
             return
         t = time.perf_counter()
-        plan = self._refine_plan or (REFINE_SCREEN, REFINE_TOP, SCREEN_SWEEPS, PULL_TOL)
-        n_screen, n_top, screen_sweeps, tol = plan
+        n_screen, n_top, screen_sweeps, tol = (
+            (WARM_REFINE_SCREEN, WARM_REFINE_TOP, WARM_SCREEN_SWEEPS, WARM_PULL_TOL)
+            if self._light
+            else (REFINE_SCREEN, REFINE_TOP, SCREEN_SWEEPS, PULL_TOL)
+        )
         pick = np.zeros(0, dtype=np.int64)  # before the swarm exists: the archive alone
         if self._ready:
             feasible = np.nonzero((self.pb_viol <= 0.0) & (self._pb_fresh | (not fresh_only)))[0]
