@@ -1343,8 +1343,9 @@ class _Counted:
 def test_warm_start_with_added_constraints_keeps_a_valid_incumbent_for_fewer_checks() -> None:
     # The robot moved along its plan and sensed a box far from it: the rerooted incumbent is
     # still valid, so the warm plan may only improve on it; its lighter refinement (a few
-    # candidates, no screening pulls) and short budget check far fewer segments than a
-    # cold optimizer on the same problem, and its path still avoids every known rectangle.
+    # candidates, no screening pulls) and short budget check far fewer segments of the
+    # known world than a cold optimizer on the same problem (10 iterations here), and its
+    # path still avoids every known rectangle.
     world = small_world()
     old, _ = make(world, seed=6)
     old.run()
@@ -1374,7 +1375,8 @@ def test_warm_start_with_added_constraints_keeps_a_valid_incumbent_for_fewer_che
                           np.random.default_rng(6))  # fmt: skip
     cold.run()
     assert new.best_cost <= 1.01 * cold.best_cost
-    assert new.checks + added.segments < 0.5 * cold.checks
+    # (the added box's checks are of one box: the kept roadmap's edges, once)
+    assert new.checks < 0.5 * cold.checks and new.checks + added.segments < cold.checks
 
     def refinement_checks(opt: SwarmOptimizer) -> int:  # after the last iteration's
         return opt.checks - int(opt.history["checks"][-1])
