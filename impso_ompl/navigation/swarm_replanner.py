@@ -27,12 +27,14 @@ both navigators use their whole time per plan).
   re-checked against the *newly discovered rectangles only* (knowledge only adds
   obstacles, so a motion the old roadmap accepted is valid iff it clears the new ones), the
   old start node is replaced by the robot joined to its nearest nodes, and the
-  initialisation takes the roadmap's paths without drawing a new one. A short budget of
+  initialisation takes :data:`WARM_ROADMAP_SHARE` of the cold plans' roadmap paths from it
+  without drawing a new one (and one initial path per particle). A short budget of
   :data:`WARM_ITERATIONS` iterations (the swarm starts from paths that were already
-  refined), then the refinement. A failed warm plan (no feasible path by the time limit)
-  drops the kept state, so the navigator's retry is a cold start. The warm start is used
-  only when the new known world contains the previous one's rectangles (same bounds,
-  radius and goal); otherwise the plan is cold.
+  refined), then a lighter refinement (``optimizer.WARM_REFINE_*``: the candidates are
+  roadmap detours of a plan refined already). A failed warm plan (no feasible path by the
+  time limit) drops the kept state, so the navigator's retry is a cold start. The warm
+  start is used only when the new known world contains the previous one's rectangles (same
+  bounds, radius and goal); otherwise the plan is cold.
 
 A plan whose time limit fires before the swarm has any feasible path (its initialisation
 builds the roadmap before it evaluates a path: a heavily loaded machine, a tiny limit)

@@ -331,7 +331,9 @@ class SwarmOptimizer:
         knowledge only adds). The roadmap is then kept whole (:meth:`Roadmap.rerooted`:
         nodes and free edges re-checked against ``added`` only, the new start joined to its
         nearest nodes) and the initialisation takes its paths without growing it; of the
-        archive only the best path is carried (the kept roadmap gives the others again).
+        archive only the best path is carried (the kept roadmap gives the others again); the
+        particles start from :data:`WARM_INIT_OVERSAMPLE` paths each and the refinement is
+        the lighter ``WARM_REFINE_*`` one (its candidates: detours of a refined plan).
         ``region`` (``(lower, upper)``, with ``added``): where the constraints were added
         (e.g. the new obstacles' box, with a margin); :data:`WARM_REGION_DRAWS` draws there
         join the kept roadmap (its samples predate those obstacles)."""
