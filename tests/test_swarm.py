@@ -1382,3 +1382,28 @@ def test_warm_start_with_added_constraints_keeps_a_valid_incumbent_for_fewer_che
         return opt.checks - int(opt.history["checks"][-1])
 
     assert 0 < refinement_checks(new) < 0.5 * refinement_checks(cold)
+
+
+def test_rerooted_start_is_tried_with_exactly_its_k_nearest_nodes() -> None:
+    # The rerooted roadmap's new start is joined (tried, free or not) to exactly the
+    # prm_star_neighbours nearest nodes, as a full sort of all distances gives them.
+    world = small_world()
+    old, _ = make(world, seed=3)
+    old.run()
+    box = Rectangle(center=(10.0, 1.5), size=(4.0, 3.0))
+    full = PathObjective.from_world(World(
+        name="sensed", description="small_world and a box", bounds=world.bounds,
+        robot_radius=world.robot_radius, start=(4.0, 10.0), goal=world.goal,
+        rectangles=(*world.rectangles, box),
+    )).path_violation  # fmt: skip
+    alone = BatchChecker(Obstacles.from_rectangles([box]), world.robot_radius, world.bounds)
+    start = np.array([4.0, 10.0])
+    new = old.roadmap.rerooted(start, full, PenetrationViolation(alone), np.random.default_rng(0))
+    k = roadmap_module.prm_star_neighbours(new.nodes.shape[0], 2)
+    gap = np.linalg.norm(new.nodes[1:] - start, axis=1)
+    nearest = set((1 + np.argsort(gap, kind="stable")[:k]).tolist())
+    base = roadmap_module.CODE_BASE
+    tried = new._checked[new._checked // base == 0] % base  # pairs (0, j): the start's
+    assert set(tried.tolist()) == nearest and len(nearest) == k
+    free = set(new.ev[new.eu == 0].tolist())
+    assert free <= nearest and len(free) > 0
