@@ -110,8 +110,8 @@ WARM_REGION_DRAWS = ROADMAP_SAMPLES // 8
 #: WARM_REFINE_SCREEN best distinct personal bests with the archive's paths shortcut (no
 #: screening pulls), the WARM_REFINE_TOP shortest of each source pulled until a sweep gains
 #: less than WARM_PULL_TOL (relative). Its candidates are roadmap detours of a plan that was
-#: refined already; measured on the terrains (docs/algorithm.md, section 13): the replan's
-#: time 31 -> 24 ms, the travelled length +0.1 % (median).
+#: refined already; measured on the terrains (docs/algorithm.md, section 13): with the
+#: navigator's other warm-plan changes, the replan 31 -> 22 ms, travelled +0.1 % (median).
 WARM_REFINE_SCREEN = 8
 WARM_REFINE_TOP = 1
 WARM_SCREEN_SWEEPS = 0
