@@ -400,7 +400,7 @@ def test_warm_replan_reuses_the_previous_plan() -> None:
     assert np.all(fresh >= box.min(axis=0) - grow) and np.all(fresh <= box.max(axis=0) + grow)
     assert np.array_equal(after.nodes[0], second.start)
     assert warm.optimizer.iteration == WARM_ITERATIONS and cold.optimizer.iteration == 100
-    assert warm.checks[1] < 0.7 * cold.checks[1]
+    assert warm.checks[1] < 0.3 * cold.checks[1]  # (the light warm plan: 17 %)
     assert w.path is not None and c.path is not None
     for path in (w.path, c.path):
         assert np.array_equal(path[0], second.start) and np.array_equal(path[-1], second.goal)
