@@ -27,12 +27,14 @@ both navigators use their whole time per plan).
   re-checked against the *newly discovered rectangles only* (knowledge only adds
   obstacles, so a motion the old roadmap accepted is valid iff it clears the new ones), the
   old start node is replaced by the robot joined to its nearest nodes, and the
-  initialisation takes the roadmap's paths without drawing a new one. A short budget of
+  initialisation takes :data:`WARM_ROADMAP_SHARE` of the cold plans' roadmap paths from it
+  without drawing a new one (and one initial path per particle). A short budget of
   :data:`WARM_ITERATIONS` iterations (the swarm starts from paths that were already
-  refined), then the refinement. A failed warm plan (no feasible path by the time limit)
-  drops the kept state, so the navigator's retry is a cold start. The warm start is used
-  only when the new known world contains the previous one's rectangles (same bounds,
-  radius and goal); otherwise the plan is cold.
+  refined), then a lighter refinement (``optimizer.WARM_REFINE_*``: the candidates are
+  roadmap detours of a plan refined already). A failed warm plan (no feasible path by the
+  time limit) drops the kept state, so the navigator's retry is a cold start. The warm
+  start is used only when the new known world contains the previous one's rectangles (same
+  bounds, radius and goal); otherwise the plan is cold.
 
 A plan whose time limit fires before the swarm has any feasible path (its initialisation
 builds the roadmap before it evaluates a path: a heavily loaded machine, a tiny limit)
@@ -70,7 +72,11 @@ FloatArray = NDArray[np.float64]
 #: Names of the two IMPSO navigators.
 WARM, COLD = "IMPSO", "IMPSO-cold"
 #: Iterations of a warm-started replan (the cold plans use ``params.iterations``, 100).
-WARM_ITERATIONS = 10
+WARM_ITERATIONS = 5
+#: Share of the cold plans' ``init_roadmap`` a warm-started replan draws from the kept
+#: roadmap (its archive; the roadmap's detours around the new rectangles are its best
+#: candidates, and half of them cost half the simplification and refinement screen).
+WARM_ROADMAP_SHARE = 0.5
 #: Margin of the region where a warm start adds roadmap samples (fraction of the diagonal).
 REGION_MARGIN = 0.05
 #: Plan status when the time limit passed without a feasible path.
@@ -118,7 +124,9 @@ class IMPSOReplanner:
         self.params = dict(params)
         chosen = {"anytime": False, **self.params}
         self._cold = IMPSOParams().replace(**chosen)  # ValueError naming a bad parameter
-        self._warm = self._cold.replace(iterations=warm_iterations)
+        self._warm = self._cold.replace(
+            iterations=warm_iterations, init_roadmap=WARM_ROADMAP_SHARE * self._cold.init_roadmap
+        )
         self._seed = base_seed(seed)
         self._count = 0
         self._kept: tuple[Any, World] | None = None  # (optimizer, the world it planned on)
