@@ -31,17 +31,24 @@ so that the swarm checks lazily and in chunks of segments rather than of whole p
 from __future__ import annotations
 
 import math
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 from ompl import base as ob
 
+from impso_ompl.swarm.work import check_deadline
+
 FloatArray = NDArray[np.float64]
+T = TypeVar("T")
 
 #: Most states sampled along a rejected segment to grade it (the verdict itself is OMPL's).
 GRADE_SAMPLES = 16
-#: Most segment verdicts remembered (the memo is emptied when full).
+#: Most segment verdicts remembered (the memo is emptied when full); the same for states.
 CACHE_SIZE = 1 << 16
+#: In the segment memo: rejected by OMPL, graded violation not computed yet (a verdict-only
+#: check, :meth:`SpaceInformationViolation.verdict`); a graded query computes it then.
+BLOCKED = -1.0
 
 __all__ = ["SpaceInformationViolation"]
 
@@ -55,7 +62,16 @@ class SpaceInformationViolation:
 
     Calling the object with paths ``(N, L, D)`` returns violations ``(N,) >= 0`` in the
     state space's length unit; 0 iff every vertex is valid and inside the bounds and every
-    segment passes ``si.checkMotion`` (the first vertex is checked too).
+    segment passes ``si.checkMotion`` (the first vertex is checked too). :meth:`verdict`
+    answers only whether (0 or 1), with fewer OMPL calls.
+
+    Every verdict is remembered (segments by their exact ends, states by their exact
+    numbers; a segment OMPL accepts also certifies its end state), so no OMPL query is ever
+    repeated; this assumes the validity checker does not change while this object is in use
+    (the planner builds a new one for every new swarm). Inside a
+    :class:`~impso_ompl.swarm.work.Batch` chunk, every new query is followed by
+    :func:`~impso_ompl.swarm.work.check_deadline`: a chunk of rows whose checks take long
+    ends after the query that passes its deadline, and its rerun resumes from the memo.
     """
 
     #: Each check is an OMPL call (often a Python callback): the optimizer checks lazily.
@@ -76,7 +92,8 @@ class SpaceInformationViolation:
         self._a = si.allocState()
         self._b = si.allocState()
         self._queries = 0
-        self._cache: dict[bytes, float] = {}
+        self._cache: dict[bytes, float] = {}  # segment (a, b) -> violation, or BLOCKED
+        self._states: dict[bytes, bool] = {}  # state -> inside the bounds and valid
         self._resolution: float | None = None
 
     @property
@@ -94,10 +111,16 @@ class SpaceInformationViolation:
             state[i] = v
 
     def _state_ok(self, point: FloatArray) -> bool:
-        """Vertex check: inside the bounds and valid. point: (D,)."""
-        self._load(self._a, point)
-        self._queries += 1
-        return bool(self._si.satisfiesBounds(self._a) and self._si.isValid(self._a))
+        """Vertex check: inside the bounds and valid (remembered). point: (D,) float64."""
+        key = point.tobytes()
+        ok = self._states.get(key)
+        if ok is None:
+            self._load(self._a, point)
+            self._queries += 1
+            ok = bool(self._si.satisfiesBounds(self._a) and self._si.isValid(self._a))
+            _remember(self._states, key, ok)
+            check_deadline()  # (the verdict is kept: a rerun resumes here)
+        return ok
 
     def _step(self) -> float:
         """Sampling distance along a segment, the one OMPL's discrete checking uses."""
@@ -109,36 +132,39 @@ class SpaceInformationViolation:
             self._resolution = float(si.getStateValidityCheckingResolution() * extent)
         return self._resolution
 
-    def segment_violation(self, a: FloatArray, b: FloatArray) -> FloatArray:
+    def segment_violation(self, a: FloatArray, b: FloatArray, graded: bool = True) -> FloatArray:
         """Violation of segments ``a[s] -> b[s]``.
 
         Args:
             a, b: (S, D) segment end points.
+            graded: False: only the verdict, 0 (free) or 1 (rejected), without the samples
+                that grade a rejected segment.
 
         Returns:
             (S,) violations >= 0; 0 iff ``b`` is valid and in bounds and ``si.checkMotion``
             accepts the segment (``a`` is assumed checked as the end of the previous segment
-            or as the path's first vertex).
+            or as the path's first vertex; a zero-length segment is the state check of
+            ``b``, as OMPL's discrete motion validator makes it).
 
-        Each distinct segment is queried once per batch and remembered (up to
-        :data:`CACHE_SIZE` segments): the swarm's refinement re-evaluates the same segments
-        many times. This assumes the validity checker does not change while this object is
-        in use (the planner builds a new one for every new swarm).
+        Each distinct segment is queried once and remembered (up to :data:`CACHE_SIZE`
+        segments): the swarm's refinement re-evaluates the same segments many times.
         """
         a = np.asarray(a, dtype=np.float64)
         b = np.asarray(b, dtype=np.float64)
         rows = np.ascontiguousarray(np.concatenate((a, b), axis=1))  # (S, 2D)
         unique, inverse = np.unique(rows, axis=0, return_inverse=True)
         values = np.empty(len(unique), dtype=np.float64)
+        d = self._dim
         for u, row in enumerate(unique):
             key = row.tobytes()
             value = self._cache.get(key)
-            if value is None:
-                value = self._query_segment(row[: self._dim], row[self._dim :])
-                if len(self._cache) >= CACHE_SIZE:
-                    self._cache.clear()
-                self._cache[key] = value
+            if value is None or (graded and value == BLOCKED):
+                value = self._query_segment(row[:d], row[d:], key, graded)
+                _remember(self._cache, key, value)
+                check_deadline()  # (the verdict is kept: a rerun resumes here)
             values[u] = value
+        if not graded:
+            values = np.where(values == 0.0, 0.0, 1.0)
         return values[inverse.reshape(-1)]
 
     def known_free(self, a: FloatArray, b: FloatArray) -> bool:
@@ -153,14 +179,26 @@ class SpaceInformationViolation:
         segs = np.asarray(segs, dtype=np.float64)
         return self.segment_violation(segs[:, 0], segs[:, 1])
 
-    def _query_segment(self, a: FloatArray, b: FloatArray) -> float:
-        """One segment through OMPL: 0 if accepted, else the sampled graded violation."""
-        si = self._si
-        self._load(self._a, a)
-        self._load(self._b, b)
-        self._queries += 1
-        if si.satisfiesBounds(self._b) and si.checkMotion(self._a, self._b):
-            return 0.0
+    def _query_segment(self, a: FloatArray, b: FloatArray, key: bytes, graded: bool) -> float:
+        """Segment ``key`` (ends ``a``, ``b``) through OMPL, unless the memo knows it is
+        rejected: 0 if accepted (its end state is then known valid), else the sampled graded
+        violation (``graded``) or :data:`BLOCKED` (which the memo holds while it grades)."""
+        if self._cache.get(key) != BLOCKED:
+            if np.array_equal(a, b):
+                ok = self._state_ok(b)
+            else:
+                si = self._si
+                self._load(self._a, a)
+                self._load(self._b, b)
+                self._queries += 1
+                ok = bool(si.satisfiesBounds(self._b) and si.checkMotion(self._a, self._b))
+                if ok:
+                    _remember(self._states, b.tobytes(), True)
+            if ok:
+                return 0.0
+            _remember(self._cache, key, BLOCKED)
+        if not graded:
+            return BLOCKED
         length = float(np.linalg.norm(b - a))
         step = self._step()
         n = min(max(1, math.ceil(length / step)), GRADE_SAMPLES) if step > 0.0 else 1
@@ -179,20 +217,45 @@ class SpaceInformationViolation:
             (N,) sum over segments of :meth:`segment_violation`, plus 1 for a first vertex
             that is invalid or out of bounds.
         """
-        paths = np.asarray(paths, dtype=np.float64)
-        if paths.ndim != 3 or paths.shape[2] != self._dim:
-            raise ValueError(f"paths: expected shape (N, L, {self._dim}), got {paths.shape}")
+        paths, firsts_ok = self._firsts(paths)
         n, length, dim = paths.shape
-        # Full paths all begin at the start: check each distinct first vertex once.
-        firsts, inverse = np.unique(paths[:, 0], axis=0, return_inverse=True)
-        first_ok = np.array([self._state_ok(p) for p in firsts])
-        first_bad = np.where(first_ok[inverse.reshape(-1)], 0.0, 1.0)
+        first_bad = np.where(firsts_ok, 0.0, 1.0)
         if length < 2:
             return first_bad
         seg = self.segment_violation(
             paths[:, :-1].reshape(-1, dim), paths[:, 1:].reshape(-1, dim)
         ).reshape(n, length - 1)
         return seg.sum(axis=1) + first_bad
+
+    def verdict(self, paths: FloatArray) -> FloatArray:
+        """(N,) 0 for each valid path of (N, L, D), 1 for the others, with fewer OMPL calls
+        than the graded violation: no samples grade a rejected segment, and a path's
+        segments are checked in order until one is rejected (its later ones are not asked)."""
+        paths, alive = self._firsts(paths)
+        for j in range(paths.shape[1] - 1):
+            rows = np.flatnonzero(alive)
+            if rows.size == 0:
+                break
+            seg = self.segment_violation(paths[rows, j], paths[rows, j + 1], graded=False)
+            alive[rows[seg > 0.0]] = False
+        return np.where(alive, 0.0, 1.0)
+
+    def _firsts(self, paths: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """(paths (N, L, D) as float64, (N,) whether each first vertex is in bounds and
+        valid), each distinct first vertex asked once."""
+        paths = np.asarray(paths, dtype=np.float64)
+        if paths.ndim != 3 or paths.shape[2] != self._dim:
+            raise ValueError(f"paths: expected shape (N, L, {self._dim}), got {paths.shape}")
+        firsts, inverse = np.unique(paths[:, 0], axis=0, return_inverse=True)
+        first_ok = np.array([self._state_ok(p) for p in firsts], dtype=bool)
+        return paths, first_ok[inverse.reshape(-1)]
+
+
+def _remember(memo: dict[bytes, T], key: bytes, value: T) -> None:
+    """``memo[key] = value``, the memo emptied first when it holds :data:`CACHE_SIZE`."""
+    if len(memo) >= CACHE_SIZE and key not in memo:
+        memo.clear()
+    memo[key] = value
 
 
 # ---------------------------------------------------------------------------------------------

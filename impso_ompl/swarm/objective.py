@@ -116,9 +116,22 @@ class PathObjective:
 
     def path_violation(self, paths: FloatArray) -> FloatArray:
         """(N,) violation of arbitrary (N, L, D) polylines (used by the refinement)."""
+        out = np.asarray(self.violation_fn(paths), dtype=np.float64).reshape(paths.shape[0])
+        self.evaluations += paths.shape[0]  # (counted after the call: it may be rerun)
+        self.segments += paths.shape[0] * max(paths.shape[1] - 1, 1)
+        return out
+
+    def path_verdict(self, paths: FloatArray) -> FloatArray:
+        """(N,) 0 where (N, L, D) polylines are valid, > 0 elsewhere, for callers that need
+        no grade (the refinement's and the roadmap's checks): the violation function's
+        ``verdict`` where it has one (fewer checks), else :meth:`path_violation`."""
+        verdict = getattr(self.violation_fn, "verdict", None)
+        if verdict is None:
+            return self.path_violation(paths)
+        out = np.asarray(verdict(paths), dtype=np.float64).reshape(paths.shape[0])
         self.evaluations += paths.shape[0]
         self.segments += paths.shape[0] * max(paths.shape[1] - 1, 1)
-        return np.asarray(self.violation_fn(paths), dtype=np.float64).reshape(paths.shape[0])
+        return out
 
     @property
     def additive(self) -> bool:
@@ -129,8 +142,9 @@ class PathObjective:
 
     def segment_violation(self, segs: FloatArray) -> FloatArray:
         """(S,) violation of (S, 2, D) segments (an ``additive`` violation's segments)."""
+        out = np.asarray(self.violation_fn.segments(segs), dtype=np.float64).reshape(-1)
         self.segments += segs.shape[0]
-        return np.asarray(self.violation_fn.segments(segs), dtype=np.float64).reshape(-1)
+        return out
 
     def paths(self, x: FloatArray) -> FloatArray:
         """(N, K + 2, D) polylines ``start, x[i], goal`` of (N, K, D) waypoints (collapsed

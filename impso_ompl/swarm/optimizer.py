@@ -190,10 +190,14 @@ class SwarmOptimizer:
         self._evaluate_rows = Batch(objective)
         self._path_violation = getattr(objective, "path_violation", None)
         pv = self._path_violation
+        # the refinement's and the roadmap's checks need a verdict, not a grade
+        self._verdict = getattr(objective, "path_verdict", pv)
+        ok = self._verdict
         self._check = (
-            None if pv is None else {site: Batch(pv) for site in ("shortcut", "pull", "split")}
+            None if pv is None else {site: Batch(ok) for site in ("shortcut", "pull", "split")}
         )
         self._violation_rows = None if pv is None else Batch(pv)
+        self._verdict_rows = None if pv is None else Batch(ok)
         additive = bool(getattr(objective, "additive", False)) and hasattr(objective, "lengths")
         self._segment_rows = (
             Batch(objective.segment_violation)  # type: ignore[attr-defined]
@@ -942,6 +946,12 @@ class SwarmOptimizer:
             if bar is not None:
                 rows = np.flatnonzero((bar[1] > 0.0) | (cost < bar[0]))
             paths = obj.paths(x[rows])
+            if self._segment_rows is not None and bar is not None and not partial:
+                # against a feasible rival a verdict decides (no grade: fewer checks)
+                sure = bar[1][rows] <= 0.0
+                free = (yield from self._verdict_rows(paths[sure])) <= 0.0
+                viol[rows[sure][free]], checked[rows[sure][free]] = 0.0, True
+                rows, paths = rows[~sure], paths[~sure]  # (a blocked one stays UNKNOWN)
             if self._segment_rows is not None:  # additive and expensive: segment chunks
                 done, values = yield from self._segment_check(paths, partial)
                 viol[rows[done]], checked[rows[done]] = values[done], True
@@ -966,6 +976,8 @@ class SwarmOptimizer:
         is a few segments, not a path), summed per path. ``partial``: a stop keeps the paths
         whose segments were all checked."""
         b, n_v, d = paths.shape
+        if b == 0:  # (every candidate was decided without a check)
+            return np.zeros(0, dtype=bool), np.zeros(0)
         segs = np.stack((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2, d)
         flat = segs.reshape(segs.shape[0], -1)
         unique, inverse = np.unique(flat, axis=0, return_inverse=True)
@@ -985,7 +997,7 @@ class SwarmOptimizer:
         rm = self._carried_roadmap  # warm start: the previous roadmap's nodes
         if rm is None:
             b = (self.start, self.goal, self.lower, self.upper)
-            rm = Roadmap(*b, self._path_violation, self.rng)  # type: ignore[arg-type]
+            rm = Roadmap(*b, self._verdict, self.rng)  # type: ignore[arg-type]
         self._carried_roadmap = None
         rm.lazy = self._expensive  # LazyPRM for a slow checker
         self.roadmap = rm

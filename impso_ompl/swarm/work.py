@@ -15,12 +15,18 @@ was not complete. A stage's value is its generator's return value
 row i of the input only) to row chunks of about :data:`CHUNK_SECONDS`, with a ``yield``
 before each chunk. Chunking never changes a result, and :func:`drive` with or without a stop
 condition runs the very same code, so a run that is not stopped is identical either way.
+A batch function whose rows cost very different times (a Python validity checker behind a
+memo: a known segment is free, a long new one costs a millisecond) may end a chunk early at
+its deadline (:func:`check_deadline` raises :class:`Overrun` after work it keeps); the
+Batch then yields and runs the chunk's rows again, in smaller chunks, so that a chunk takes
+about :data:`CHUNK_SECONDS` of wall time whatever its rows cost.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Generator
+from contextvars import ContextVar
 from typing import Any, TypeVar
 
 import numpy as np
@@ -47,6 +53,25 @@ CHUNK_GROWTH = 4
 
 class Stop(Exception):
     """Thrown into a stage by :func:`drive` once the stop condition has fired."""
+
+
+class Overrun(Exception):
+    """Raised by a batch function past the deadline of the :class:`Batch` chunk it runs in
+    (:func:`check_deadline`), after keeping the work it has done (e.g. in a memo), so that
+    running the same rows again resumes it: the Batch yields (a stop check) and does so."""
+
+
+#: The wall-clock time (``time.perf_counter``) by which the running chunk should end; None
+#: outside a :class:`Batch` chunk (a direct call never overruns). Per thread (a context).
+_DEADLINE: ContextVar[float | None] = ContextVar("impso_chunk_deadline", default=None)
+
+
+def check_deadline() -> None:
+    """For a batch function between two expensive steps whose results it keeps: raise
+    :class:`Overrun` if the chunk it runs in is past its deadline (nothing outside one)."""
+    deadline = _DEADLINE.get()
+    if deadline is not None and time.perf_counter() > deadline:
+        raise Overrun
 
 
 def drive(work: Work[T], should_stop: StopFn | None = None) -> tuple[T | None, bool]:
@@ -83,7 +108,9 @@ class Batch:
     The first chunk is one row; each later chunk is sized for :data:`CHUNK_SECONDS` at the
     rate the previous chunk measured, but at most :data:`CHUNK_GROWTH` times as large (a run
     of cheap rows, such as memoised segments, must not make the next chunk overshoot), and
-    the size carries over to the next call. So a batch function that is slow per row (a
+    the size carries over to the next call. A chunk whose ``fn`` raises :class:`Overrun`
+    (its deadline, :data:`CHUNK_SECONDS` after the chunk began, has passed) is run again
+    after a ``yield``, with half as many rows. So a batch function that is slow per row (a
     Python validity checker in 6-D) is cut as finely as a fast one, and a call site pays for
     the learning once.
 
@@ -123,7 +150,14 @@ class Batch:
                 return (_joined(parts) if parts else None), i
             j = min(x.shape[0], i + self.rows)
             t = time.perf_counter()
-            parts.append(self.fn(x[i:j] if prepare is None else prepare(x[i:j])))
+            token = _DEADLINE.set(t + CHUNK_SECONDS)
+            try:
+                parts.append(self.fn(x[i:j] if prepare is None else prepare(x[i:j])))
+            except Overrun:  # the work done is kept by fn: the same rows again, fewer at once
+                self.rows = max(1, (j - i) // 2)
+                continue
+            finally:
+                _DEADLINE.reset(token)
             if j > i:  # at the measured rate, at most CHUNK_GROWTH times the last request
                 rate = (j - i) / max(time.perf_counter() - t, 1e-6)
                 self.rows = int(
