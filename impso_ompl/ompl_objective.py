@@ -31,6 +31,7 @@ so that the swarm checks lazily and in chunks of segments rather than of whole p
 from __future__ import annotations
 
 import math
+import time
 from typing import TypeVar
 
 import numpy as np
@@ -70,8 +71,9 @@ class SpaceInformationViolation:
     repeated; this assumes the validity checker does not change while this object is in use
     (the planner builds a new one for every new swarm). Inside a
     :class:`~impso_ompl.swarm.work.Batch` chunk, every new query is followed by
-    :func:`~impso_ompl.swarm.work.check_deadline`: a chunk of rows whose checks take long
-    ends after the query that passes its deadline, and its rerun resumes from the memo.
+    :func:`~impso_ompl.swarm.work.check_deadline` (with the query's own time as the
+    estimate of the next one's): a chunk of rows whose checks take long ends before the query
+    that would pass its deadline, and its rerun resumes from the memo.
     """
 
     #: Each check is an OMPL call (often a Python callback): the optimizer checks lazily.
@@ -115,11 +117,12 @@ class SpaceInformationViolation:
         key = point.tobytes()
         ok = self._states.get(key)
         if ok is None:
+            t = time.perf_counter()
             self._load(self._a, point)
             self._queries += 1
             ok = bool(self._si.satisfiesBounds(self._a) and self._si.isValid(self._a))
             _remember(self._states, key, ok)
-            check_deadline()  # (the verdict is kept: a rerun resumes here)
+            check_deadline(time.perf_counter() - t)  # (kept: a rerun resumes here)
         return ok
 
     def _step(self) -> float:
@@ -159,9 +162,10 @@ class SpaceInformationViolation:
             key = row.tobytes()
             value = self._cache.get(key)
             if value is None or (graded and value == BLOCKED):
+                t = time.perf_counter()
                 value = self._query_segment(row[:d], row[d:], key, graded)
                 _remember(self._cache, key, value)
-                check_deadline()  # (the verdict is kept: a rerun resumes here)
+                check_deadline(time.perf_counter() - t)  # (kept: a rerun resumes here)
             values[u] = value
         if not graded:
             values = np.where(values == 0.0, 0.0, 1.0)
@@ -173,6 +177,13 @@ class SpaceInformationViolation:
         re-verified through OMPL may skip it."""
         key = np.concatenate((a, b)).astype(np.float64).tobytes()
         return self._cache.get(key) == 0.0
+
+    def known_blocked(self, a: FloatArray, b: FloatArray) -> bool:
+        """Whether segment ``a -> b`` was checked by this object and rejected (``b`` out of
+        bounds or invalid, or ``si.checkMotion`` false): a re-verification stops there."""
+        key = np.concatenate((a, b)).astype(np.float64).tobytes()
+        value = self._cache.get(key)
+        return value is not None and value != 0.0
 
     def segments(self, segs: FloatArray) -> FloatArray:
         """(S,) violation of (S, 2, D) segments (:meth:`segment_violation` of their ends)."""

@@ -540,10 +540,11 @@ class IMPSO(ob.Planner):
                 s[i] = rows[k][i]
             return s
 
-        # the fallback objective's memo: segments OMPL accepted in the search are not asked
-        # again (the same checker's verdict on the same numbers)
+        # the fallback objective's memo: segments OMPL accepted or rejected in the search are
+        # not asked again (the same checker's verdict on the same numbers)
         violation = getattr(getattr(self._optimizer, "objective", None), "violation_fn", None)
         known = getattr(violation, "known_free", None)
+        blocked = getattr(violation, "known_blocked", None)
         solution = og.PathGeometric(si)
         valid = 0
         for k in range(path.shape[0]):
@@ -552,6 +553,8 @@ class IMPSO(ob.Planner):
                 solution.append(s)
                 valid = k + 1
                 continue
+            if k > 0 and blocked is not None and blocked(path[k - 1], path[k]):
+                break  # (rejected by the same checker: OMPL would stop here too)
             if not (si.satisfiesBounds(s) and si.isValid(s)):
                 break
             if k > 0 and not si.checkMotion(load(k - 1), s):

@@ -366,6 +366,7 @@ class SwarmOptimizer:
         for turn in itertools.count():
             if unstopped and (stale >= UNSTOPPED_IMPROVE or rounds >= UNSTOPPED_ROUNDS):
                 return
+            yield  # (a stopped initialisation ends here, before any of a round's set-up)
             before = (self.best_violation, self.best_cost)
             if not self.feasible:
                 yield from self._persist_round()  # no path yet: more roadmap, new seeds
@@ -512,11 +513,18 @@ class SwarmOptimizer:
         velocities 0; paths added before the initialisation join the archive."""
         p = self.params
         n = p.swarm_size
-        m = n * (1 if self._expensive else INIT_OVERSAMPLE)
-        x = initial_positions(
-            p.init, m, self.k, self.start, self.goal, self.lower, self.upper, self.rng
-        )
-        cost, viol = yield from self._evaluate(x, partial=True)  # a stop: unchecked rows last
+        a_x, a_cost, a_viol = self._archive
+        if self._expensive and p.anytime and np.any(a_viol <= 0.0):
+            # a slow checker: the archive's feasible (refined) paths in turn, no new checks
+            src = np.resize(np.flatnonzero(a_viol <= 0.0), n)
+            x, cost, viol, fresh = a_x[src], a_cost[src], a_viol[src], self._a_fresh[src]
+        else:
+            m = n * (1 if self._expensive else INIT_OVERSAMPLE)
+            x = initial_positions(
+                p.init, m, self.k, self.start, self.goal, self.lower, self.upper, self.rng
+            )
+            cost, viol = yield from self._evaluate(x, partial=True)  # a stop: unchecked last
+            fresh = np.ones(x.shape[0], dtype=bool)
         keep = np.lexsort(op.order_key(cost, viol))[:n] if x.shape[0] > n else np.arange(n)
         keep = self.rng.permutation(keep)  # mix the seeds along the lbest ring
         self.x, self.cost, self.viol = x[keep], cost[keep], viol[keep]
@@ -525,7 +533,7 @@ class SwarmOptimizer:
         self.rng.uniform(-1.0, 1.0, size=self.x.shape)
         self.v = np.zeros_like(self.x)
         self.pb_x, self.pb_cost, self.pb_viol = self.x.copy(), self.cost.copy(), self.viol.copy()
-        self._pb_fresh = np.ones(n, dtype=bool)  # personal bests not refined yet
+        self._pb_fresh = fresh[keep].copy()  # personal bests not refined yet
         self._ready = True
         self._update_gbest()
         for polys in self._pending:

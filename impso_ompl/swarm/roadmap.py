@@ -66,8 +66,8 @@ ROADMAP_ATTEMPTS = 2
 #: Most sample draws one roadmap holds (about as many nodes and 20 edges per node): the
 #: memory bound of the persistence rounds.
 ROADMAP_MAX_SAMPLES = 9600
-#: Distances computed per block of the nearest-neighbour search (0.5 MB of float64; a block
-#: takes about 1 ms, the stop latency there).
+#: Distances computed per block of the nearest-neighbour search in 2-D (0.5 MB of float64; a
+#: block takes about 1 ms, the stop latency there); D / 2 times fewer in D dimensions.
 KNN_BLOCK_ENTRIES = 1 << 16
 #: Pair code base: pair (i, j), i < j, is ``i * CODE_BASE + j``.
 CODE_BASE = 1 << 32
@@ -281,7 +281,7 @@ def _brute_pairs(nodes: FloatArray, rows: IntArray, k: int) -> Work[IntArray]:
     """Sorted distinct codes of the k nearest others of the nodes ``rows`` (all distances,
     in blocks of at most :data:`KNN_BLOCK_ENTRIES`; one unit of work each)."""
     v_n = nodes.shape[0]
-    step = max(1, KNN_BLOCK_ENTRIES // v_n)
+    step = max(1, 2 * KNN_BLOCK_ENTRIES // (v_n * nodes.shape[1]))  # (D / 2 times fewer rows)
     codes = [np.zeros(0, dtype=np.int64)]
     for b0 in range(0, rows.size, step):
         yield
@@ -635,25 +635,32 @@ class Roadmap:
     def settle(self, seq: IntArray) -> Work[BoolArray]:
         """Lazy roadmap: check the unchecked edges of (B, W) node sequences (consecutive
         repeated nodes are no edge), keep the free ones, drop the blocked ones; (B,) True
-        where every edge of a sequence is free. A stop changes nothing."""
+        where every edge of a sequence is free. A stop changes nothing (the verdicts stay in
+        the checker's memo, if it has one)."""
         a, b = seq[:, :-1], seq[:, 1:]
         step = a != b
         codes = np.where(step, np.minimum(a, b) * CODE_BASE + np.maximum(a, b), -1)
-        todo = np.intersect1d(codes[step], self._pending, assume_unique=False)
+        asked = sorted_unique(codes[step])
+        todo = asked[_members(asked, self._pending)]  # (both sorted: no sort of the pending)
         if todo.size == 0:
             return np.ones(seq.shape[0], dtype=bool)
         eu, ev = todo // CODE_BASE, todo % CODE_BASE
         nodes = self.nodes
         free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
         blocked = todo[~free]
-        self._pending = np.setdiff1d(self._pending, todo, assume_unique=True)
-        self._checked = sorted_unique(np.concatenate((self._checked, todo)))
-        self.eu = np.concatenate((self.eu, eu[free]))
-        self.ev = np.concatenate((self.ev, ev[free]))
-        self.w = np.concatenate((self.w, norms(nodes[eu[free]] - nodes[ev[free]])))
+        pending = self._pending[~_members(self._pending, todo)]
+        yield
+        checked = _merged(self._checked, todo)  # (pending and checked codes are disjoint)
+        e_u = np.concatenate((self.eu, eu[free]))
+        e_v = np.concatenate((self.ev, ev[free]))
+        w = np.concatenate((self.w, norms(nodes[eu[free]] - nodes[ev[free]])))
+        graph = self._graph
         if blocked.size:  # the candidate graph lost edges: its trees are stale
-            self._graph = complete(_graph(nodes, self.eu, self.ev, self.w, self._pending))
-            self._trees, self._angles = {}, {}
+            graph = yield from _graph(nodes, e_u, e_v, w, pending)
+        # commit
+        self._pending, self._checked, self.eu, self.ev, self.w = pending, checked, e_u, e_v, w
+        if blocked.size:
+            self._graph, self._trees, self._angles = graph, {}, {}
         return ~np.any(np.isin(codes, blocked), axis=1)
 
     def paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
@@ -821,11 +828,16 @@ class Roadmap:
 def _graph(
     nodes: FloatArray, eu: IntArray, ev: IntArray, w: FloatArray, pending: IntArray
 ) -> Work[Graph]:
-    """The search graph (a stage): the free edges and (lazy) the unchecked candidates."""
+    """The search graph (a stage): the free edges and (lazy) the unchecked candidates (their
+    lengths in blocks of :data:`ARC_BLOCK`, one unit of work each)."""
     if pending.size:
         pu, pv = pending // CODE_BASE, pending % CODE_BASE
+        lengths = [w]
+        for b0 in range(0, pu.size, ARC_BLOCK):
+            yield
+            lengths.append(norms(nodes[pu[b0 : b0 + ARC_BLOCK]] - nodes[pv[b0 : b0 + ARC_BLOCK]]))
         eu, ev = np.concatenate((eu, pu)), np.concatenate((ev, pv))
-        w = np.concatenate((w, norms(nodes[pu] - nodes[pv])))
+        w = np.concatenate(lengths)
     return (yield from Graph.build(nodes.shape[0], eu, ev, w))
 
 

@@ -66,11 +66,12 @@ class Overrun(Exception):
 _DEADLINE: ContextVar[float | None] = ContextVar("impso_chunk_deadline", default=None)
 
 
-def check_deadline() -> None:
-    """For a batch function between two expensive steps whose results it keeps: raise
-    :class:`Overrun` if the chunk it runs in is past its deadline (nothing outside one)."""
+def check_deadline(next_seconds: float = 0.0) -> None:
+    """For a batch function after an expensive step whose result it keeps: raise
+    :class:`Overrun` if the chunk it runs in would pass its deadline with one more step of
+    ``next_seconds`` (e.g. as long as the last one); nothing outside a chunk."""
     deadline = _DEADLINE.get()
-    if deadline is not None and time.perf_counter() > deadline:
+    if deadline is not None and time.perf_counter() + next_seconds > deadline:
         raise Overrun
 
 
