@@ -282,7 +282,7 @@ def _brute_pairs(nodes: FloatArray, rows: IntArray, k: int) -> Work[IntArray]:
     in blocks of at most :data:`KNN_BLOCK_ENTRIES`; one unit of work each)."""
     v_n = nodes.shape[0]
     step = max(1, 2 * KNN_BLOCK_ENTRIES // (v_n * nodes.shape[1]))  # (D / 2 times fewer rows)
-    codes = [np.zeros(0, dtype=np.int64)]
+    codes = _Codes()
     for b0 in range(0, rows.size, step):
         yield
         blk = rows[b0 : b0 + step]
@@ -293,8 +293,8 @@ def _brute_pairs(nodes: FloatArray, rows: IntArray, k: int) -> Work[IntArray]:
         eu = np.repeat(blk, k)
         ev = near.reshape(-1)
         lo, hi = np.minimum(eu, ev), np.maximum(eu, ev)
-        codes.append((lo * CODE_BASE + hi)[lo != hi])
-    return sorted_unique(np.concatenate(codes))
+        codes.add((lo * CODE_BASE + hi)[lo != hi])
+    return (yield from codes.result())
 
 
 def grid_nearest_pairs(nodes: FloatArray, k: int, exact: bool = False) -> Work[IntArray]:
@@ -331,7 +331,7 @@ def grid_nearest_pairs(nodes: FloatArray, k: int, exact: bool = False) -> Work[I
     offsets = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)])  # (9, 2)
     xs, ys = nodes[:, 0], nodes[:, 1]
     per_node = max(1, GRID_BLOCK_PAIRS // (len(offsets) * max(k, 1)))
-    codes = []
+    codes = _Codes()
     unsure: list[IntArray] = []  # (exact) nodes whose candidates may miss a neighbour
     for b0 in range(0, v_n, per_node):
         yield
@@ -365,12 +365,12 @@ def grid_nearest_pairs(nodes: FloatArray, k: int, exact: bool = False) -> Work[I
         i = np.broadcast_to(blk[:, None], cj.shape)[valid]
         j = cj[valid]
         lo_, hi_ = np.minimum(i, j), np.maximum(i, j)
-        codes.append(lo_ * CODE_BASE + hi_)
+        codes.add(lo_ * CODE_BASE + hi_)
     if unsure:
         rest = np.concatenate(unsure)
         if rest.size:
-            codes.append((yield from _brute_pairs(nodes, rest, k)))
-    return sorted_unique(np.concatenate(codes))
+            codes.add((yield from _brute_pairs(nodes, rest, k)))
+    return (yield from codes.result())
 
 
 def _certified(
@@ -841,6 +841,45 @@ def _graph(
     return (yield from Graph.build(nodes.shape[0], eu, ev, w))
 
 
+#: Unsorted pair codes :class:`_Codes` gathers before it sorts them into a run.
+RUN_CODES = 1 << 16
+
+
+class _Codes:
+    """Pair codes gathered block by block, for :func:`sorted_unique` of them all: once the
+    unsorted blocks hold :data:`RUN_CODES` codes they are sorted into a run (a short unit
+    of work), and :meth:`result` merges the runs by stable sorts (each a merge of two
+    sorted runs: the 288,000 codes of 9,600 6-D nodes took one 8 ms sort at the end
+    before)."""
+
+    def __init__(self) -> None:
+        self.runs: list[IntArray] = [np.zeros(0, dtype=np.int64)]
+        self.blocks: list[IntArray] = []
+        self.held = 0
+
+    def add(self, codes: IntArray) -> None:
+        self.blocks.append(codes)
+        self.held += codes.size
+        if self.held >= RUN_CODES:
+            self._run()
+
+    def _run(self) -> None:
+        if self.blocks:
+            self.runs.append(sorted_unique(np.concatenate(self.blocks)))
+            self.blocks, self.held = [], 0
+
+    def result(self) -> Work[IntArray]:
+        """The sorted distinct codes (a stage: the runs merged two at a time, a unit each)."""
+        self._run()
+        runs = self.runs
+        while len(runs) > 1:
+            yield
+            a = np.sort(np.concatenate((runs[-2], runs[-1])), kind="stable")
+            runs[-2:] = [a[np.concatenate(([True], a[1:] != a[:-1]))]]
+            runs.sort(key=len, reverse=True)  # (the two shortest are merged next)
+        return runs[0]
+
+
 def _members(a: IntArray, b: IntArray) -> BoolArray:
     """(len(a),) whether each element of sorted ``a`` is in sorted ``b`` (no sort)."""
     if b.size == 0:
@@ -850,8 +889,9 @@ def _members(a: IntArray, b: IntArray) -> BoolArray:
 
 
 def _merged(a: IntArray, b: IntArray) -> IntArray:
-    """Sorted union of sorted, disjoint ``a`` and ``b`` (no sort)."""
-    return np.insert(a, np.searchsorted(a, b), b) if b.size else a
+    """Sorted union of sorted, disjoint ``a`` and ``b`` (a stable sort merges the two runs:
+    6 times faster than ``np.insert`` at 300,000 + 150,000 codes)."""
+    return np.sort(np.concatenate((a, b)), kind="stable") if b.size else a
 
 
 def _row_hash(keys: IntArray) -> NDArray[np.uint64]:
