@@ -80,6 +80,13 @@ REFINE_SWEEPS = 40
 #: in 6 of 6 runs (600: 5 of 6); medians within 0.005 points; maze worst 0.06 -> 0.35 % at
 #: 0.1 s (all far below the other planners' 1-3 %).
 ANYTIME_INIT_SAMPLES = 1200
+#: Anytime with an expensive checker (a Python ``isValid``): the archive's share of
+#: ``init_roadmap`` N (10 paths at N = 40, not 20). Measured on the generic 6-D setup (tuning
+#: seeds 1000-1007, stopped by iteration count): the first swarm iteration after 8-16k
+#: ``isValid`` calls instead of 11-19k, the best path then the same in 6 of 8 seeds (1
+#: better, 1 0.09 % longer); after 41 iterations 2.2486-2.2494 against 2.2486-2.2505, with
+#: fewer calls in 6 of 8; 5 paths was up to 0.8 % longer at the first iteration.
+EXPENSIVE_ARCHIVE = 0.5
 #: Anytime: improvement rounds without a gain after which a run without a stop condition
 #: returns (with ``should_stop`` the rounds go on until it fires).
 UNSTOPPED_IMPROVE = 3
@@ -483,6 +490,8 @@ class SwarmOptimizer:
         incumbent (a verified polyline: roadmap edges and checked shortcuts)."""
         p = self.params
         n_roadmap = round(p.init_roadmap * p.swarm_size) if self._path_violation is not None else 0
+        if self._expensive and p.anytime:
+            n_roadmap = round(n_roadmap * EXPENSIVE_ARCHIVE)
         polys, corners = np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
         try:
             if n_roadmap > 0:
@@ -569,9 +578,14 @@ class SwarmOptimizer:
             if attempt or rm.drawn == 0:  # (a warm start's rerooted roadmap is built)
                 yield from rm.grow(ANYTIME_INIT_SAMPLES if more else None)
             if (yield from rm.connected()):
-                if not (self.params.anytime and self._marks is not None):
+                if not self.params.anytime:
                     return (yield from rm.paths(n))
                 polys, corners = yield from rm.paths(1)  # the shortest: the reference class
+                if self._marks is None:  # the first answer now, then the vias' paths
+                    self._set_line(polys[0][corners[0]])
+                    self._update_gbest()
+                    yield  # (a stop check: the answer can be published)
+                    return (yield from rm.paths(n))  # (paths(1) drew nothing: the same)
                 self._know(polys)
                 # the first answer now, not after the class search (a stop there keeps it)
                 self._set_line(polys[0][corners[0]])
