@@ -1061,29 +1061,15 @@ def test_the_first_answer_is_there_before_the_class_search(
     monkeypatch.setattr(roadmap_module.Roadmap, "class_paths", class_paths)
     opt, obj = anytime(world, seed=3)
     opt.run(lambda: bool(searched))  # stops at the class search's first unit of work
-    # (one or two answers: the first roadmap step's, and the whole roadmap's if shorter)
-    assert searched and opt.feasible and opt.improvements["cost"].size in (1, 2)
+    assert searched and opt.feasible and opt.improvements["cost"].size == 1
     assert opt._archive[0].shape[0] == 0  # (the archive was never built)
     assert obj.path_violation(opt.best_path()[None])[0] == 0.0
     assert opt.roadmap is not None  # the answer is the roadmap's shortest path, as drawn
-    assert opt.roadmap.drawn == optimizer_module.ANYTIME_INIT_SAMPLES
     polys, corners = complete(opt.roadmap.paths(1))
     line = polys[0][corners[0]]
-    length = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
-    assert opt.best_cost == pytest.approx(min(length, opt.improvements["cost"][0]))
-
-
-def test_the_first_answer_comes_from_the_first_roadmap_step() -> None:
-    # Anytime, the initial roadmap is built in two steps: a stop at the first improvement
-    # finds the roadmap at its first step's draws, and its shortest path the incumbent.
-    opt, obj = anytime(small_world(), seed=3)
-    opt.run(lambda: opt.improvements["cost"].size > 0)
-    assert opt.feasible and opt.roadmap is not None
-    assert opt.roadmap.drawn == optimizer_module.ANYTIME_FIRST_SAMPLES
-    assert obj.path_violation(opt.best_path()[None])[0] == 0.0
-    polys, corners = complete(opt.roadmap.paths(1))
-    line = polys[0][corners[0]]
-    assert opt.best_cost == pytest.approx(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+    assert opt.best_cost == pytest.approx(
+        float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+    )
 
 
 def test_anytime_rounds_without_the_swarm_still_improve_and_stop(

@@ -80,9 +80,6 @@ REFINE_SWEEPS = 40
 #: in 6 of 6 runs (600: 5 of 6); medians within 0.005 points; maze worst 0.06 -> 0.35 % at
 #: 0.1 s (all far below the other planners' 1-3 %).
 ANYTIME_INIT_SAMPLES = 1200
-#: Anytime: the initial roadmap is built in two steps, this many draws and then the rest of
-#: ANYTIME_INIT_SAMPLES; the shortest path of the first step is the first answer.
-ANYTIME_FIRST_SAMPLES = 600
 #: Anytime with an expensive checker (a Python ``isValid``): the archive's share of
 #: ``init_roadmap`` N (10 paths at N = 40, not 20). Measured on the generic 6-D setup (tuning
 #: seeds 1000-1007, stopped by iteration count): the first swarm iteration after 8-16k
@@ -578,10 +575,7 @@ class SwarmOptimizer:
         rm = self._new_roadmap()
         for attempt in range(ROADMAP_ATTEMPTS):
             more = self.params.anytime and not self._expensive  # (a slow checker: 600)
-            if more and rm.drawn == 0 and 0 < ANYTIME_FIRST_SAMPLES < ANYTIME_INIT_SAMPLES:
-                yield from self._first_answer(rm)  # (then the rest of the draws)
-                yield from rm.grow(ANYTIME_INIT_SAMPLES - ANYTIME_FIRST_SAMPLES)
-            elif attempt or rm.drawn == 0:  # (a warm start's rerooted roadmap is built)
+            if attempt or rm.drawn == 0:  # (a warm start's rerooted roadmap is built)
                 yield from rm.grow(ANYTIME_INIT_SAMPLES if more else None)
             if (yield from rm.connected()):
                 if not self.params.anytime:
@@ -603,17 +597,6 @@ class SwarmOptimizer:
                 self._classes.update(key_bytes(keys))
                 return _stacked(polys, corners, more, more_c)
         return np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
-
-    def _first_answer(self, rm: Roadmap) -> Work[None]:
-        """The first :data:`ANYTIME_FIRST_SAMPLES` draws of the initial roadmap; if they
-        connect, its shortest path (verified edges, shortcut) is the first incumbent, before
-        the roadmap grows to its initial size (which may replace it with a shorter one)."""
-        yield from rm.grow(ANYTIME_FIRST_SAMPLES)
-        if (yield from rm.connected()):
-            polys, corners = yield from rm.paths(1)
-            self._set_line(polys[0][corners[0]])
-            self._update_gbest()
-            yield  # (a stop check: the answer can be published)
 
     def _iteration(self) -> Work[None]:
         """Algorithm 1, lines 4-17, for all particles at once: positions and neighbourhood
