@@ -80,6 +80,13 @@ REFINE_SWEEPS = 40
 #: in 6 of 6 runs (600: 5 of 6); medians within 0.005 points; maze worst 0.06 -> 0.35 % at
 #: 0.1 s (all far below the other planners' 1-3 %).
 ANYTIME_INIT_SAMPLES = 1200
+#: Anytime with an expensive checker (a Python ``isValid``): the archive's share of
+#: ``init_roadmap`` N (10 paths at N = 40, not 20). Measured on the generic 6-D setup (tuning
+#: seeds 1000-1007, stopped by iteration count): the first swarm iteration after 8-16k
+#: ``isValid`` calls instead of 11-19k, the best path then the same in 6 of 8 seeds (1
+#: better, 1 0.09 % longer); after 41 iterations 2.2486-2.2494 against 2.2486-2.2505, with
+#: fewer calls in 6 of 8; 5 paths was up to 0.8 % longer at the first iteration.
+EXPENSIVE_ARCHIVE = 0.5
 #: Anytime: improvement rounds without a gain after which a run without a stop condition
 #: returns (with ``should_stop`` the rounds go on until it fires).
 UNSTOPPED_IMPROVE = 3
@@ -199,10 +206,13 @@ class SwarmOptimizer:
         self._best_is_line = False
         self._evaluate_rows = Batch(objective)
         self._path_violation = pv = getattr(objective, "path_violation", None)
+        # the refinement's and the roadmap's checks need a verdict, not a grade
+        self._verdict = ok = getattr(objective, "path_verdict", pv)
         self._check = (
-            None if pv is None else {site: Batch(pv) for site in ("shortcut", "pull", "split")}
+            None if pv is None else {site: Batch(ok) for site in ("shortcut", "pull", "split")}
         )
         self._violation_rows = None if pv is None else Batch(pv)
+        self._verdict_rows = None if pv is None else Batch(ok)
         self._expensive = bool(getattr(objective, "expensive", False))
         # an additive, expensive violation is checked in chunks of segments
         segments = getattr(objective, "segment_violation", None)
@@ -372,6 +382,7 @@ class SwarmOptimizer:
         for turn in itertools.count():
             if unstopped and (stale >= UNSTOPPED_IMPROVE or rounds >= UNSTOPPED_ROUNDS):
                 return
+            yield  # (a stopped initialisation ends here, before any of a round's set-up)
             before = (self.best_violation, self.best_cost)
             if not self.feasible:
                 yield from self._persist_round()  # no path yet: more roadmap, new seeds
@@ -488,6 +499,8 @@ class SwarmOptimizer:
         incumbent (a verified polyline: roadmap edges and checked shortcuts)."""
         p = self.params
         n_roadmap = round(p.init_roadmap * p.swarm_size) if self._path_violation is not None else 0
+        if self._expensive and p.anytime:
+            n_roadmap = round(n_roadmap * EXPENSIVE_ARCHIVE)
         polys, corners = np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
         try:
             if n_roadmap > 0:
@@ -518,11 +531,20 @@ class SwarmOptimizer:
         velocities 0; paths added before the initialisation join the archive."""
         p = self.params
         n = p.swarm_size
-        m = n * (1 if self._expensive else WARM_INIT_OVERSAMPLE if self._light else INIT_OVERSAMPLE)
-        x = initial_positions(
-            p.init, m, self.k, self.start, self.goal, self.lower, self.upper, self.rng
-        )
-        cost, viol = yield from self._evaluate(x, partial=True)  # a stop: unchecked rows last
+        a_x, a_cost, a_viol = self._archive
+        if self._expensive and p.anytime and np.any(a_viol <= 0.0):
+            # a slow checker: the archive's feasible (refined) paths in turn, no new checks
+            src = np.resize(np.flatnonzero(a_viol <= 0.0), n)
+            x, cost, viol, fresh = a_x[src], a_cost[src], a_viol[src], self._a_fresh[src]
+        else:
+            over = (
+                1 if self._expensive else WARM_INIT_OVERSAMPLE if self._light else INIT_OVERSAMPLE
+            )
+            x = initial_positions(
+                p.init, n * over, self.k, self.start, self.goal, self.lower, self.upper, self.rng
+            )
+            cost, viol = yield from self._evaluate(x, partial=True)  # a stop: unchecked last
+            fresh = np.ones(x.shape[0], dtype=bool)
         keep = np.lexsort(op.order_key(cost, viol))[:n] if x.shape[0] > n else np.arange(n)
         keep = self.rng.permutation(keep)  # mix the seeds along the lbest ring
         self.x, self.cost, self.viol = x[keep], cost[keep], viol[keep]
@@ -531,7 +553,7 @@ class SwarmOptimizer:
         self.rng.uniform(-1.0, 1.0, size=self.x.shape)
         self.v = np.zeros_like(self.x)
         self.pb_x, self.pb_cost, self.pb_viol = self.x.copy(), self.cost.copy(), self.viol.copy()
-        self._pb_fresh = np.ones(n, dtype=bool)  # personal bests not refined yet
+        self._pb_fresh = fresh[keep].copy()  # personal bests not refined yet
         self._ready = True
         self._update_gbest()
         for polys in self._pending:
@@ -567,9 +589,14 @@ class SwarmOptimizer:
             if attempt or rm.drawn == 0:  # (a warm start's rerooted roadmap is built)
                 yield from rm.grow(ANYTIME_INIT_SAMPLES if more else None)
             if (yield from rm.connected()):
-                if not (self.params.anytime and self._marks is not None):
+                if not self.params.anytime:
                     return (yield from rm.paths(n))
                 polys, corners = yield from rm.paths(1)  # the shortest: the reference class
+                if self._marks is None:  # the first answer now, then the vias' paths
+                    self._set_line(polys[0][corners[0]])
+                    self._update_gbest()
+                    yield  # (a stop check: the answer can be published)
+                    return (yield from rm.paths(n))  # (paths(1) drew nothing: the same)
                 self._know(polys)
                 # the first answer now, not after the class search (a stop there keeps it)
                 self._set_line(polys[0][corners[0]])
@@ -954,6 +981,12 @@ class SwarmOptimizer:
             if bar is not None:
                 rows = np.flatnonzero((bar[1] > 0.0) | (cost < bar[0]))
             paths = obj.paths(x[rows])
+            if self._segment_rows is not None and bar is not None and not partial:
+                # against a feasible rival a verdict decides (no grade: fewer checks)
+                sure = bar[1][rows] <= 0.0
+                free = (yield from self._verdict_rows(paths[sure])) <= 0.0
+                viol[rows[sure][free]], checked[rows[sure][free]] = 0.0, True
+                rows, paths = rows[~sure], paths[~sure]  # (a blocked one stays UNKNOWN)
             if self._segment_rows is not None:  # additive and expensive: segment chunks
                 done, values = yield from self._segment_check(paths, partial)
                 viol[rows[done]], checked[rows[done]] = values[done], True
@@ -974,6 +1007,8 @@ class SwarmOptimizer:
         is a few segments, not a path), summed per path. ``partial``: a stop keeps the paths
         whose segments were all checked."""
         b, n_v, d = paths.shape
+        if b == 0:  # (every candidate was decided without a check)
+            return np.zeros(0, dtype=bool), np.zeros(0)
         flat = np.concatenate((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2 * d)
         unique, inverse = np.unique(flat, axis=0, return_inverse=True)  # (S, 2 D) segments
         assert self._segment_rows is not None
@@ -989,7 +1024,7 @@ class SwarmOptimizer:
         rm = self._carried_roadmap  # warm start: the previous roadmap's nodes
         if rm is None:
             b = (self.start, self.goal, self.lower, self.upper)
-            rm = Roadmap(*b, self._path_violation, self.rng)  # type: ignore[arg-type]
+            rm = Roadmap(*b, self._verdict, self.rng)  # type: ignore[arg-type]
         self._carried_roadmap = None
         rm.lazy = self._expensive  # LazyPRM for a slow checker
         self.roadmap = rm

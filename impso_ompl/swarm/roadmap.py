@@ -66,8 +66,8 @@ ROADMAP_ATTEMPTS = 2
 #: Most sample draws one roadmap holds (about as many nodes and 20 edges per node): the
 #: memory bound of the persistence rounds.
 ROADMAP_MAX_SAMPLES = 9600
-#: Distances computed per block of the nearest-neighbour search (0.5 MB of float64; a block
-#: takes about 1 ms, the stop latency there).
+#: Distances computed per block of the nearest-neighbour search in 2-D (0.5 MB of float64; a
+#: block takes about 1 ms, the stop latency there); D / 2 times fewer in D dimensions.
 KNN_BLOCK_ENTRIES = 1 << 16
 #: Pair code base: pair (i, j), i < j, is ``i * CODE_BASE + j``.
 CODE_BASE = 1 << 32
@@ -281,8 +281,8 @@ def _brute_pairs(nodes: FloatArray, rows: IntArray, k: int) -> Work[IntArray]:
     """Sorted distinct codes of the k nearest others of the nodes ``rows`` (all distances,
     in blocks of at most :data:`KNN_BLOCK_ENTRIES`; one unit of work each)."""
     v_n = nodes.shape[0]
-    step = max(1, KNN_BLOCK_ENTRIES // v_n)
-    codes = [np.zeros(0, dtype=np.int64)]
+    step = max(1, 2 * KNN_BLOCK_ENTRIES // (v_n * nodes.shape[1]))  # (D / 2 times fewer rows)
+    codes = _Codes()
     for b0 in range(0, rows.size, step):
         yield
         blk = rows[b0 : b0 + step]
@@ -293,8 +293,8 @@ def _brute_pairs(nodes: FloatArray, rows: IntArray, k: int) -> Work[IntArray]:
         eu = np.repeat(blk, k)
         ev = near.reshape(-1)
         lo, hi = np.minimum(eu, ev), np.maximum(eu, ev)
-        codes.append((lo * CODE_BASE + hi)[lo != hi])
-    return sorted_unique(np.concatenate(codes))
+        codes.add((lo * CODE_BASE + hi)[lo != hi])
+    return (yield from codes.result())
 
 
 def grid_nearest_pairs(nodes: FloatArray, k: int, exact: bool = False) -> Work[IntArray]:
@@ -331,7 +331,7 @@ def grid_nearest_pairs(nodes: FloatArray, k: int, exact: bool = False) -> Work[I
     offsets = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)])  # (9, 2)
     xs, ys = nodes[:, 0], nodes[:, 1]
     per_node = max(1, GRID_BLOCK_PAIRS // (len(offsets) * max(k, 1)))
-    codes = []
+    codes = _Codes()
     unsure: list[IntArray] = []  # (exact) nodes whose candidates may miss a neighbour
     for b0 in range(0, v_n, per_node):
         yield
@@ -365,12 +365,12 @@ def grid_nearest_pairs(nodes: FloatArray, k: int, exact: bool = False) -> Work[I
         i = np.broadcast_to(blk[:, None], cj.shape)[valid]
         j = cj[valid]
         lo_, hi_ = np.minimum(i, j), np.maximum(i, j)
-        codes.append(lo_ * CODE_BASE + hi_)
+        codes.add(lo_ * CODE_BASE + hi_)
     if unsure:
         rest = np.concatenate(unsure)
         if rest.size:
-            codes.append((yield from _brute_pairs(nodes, rest, k)))
-    return sorted_unique(np.concatenate(codes))
+            codes.add((yield from _brute_pairs(nodes, rest, k)))
+    return (yield from codes.result())
 
 
 def _certified(
@@ -636,25 +636,32 @@ class Roadmap:
     def settle(self, seq: IntArray) -> Work[BoolArray]:
         """Lazy roadmap: check the unchecked edges of (B, W) node sequences (consecutive
         repeated nodes are no edge), keep the free ones, drop the blocked ones; (B,) True
-        where every edge of a sequence is free. A stop changes nothing."""
+        where every edge of a sequence is free. A stop changes nothing (the verdicts stay in
+        the checker's memo, if it has one)."""
         a, b = seq[:, :-1], seq[:, 1:]
         step = a != b
         codes = np.where(step, np.minimum(a, b) * CODE_BASE + np.maximum(a, b), -1)
-        todo = np.intersect1d(codes[step], self._pending, assume_unique=False)
+        asked = sorted_unique(codes[step])
+        todo = asked[_members(asked, self._pending)]  # (both sorted: no sort of the pending)
         if todo.size == 0:
             return np.ones(seq.shape[0], dtype=bool)
         eu, ev = todo // CODE_BASE, todo % CODE_BASE
         nodes = self.nodes
         free = (yield from self._check["edges"](np.stack((nodes[eu], nodes[ev]), axis=1))) <= 0
         blocked = todo[~free]
-        self._pending = np.setdiff1d(self._pending, todo, assume_unique=True)
-        self._checked = sorted_unique(np.concatenate((self._checked, todo)))
-        self.eu = np.concatenate((self.eu, eu[free]))
-        self.ev = np.concatenate((self.ev, ev[free]))
-        self.w = np.concatenate((self.w, norms(nodes[eu[free]] - nodes[ev[free]])))
+        pending = self._pending[~_members(self._pending, todo)]
+        yield
+        checked = _merged(self._checked, todo)  # (pending and checked codes are disjoint)
+        e_u = np.concatenate((self.eu, eu[free]))
+        e_v = np.concatenate((self.ev, ev[free]))
+        w = np.concatenate((self.w, norms(nodes[eu[free]] - nodes[ev[free]])))
+        graph = self._graph
         if blocked.size:  # the candidate graph lost edges: its trees are stale
-            self._graph = complete(_graph(nodes, self.eu, self.ev, self.w, self._pending))
-            self._trees, self._angles = {}, {}
+            graph = yield from _graph(nodes, e_u, e_v, w, pending)
+        # commit
+        self._pending, self._checked, self.eu, self.ev, self.w = pending, checked, e_u, e_v, w
+        if blocked.size:
+            self._graph, self._trees, self._angles = graph, {}, {}
         return ~np.any(np.isin(codes, blocked), axis=1)
 
     def paths(self, n: int) -> Work[tuple[FloatArray, BoolArray]]:
@@ -817,12 +824,56 @@ class Roadmap:
 def _graph(
     nodes: FloatArray, eu: IntArray, ev: IntArray, w: FloatArray, pending: IntArray
 ) -> Work[Graph]:
-    """The search graph (a stage): the free edges and (lazy) the unchecked candidates."""
+    """The search graph (a stage): the free edges and (lazy) the unchecked candidates (their
+    lengths in blocks of :data:`ARC_BLOCK`, one unit of work each)."""
     if pending.size:
         pu, pv = pending // CODE_BASE, pending % CODE_BASE
+        lengths = [w]
+        for b0 in range(0, pu.size, ARC_BLOCK):
+            yield
+            lengths.append(norms(nodes[pu[b0 : b0 + ARC_BLOCK]] - nodes[pv[b0 : b0 + ARC_BLOCK]]))
         eu, ev = np.concatenate((eu, pu)), np.concatenate((ev, pv))
-        w = np.concatenate((w, norms(nodes[pu] - nodes[pv])))
+        w = np.concatenate(lengths)
     return (yield from Graph.build(nodes.shape[0], eu, ev, w))
+
+
+#: Unsorted pair codes :class:`_Codes` gathers before it sorts them into a run.
+RUN_CODES = 1 << 16
+
+
+class _Codes:
+    """Pair codes gathered block by block, for :func:`sorted_unique` of them all: once the
+    unsorted blocks hold :data:`RUN_CODES` codes they are sorted into a run (a short unit
+    of work), and :meth:`result` merges the runs by stable sorts (each a merge of two
+    sorted runs: the 288,000 codes of 9,600 6-D nodes took one 8 ms sort at the end
+    before)."""
+
+    def __init__(self) -> None:
+        self.runs: list[IntArray] = [np.zeros(0, dtype=np.int64)]
+        self.blocks: list[IntArray] = []
+        self.held = 0
+
+    def add(self, codes: IntArray) -> None:
+        self.blocks.append(codes)
+        self.held += codes.size
+        if self.held >= RUN_CODES:
+            self._run()
+
+    def _run(self) -> None:
+        if self.blocks:
+            self.runs.append(sorted_unique(np.concatenate(self.blocks)))
+            self.blocks, self.held = [], 0
+
+    def result(self) -> Work[IntArray]:
+        """The sorted distinct codes (a stage: the runs merged two at a time, a unit each)."""
+        self._run()
+        runs = self.runs
+        while len(runs) > 1:
+            yield
+            a = np.sort(np.concatenate((runs[-2], runs[-1])), kind="stable")
+            runs[-2:] = [a[np.concatenate(([True], a[1:] != a[:-1]))]]
+            runs.sort(key=len, reverse=True)  # (the two shortest are merged next)
+        return runs[0]
 
 
 def _members(a: IntArray, b: IntArray) -> BoolArray:
@@ -834,8 +885,9 @@ def _members(a: IntArray, b: IntArray) -> BoolArray:
 
 
 def _merged(a: IntArray, b: IntArray) -> IntArray:
-    """Sorted union of sorted, disjoint ``a`` and ``b`` (no sort)."""
-    return np.insert(a, np.searchsorted(a, b), b) if b.size else a
+    """Sorted union of sorted, disjoint ``a`` and ``b`` (a stable sort merges the two runs:
+    6 times faster than ``np.insert`` at 300,000 + 150,000 codes)."""
+    return np.sort(np.concatenate((a, b)), kind="stable") if b.size else a
 
 
 def _row_hash(keys: IntArray) -> NDArray[np.uint64]:
