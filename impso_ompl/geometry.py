@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from impso_ompl.grid_index import GridIndex
+from impso_ompl.rect_merge import merge_aligned
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -368,6 +369,16 @@ class BatchChecker:
         spatial_index: ``"grid"``, ``"dense"``, or ``"auto"``: per batch, dense with at
             most :data:`AUTO_DENSE_RECTANGLES` rectangles or (rectangles x queries) at most
             :data:`AUTO_DENSE_PAIRS`, else grid.
+        merge: replace every group of axis-aligned rectangles whose union is a rectangle by
+            that union (:func:`impso_ompl.rect_merge.merge_aligned`, once, here): the same
+            blocked set, hence the same validity, with fewer pairs per crossing segment (a
+            map cut into cells). The graded violations, which sum over the colliding pairs,
+            see the union. Nothing changes for rectangles that merge with none.
+
+    Attributes:
+        obstacles: the rectangles checked (merged); ``near_pairs``' rectangle indices and
+            the violations' per-rectangle terms refer to them.
+        given: the rectangles as passed in.
     """
 
     # Relative and absolute slack of the bounding-box pre-filter, so that rounding can never
@@ -378,7 +389,13 @@ class BatchChecker:
     _NORMAL_SLACK = 1e-10
 
     def __init__(
-        self, obstacles: Obstacles, radius: float, bounds: ArrayLike, *, spatial_index: str = "auto"
+        self,
+        obstacles: Obstacles,
+        radius: float,
+        bounds: ArrayLike,
+        *,
+        spatial_index: str = "auto",
+        merge: bool = True,
     ) -> None:
         if not isinstance(obstacles, Obstacles):
             raise TypeError(f"BatchChecker.obstacles: expected Obstacles, got {type(obstacles)}")
@@ -397,6 +414,8 @@ class BatchChecker:
                 f"got {spatial_index!r}"
             )
         b.flags.writeable = False
+        self.given = obstacles
+        obstacles = merge_aligned(obstacles) if merge else obstacles
         self.obstacles = obstacles
         self.radius = radius
         self.bounds = b
@@ -422,9 +441,17 @@ class BatchChecker:
             self.index = GridIndex.build(self._aabb[[0, 2]].T, self._aabb[[1, 3]].T)
 
     @classmethod
-    def from_world(cls, world: Any, *, spatial_index: str = "auto") -> BatchChecker:
+    def from_world(
+        cls, world: Any, *, spatial_index: str = "auto", merge: bool = True
+    ) -> BatchChecker:
         """From anything with ``.obstacles``, ``.robot_radius`` and ``.bounds`` (a World)."""
-        return cls(world.obstacles, world.robot_radius, world.bounds, spatial_index=spatial_index)
+        return cls(
+            world.obstacles,
+            world.robot_radius,
+            world.bounds,
+            spatial_index=spatial_index,
+            merge=merge,
+        )
 
     # -- validity -----------------------------------------------------------------------
 
