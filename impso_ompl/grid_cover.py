@@ -19,10 +19,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["decompose", "rasterise"]
+__all__ = ["crossing_measure", "decompose", "rasterise"]
 
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
+
+#: Rounds of largest-first maximal rectangles of :func:`_disjoint_cover` (each costs a few
+#: passes over the grid) before the rest is cut into row runs.
+DISJOINT_ROUNDS = 2
 
 
 def _row_runs(mask: BoolArray) -> tuple[IntArray, IntArray, IntArray]:
@@ -111,16 +115,21 @@ def _prefix(grid: NDArray[Any]) -> NDArray[Any]:
     return table
 
 
-def _greedy_cover(mask: BoolArray) -> IntArray:
-    """A cover by maximal rectangles (they may overlap): the rectangles grown from the row and
-    column runs; those that alone cover some cell are kept, then lazy greedy set cover (most
-    uncovered cells first) over the rest. A loop over the candidate rectangles only."""
-    candidates = np.unique(
+def _maximal_candidates(mask: BoolArray) -> IntArray:
+    """The distinct maximal rectangles grown from the row and from the column runs."""
+    return np.unique(
         np.concatenate(
             [_maximal_boxes(mask), _maximal_boxes(np.ascontiguousarray(mask.T))[:, [1, 0, 3, 2]]]
         ),
         axis=0,
     )
+
+
+def _greedy_cover(mask: BoolArray, candidates: IntArray) -> IntArray:
+    """A cover by maximal rectangles (they may overlap): of the ``candidates``
+    (:func:`_maximal_candidates`), those that alone cover some cell are kept, then lazy
+    greedy set cover (most uncovered cells first) over the rest. A loop over the candidate
+    rectangles only."""
     if candidates.size == 0:
         return candidates
     essential = _box_sums(_prefix(rasterise(candidates, mask.shape) == 1), candidates) > 0
@@ -146,18 +155,67 @@ def _greedy_cover(mask: BoolArray) -> IntArray:
     return np.concatenate(kept)
 
 
-def decompose(mask: Any) -> IntArray:
-    """Cover the True cells of a grid exactly with few rectangles.
+def _disjoint_cover(mask: BoolArray, candidates: IntArray) -> IntArray:
+    """A partition into rectangles, largest first: in :data:`DISJOINT_ROUNDS` rounds, the
+    maximal rectangles of the cells not yet covered (grown from their row and column runs),
+    by decreasing area, each taken if it overlaps none taken in the round (the first round's
+    ``candidates``, :func:`_maximal_candidates` of ``mask``, are given); then the merged
+    row runs of what is left (a few scattered cells: on Nav2's warehouse map 3,416 of
+    261,752 after two rounds, whose cover a third round shrinks by 0.4 %). A loop over the
+    candidates only."""
+    rest = mask.copy()
+    kept = []
+    for round_ in range(DISJOINT_ROUNDS):
+        if not rest.any():
+            break
+        if round_:
+            candidates = _maximal_candidates(rest)
+        area = (candidates[:, 2] - candidates[:, 0]) * (candidates[:, 3] - candidates[:, 1])
+        taken = np.zeros_like(rest)
+        chosen = []
+        for i in np.argsort(-area, kind="stable").tolist():
+            r0, c0, r1, c1 = candidates[i].tolist()
+            window = taken[r0:r1, c0:c1]
+            if not window.any():
+                window[...] = True
+                chosen.append(i)
+        kept.append(candidates[chosen])
+        rest &= ~taken
+    kept.append(_merged_row_runs(rest))
+    return np.concatenate(kept)
 
-    Three covers are built and the one with the fewest rectangles is returned (ties go to
-    the disjoint ones): the row runs merged downwards wherever consecutive rows have the
-    identical run (same first and last column), the same on the columns, and a greedy cover
-    by maximal rectangles (:func:`_greedy_cover`, whose rectangles may overlap). Vectorised
-    (``np.diff``, ``np.nonzero``, ``np.lexsort``, prefix sums) but for the greedy loop over
-    candidate rectangles; O(H W + R log R) for R runs.
+
+def crossing_measure(boxes: IntArray, radius: float = 0.0) -> float:
+    """How many of ``boxes`` a random line crosses, up to a constant: the sum of the
+    half perimeters of the boxes grown by ``radius`` (cells), ``w + h + pi radius`` each.
+
+    By Cauchy-Crofton, the measure of the lines that meet a convex set is its perimeter, so
+    this is proportional to the expected number of (line, grown box) pairs that meet: what a
+    disc checker pays per crossing segment (one exact test per pair), and what a graded
+    violation summing over colliding pairs counts.
+    """
+    b = np.asarray(boxes, dtype=np.int64).reshape(-1, 4)
+    sides = (b[:, 2] - b[:, 0]) + (b[:, 3] - b[:, 1])
+    return float(sides.sum()) + math.pi * float(radius) * b.shape[0]
+
+
+def decompose(mask: Any, radius: float = 0.0) -> IntArray:
+    """Cover the True cells of a grid exactly with rectangles that few lines cross.
+
+    Four covers are built and the one of least :func:`crossing_measure` for a disc of
+    ``radius`` is returned (ties: the fewest rectangles, then the first below): the row runs
+    merged downwards wherever consecutive rows have the identical run (same first and last
+    column), the same on the columns, a greedy cover by maximal rectangles
+    (:func:`_greedy_cover`, whose rectangles may overlap: fewest rectangles, but big
+    overlaps that a crossing segment meets twice), and a partition largest rectangle first
+    (:func:`_disjoint_cover`). Vectorised (``np.diff``, ``np.nonzero``, ``np.lexsort``,
+    prefix sums) but for the greedy loops over candidate rectangles; O(H W + R log R) per
+    round for R runs.
 
     Args:
         mask: (H, W) bool, True = blocked.
+        radius: the robot's radius in cells (>= 0), which weighs the count of rectangles
+            against their sizes (every grown rectangle adds ``pi radius`` to the measure).
 
     Returns:
         (K, 4) int64 rows ``[r0, c0, r1, c1]``: half-open cell ranges ``r0 <= r < r1``,
@@ -166,12 +224,17 @@ def decompose(mask: Any) -> IntArray:
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise ValueError(f"mask: expected a 2-D array, got shape {m.shape}")
+    radius = float(radius)
+    if not (math.isfinite(radius) and radius >= 0.0):
+        raise ValueError(f"radius: must be finite and >= 0, got {radius!r}")
     covers = [
         _merged_row_runs(m),
         _merged_row_runs(np.ascontiguousarray(m.T))[:, [1, 0, 3, 2]],
-        _greedy_cover(m),
     ]
-    best = min(covers, key=len)  # the first of the smallest
+    candidates = _maximal_candidates(m)
+    covers += [_greedy_cover(m, candidates), _disjoint_cover(m, candidates)]
+    score = [(crossing_measure(c, radius), len(c), k) for k, c in enumerate(covers)]
+    best = covers[min(score)[2]]
     return best[np.lexsort((best[:, 3], best[:, 2], best[:, 1], best[:, 0]))]
 
 

@@ -63,7 +63,8 @@ Nav2 ``map_io.cpp`` l. 544-550 and, since #5278, the fixed thresholds of l. 616-
 makes the same 205 pixels free.
 
 Rectangles: :func:`impso_ompl.grid_cover.decompose` covers the blocked cells exactly (row or
-column runs merged, or a greedy cover by maximal rectangles, whichever is smallest); a start
+column runs merged, a greedy cover by maximal rectangles, or a partition largest rectangle
+first: whichever the fewest lines cross, the rectangles grown by the robot's radius); a start
 or goal is valid exactly when the resulting :class:`World` says so (its rectangle distances),
 and an invalid one is reported by the blocked cell it touches.
 
@@ -715,7 +716,7 @@ def _world_from_map(
         if problem is not None:
             raise WorldError(origin, field, problem, list(point))
     blocked = omap.blocked(unknown)
-    boxes = decompose(blocked)
+    boxes = decompose(blocked, radius=robot_radius / omap.info.resolution)
     rectangles = omap.rectangles(boxes) + omap.frame(robot_radius)
     frame = " + 4 frame rectangles outside the rotated map" if omap.info.origin[2] else ""
     source = (

@@ -229,10 +229,10 @@ def test_plan_on_a_map_world_prints_the_plan_first(tmp_path) -> None:
     # The plan (status, length, metrics, verdict, times) before the optional parts.
     assert keys == ["world", "planner", "status", "length", "metrics", "verified", "time",
                     "plot", "gap"]  # fmt: skip
-    assert "21 rectangles" in proc.stdout.splitlines()[0]
+    assert "23 rectangles" in proc.stdout.splitlines()[0]
     assert "% vs optimum [" in proc.stdout and png.read_bytes()[:4] == b"\x89PNG"
     rep = json.loads(run("plan", str(WAREHOUSE), "--seed", "1", "--json").stdout)
-    assert rep["verified"] is True and rep["rectangles"] == 21 and rep["exact"] is True
+    assert rep["verified"] is True and rep["rectangles"] == 23 and rep["exact"] is True
     assert rep["source"].startswith("map ") and "warehouse.yaml" in rep["source"]
     assert rep["optimum"]["status"] == "ok" and rep["optimum"]["budget"] == 5.0
     assert rep["length"] >= rep["optimum"]["lower"] and rep["time"]["load"] > 0.0
@@ -268,7 +268,7 @@ def test_check_on_a_map_world_names_the_map(tmp_path) -> None:
     lines = proc.stdout.splitlines()
     assert lines[0].startswith("world      office (") and ": valid (loaded in " in lines[0]
     assert any(line.startswith("source     map ") and "office.yaml" in line for line in lines)
-    assert "obstacles  28 rectangles (0 rotated)" in lines
+    assert "obstacles  31 rectangles (0 rotated)" in lines
     assert lines[-1].startswith("optimum    lower ")
 
 

@@ -14,6 +14,7 @@ import pytest
 from PIL import Image
 
 from impso_ompl import load_map
+from impso_ompl.grid_cover import crossing_measure
 from impso_ompl.maps import (
     MapInfo,
     blocked_cells,
@@ -191,10 +192,14 @@ def assert_exact_cover(boxes: np.ndarray, mask: np.ndarray) -> None:
 def test_decompose_covers_random_masks_exactly(shape: tuple[int, int], density: float) -> None:
     rng = np.random.default_rng(hash((shape, density)) % 2**32)
     mask = rng.random(shape) < density
-    boxes = decompose(mask)
-    assert_exact_cover(boxes, mask)
     runs = int((np.diff(np.pad(mask, ((0, 0), (1, 0))).astype(np.int8), axis=1) == 1).sum())
-    assert len(boxes) <= runs  # never worse than one rectangle per row run
+    cells = np.argwhere(mask)  # one box per cell: a cover the choice must not lose to
+    cells = np.concatenate([cells, cells + 1], axis=1)
+    for radius in (0.0, 2.5, 1e3):
+        boxes = decompose(mask, radius)
+        assert_exact_cover(boxes, mask)
+        assert crossing_measure(boxes, radius) <= crossing_measure(cells, radius)
+    assert len(boxes) <= runs  # a large radius: never worse than one rectangle per row run
 
 
 def test_decompose_small_shapes_by_hand() -> None:
@@ -361,7 +366,7 @@ def test_shipped_maps_decompose_exactly_and_read_alike_in_every_convention() -> 
         np.testing.assert_array_equal(masks["nav2"], masks["humble"])
         np.testing.assert_array_equal(masks["nav2"], masks["ros1"])
         counts[name] = len(load_world(WORLDS / f"{name}.toml").rectangles)
-    assert counts == {"warehouse": 21, "office": 28}  # regression: worlds/README.md quotes them
+    assert counts == {"warehouse": 23, "office": 31}  # regression: worlds/README.md quotes them
     # The office's transparent storeroom holds a desk: transparent black. nav2 calls it
     # unknown (free with unknown="free"); humble and ros1 average alpha in and see it occupied.
     nav2 = read_map(WORLDS / "office.yaml").blocked("free")

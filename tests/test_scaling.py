@@ -83,7 +83,7 @@ def test_quick_sweep_writes_csv_table_and_figure(tmp_path: Path) -> None:
     table = (out / "scaling.md").read_text(encoding="utf-8").splitlines()
     assert len(table) == 2 + len(rows)
     assert table[0].count("|") == table[2].count("|") == table[3].count("|")
-    assert "| lattice-30 |" in table[2] and "| warehouse | 21 |" in table[3]
+    assert "| lattice-30 |" in table[2] and "| warehouse | 23 |" in table[3]
     assert (out / "scaling.png").read_bytes().startswith(PNG_SIGNATURE)
     # --replot redraws from the CSV alone
     (out / "scaling.md").unlink()
