@@ -605,22 +605,29 @@ class BatchChecker:
             blocks = self.index.point_candidates(points)
         else:
             blocks = self.index.candidates(*edges)
-        if grid and segments is not None:  # ax, ay, dx, dy, |dx|, |dy| per segment
+        table = None
+        if grid and segments is not None:  # mx, my, hx, hy, dx, dy per segment
             d = segments[1] - segments[0]
-            segments = np.concatenate([segments[0], d, np.abs(d)])
+            table = np.empty((6, q))
+            np.add(segments[0], segments[1], out=table[0:2])
+            table[0:2] *= 0.5
+            np.abs(d, out=table[2:4])
+            table[2:4] *= 0.5
+            table[4:6] = d
         found = []
         for m, k in blocks:
             if not grid:  # (the dense candidates' boxes overlap already)
                 found.append((m, k))
                 continue
-            r = np.take(self._aabb, m, axis=1)
-            s = np.take(box, k, axis=1)
-            keep = s[1] >= r[0]
-            keep &= s[0] <= r[1]
-            keep &= s[3] >= r[2]
-            keep &= s[2] <= r[3]
-            if segments is not None:
-                keep &= self._meets_normal(m, np.take(segments, k, axis=1))
+            if table is not None:
+                keep = self._segment_meets_box(m, np.take(table, k, axis=1))
+            else:
+                r = np.take(self._aabb, m, axis=1)
+                s = np.take(box, k, axis=1)
+                keep = s[1] >= r[0]
+                keep &= s[0] <= r[1]
+                keep &= s[3] >= r[2]
+                keep &= s[2] <= r[3]
             idx = np.flatnonzero(keep)
             found.append((m[idx], k[idx]))
         if not grid and len(found) == 1:  # one dense block: sorted already
@@ -667,33 +674,43 @@ class BatchChecker:
                 m, k = m[keep], k[keep]
             yield m, k
 
-    def _meets_normal(self, m: IndexArray, s: FloatArray) -> BoolArray:
-        """(C,) False where segments are separated from grown boxes along their normal.
+    def _segment_meets_box(self, m: IndexArray, s: FloatArray) -> BoolArray:
+        """(C,) True where segments meet grown boxes (to the slack of the pre-filter).
 
         Args:
             m: (C,) the rectangles.
-            s: (6, C) the segments: ax, ay, dx, dy, |dx|, |dy|.
+            s: (6, C) the segments: midpoint mx, my, half extents hx = |dx| / 2, hy = |dy| / 2,
+                and dx, dy.
 
-        A segment meets a box iff its bounding box does and this test passes (separating
-        axes of a segment and a box: the box's two axes and the segment's normal).
+        Separating axes of a segment and a box: the box's two axes (the bounding boxes
+        overlap: ``|m - c| <= e + h`` per axis) and the segment's normal
+        (``|(c - m) x d| <= ex |dy| + ey |dx|``). One gather of the grown boxes (centre, half
+        extents) serves all three. The tests' rounding errors are a few ulps of the terms;
+        the boxes' slack (``_FILTER_SLACK``) and the normal test's tolerance are millions of
+        times more, so no pair within the radius is dropped.
         """
         cx, cy, ex, ey = np.take(self._centred, m, axis=1)
-        ax, ay, dx, dy, adx, ady = s
-        p = cy - ay  # (box centre - a) cross d = uy dx - ux dy
-        p *= dx
-        q = cx - ax
-        q *= dy
-        reach = ex * ady
-        ey *= adx
+        mx, my, hx, hy, dx, dy = s
+        ux = mx - cx
+        uy = my - cy
+        keep = np.abs(ux) <= ex + hx
+        keep &= np.abs(uy) <= ey + hy
+        # (c - m) x d = uy dx - ux dy, with u = m - c (the sign does not matter).
+        uy *= dx
+        ux *= dy
+        reach = ex * hy
+        ey *= hx
         reach += ey
-        tol = np.abs(p)
-        tol += np.abs(q)
+        reach *= 2.0
+        tol = np.abs(uy)
+        tol += np.abs(ux)
         tol += reach
         tol *= self._NORMAL_SLACK
-        p -= q
-        np.abs(p, out=p)
-        p -= reach
-        return p <= tol
+        uy -= ux
+        np.abs(uy, out=uy)
+        uy -= reach
+        keep &= uy <= tol
+        return keep
 
     # -- internals: exact distances of the pairs -----------------------------------------
 
