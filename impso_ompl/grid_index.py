@@ -117,9 +117,10 @@ class GridIndex:
         cell: the cells' side, world units.
         shape: ``(columns, rows)``; cell ``(i, j)`` is numbered ``i * rows + j``.
         start: (columns * rows + 1,) CSR offsets of each cell's registrations.
-        registrations: (4, R) int32 per registration, sorted by cell and box: the box, the row
+        registrations: (R, 4) int32 per registration, sorted by cell and box: the box, the row
             of its cell, the box's first row, and the box's last row -- or -1 when the cell
-            is in the box's first column (then no earlier column can hold the pair).
+            is in the box's first column (then no earlier column can hold the pair). One row
+            per registration: gathering whole rows is about 3x faster than four gathers.
         margin: widening of every cell computation, world units.
     """
 
@@ -151,7 +152,7 @@ class GridIndex:
         order = np.argsort(cell_id, kind="stable")  # stable: boxes ascending within a cell
         start = np.zeros(cols * rows + 1, dtype=np.intp)
         np.cumsum(np.bincount(cell_id, minlength=cols * rows), out=start[1:])
-        table = np.stack([box[order], row[order], r0[box[order]], last[entry[order]]])
+        table = np.stack([box[order], row[order], r0[box[order]], last[entry[order]]], axis=1)
         table = table.astype(np.int32)
         return cls(origin, cell, (cols, rows), start, table, margin)
 
@@ -229,7 +230,7 @@ class GridIndex:
         for lo, hi in _chunks(count, BLOCK_ENTRIES):
             reg = ragged_values(s0[lo:hi], count[lo:hi])
             owner = np.repeat(np.arange(lo, hi, dtype=np.int32), count[lo:hi])
-            yield self.registrations[0, reg], owner
+            yield self.registrations[reg, 0], owner
 
     def _column_pairs(
         self, per: FloatArray, n_edges: int, pad: float, owner: IndexArray, col: IndexArray
@@ -238,13 +239,13 @@ class GridIndex:
         ``per`` (7 E + 1, n) their queries' rows of the edge table (see :meth:`candidates`)."""
         rows = self.shape[1]
         r0, r1 = self._column_rows(per, n_edges, pad, col)
-        # Per entry: its rows, the previous column's rows of the same query (the empty range
-        # (rows, -1) for a first column), its query.
-        per_entry = np.empty((4, col.size), dtype=np.int32)
-        per_entry[0], per_entry[3] = r0, owner
+        # Per entry (one row each, repeated whole): its rows, the previous column's rows of
+        # the same query (the empty range (rows, -1) for a first column), its query.
+        per_entry = np.empty((col.size, 4), dtype=np.int32)
+        per_entry[:, 0], per_entry[:, 3] = r0, owner
         first = col == per[-1]
-        per_entry[1, 1:], per_entry[2, 1:] = r0[:-1], r1[:-1]
-        per_entry[1:3, first] = [[rows], [-1]]
+        per_entry[1:, 1], per_entry[1:, 2] = r0[:-1], r1[:-1]
+        per_entry[first, 1:3] = (rows, -1)
         base = col * rows
         s0 = self.start[base + r0]
         r1 += 1
@@ -254,8 +255,8 @@ class GridIndex:
         count -= s0  # 0 where the entry is empty
         for lo, hi in _chunks(count, BLOCK_ENTRIES):
             reg = ragged_values(s0[lo:hi], count[lo:hi])
-            ent = np.repeat(per_entry[:, lo:hi], count[lo:hi], axis=1)
-            box, row, row0, last = np.take(self.registrations, reg, axis=1)
+            ent = np.repeat(per_entry[lo:hi], count[lo:hi], axis=0).T
+            box, row, row0, last = np.take(self.registrations, reg, axis=0).T
             # Keep a pair in one cell only: the lowest row the box shares with the query in
             # the first column where they share a row. The query's row runs of consecutive
             # columns overlap, so those columns are consecutive: the first one is the box's
