@@ -245,7 +245,8 @@ class GridIndex:
         per_entry[:, 0], per_entry[:, 3] = r0, owner
         first = col == per[-1]
         per_entry[1:, 1], per_entry[1:, 2] = r0[:-1], r1[:-1]
-        per_entry[first, 1:3] = (rows, -1)
+        np.copyto(per_entry[:, 1], rows, where=first)
+        np.copyto(per_entry[:, 2], -1, where=first)
         base = col * rows
         s0 = self.start[base + r0]
         r1 += 1
