@@ -154,7 +154,9 @@ def test_tangency_is_kept_across_a_merged_seam() -> None:
     )
 
 
-@pytest.mark.parametrize("name", ["terrain1", "terrain2", "terrain3", "terrain4", "office"])
+@pytest.mark.parametrize(
+    "name", ["terrain1", "terrain2", "terrain3", "terrain4", "office", "warehouse"]
+)
 def test_shipped_worlds_have_nothing_to_merge(name: str) -> None:
     # So their checkers, and IMPSO's golden paths on the terrains, are as before.
     world = load_world(ROOT / "worlds" / f"{name}.toml")
