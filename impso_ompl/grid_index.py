@@ -179,16 +179,23 @@ class GridIndex:
         qlo = lo[:, 0, 0] if n_edges == 1 else lo[..., 0].min(axis=1)
         qhi = hi[:, 0, 0] if n_edges == 1 else hi[..., 0].max(axis=1)
         c0, c1, ok = self._cells(qlo - pad, qhi + pad, 0)
-        ok &= np.isfinite(a).all(axis=(1, 2))
-        ok &= np.isfinite(b).all(axis=(1, 2))
+        # (A finite sum proves every coordinate finite; else look at each query.)
+        finite = bool(np.isfinite(qlo.sum() + qhi.sum() + lo[..., 1].sum() + hi[..., 1].sum()))
+        if not finite:
+            ok &= np.isfinite(a).all(axis=(1, 2))
+            ok &= np.isfinite(b).all(axis=(1, 2))
         n_col = c1 - c0
         n_col += 1
         n_col *= ok
         # Per query and edge, for the rows of a column: x-range, start, 1 / dx, vertical
         # flag, start y, y-step; then the query's first column.
-        with np.errstate(invalid="ignore"):  # inf - inf of queries that get no columns
+        if finite:
             dx = b[..., 0] - a[..., 0]
             dy = b[..., 1] - a[..., 1]
+        else:
+            with np.errstate(invalid="ignore"):  # inf - inf of queries that get no columns
+                dx = b[..., 0] - a[..., 0]
+                dy = b[..., 1] - a[..., 1]
         flat = dx == 0.0
         inv = np.divide(1.0, dx, out=np.zeros_like(dx), where=~flat)
         edges = np.concatenate(
