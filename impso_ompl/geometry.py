@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from impso_ompl.grid_index import GridIndex
+from impso_ompl.rect_merge import merge_aligned
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -368,6 +369,16 @@ class BatchChecker:
         spatial_index: ``"grid"``, ``"dense"``, or ``"auto"``: per batch, dense with at
             most :data:`AUTO_DENSE_RECTANGLES` rectangles or (rectangles x queries) at most
             :data:`AUTO_DENSE_PAIRS`, else grid.
+        merge: replace every group of axis-aligned rectangles whose union is a rectangle by
+            that union (:func:`impso_ompl.rect_merge.merge_aligned`, once, here): the same
+            blocked set, hence the same validity, with fewer pairs per crossing segment (a
+            map cut into cells). The graded violations, which sum over the colliding pairs,
+            see the union. Nothing changes for rectangles that merge with none.
+
+    Attributes:
+        obstacles: the rectangles checked (merged); ``near_pairs``' rectangle indices and
+            the violations' per-rectangle terms refer to them.
+        given: the rectangles as passed in.
     """
 
     # Relative and absolute slack of the bounding-box pre-filter, so that rounding can never
@@ -378,7 +389,13 @@ class BatchChecker:
     _NORMAL_SLACK = 1e-10
 
     def __init__(
-        self, obstacles: Obstacles, radius: float, bounds: ArrayLike, *, spatial_index: str = "auto"
+        self,
+        obstacles: Obstacles,
+        radius: float,
+        bounds: ArrayLike,
+        *,
+        spatial_index: str = "auto",
+        merge: bool = True,
     ) -> None:
         if not isinstance(obstacles, Obstacles):
             raise TypeError(f"BatchChecker.obstacles: expected Obstacles, got {type(obstacles)}")
@@ -397,6 +414,8 @@ class BatchChecker:
                 f"got {spatial_index!r}"
             )
         b.flags.writeable = False
+        self.given = obstacles
+        obstacles = merge_aligned(obstacles) if merge else obstacles
         self.obstacles = obstacles
         self.radius = radius
         self.bounds = b
@@ -422,9 +441,17 @@ class BatchChecker:
             self.index = GridIndex.build(self._aabb[[0, 2]].T, self._aabb[[1, 3]].T)
 
     @classmethod
-    def from_world(cls, world: Any, *, spatial_index: str = "auto") -> BatchChecker:
+    def from_world(
+        cls, world: Any, *, spatial_index: str = "auto", merge: bool = True
+    ) -> BatchChecker:
         """From anything with ``.obstacles``, ``.robot_radius`` and ``.bounds`` (a World)."""
-        return cls(world.obstacles, world.robot_radius, world.bounds, spatial_index=spatial_index)
+        return cls(
+            world.obstacles,
+            world.robot_radius,
+            world.bounds,
+            spatial_index=spatial_index,
+            merge=merge,
+        )
 
     # -- validity -----------------------------------------------------------------------
 
@@ -578,22 +605,29 @@ class BatchChecker:
             blocks = self.index.point_candidates(points)
         else:
             blocks = self.index.candidates(*edges)
-        if grid and segments is not None:  # ax, ay, dx, dy, |dx|, |dy| per segment
+        table = None
+        if grid and segments is not None:  # mx, my, hx, hy, dx, dy per segment
             d = segments[1] - segments[0]
-            segments = np.concatenate([segments[0], d, np.abs(d)])
+            table = np.empty((6, q))
+            np.add(segments[0], segments[1], out=table[0:2])
+            table[0:2] *= 0.5
+            np.abs(d, out=table[2:4])
+            table[2:4] *= 0.5
+            table[4:6] = d
         found = []
         for m, k in blocks:
             if not grid:  # (the dense candidates' boxes overlap already)
                 found.append((m, k))
                 continue
-            r = np.take(self._aabb, m, axis=1)
-            s = np.take(box, k, axis=1)
-            keep = s[1] >= r[0]
-            keep &= s[0] <= r[1]
-            keep &= s[3] >= r[2]
-            keep &= s[2] <= r[3]
-            if segments is not None:
-                keep &= self._meets_normal(m, np.take(segments, k, axis=1))
+            if table is not None:
+                keep = self._segment_meets_box(m, np.take(table, k, axis=1))
+            else:
+                r = np.take(self._aabb, m, axis=1)
+                s = np.take(box, k, axis=1)
+                keep = s[1] >= r[0]
+                keep &= s[0] <= r[1]
+                keep &= s[3] >= r[2]
+                keep &= s[2] <= r[3]
             idx = np.flatnonzero(keep)
             found.append((m[idx], k[idx]))
         if not grid and len(found) == 1:  # one dense block: sorted already
@@ -640,33 +674,43 @@ class BatchChecker:
                 m, k = m[keep], k[keep]
             yield m, k
 
-    def _meets_normal(self, m: IndexArray, s: FloatArray) -> BoolArray:
-        """(C,) False where segments are separated from grown boxes along their normal.
+    def _segment_meets_box(self, m: IndexArray, s: FloatArray) -> BoolArray:
+        """(C,) True where segments meet grown boxes (to the slack of the pre-filter).
 
         Args:
             m: (C,) the rectangles.
-            s: (6, C) the segments: ax, ay, dx, dy, |dx|, |dy|.
+            s: (6, C) the segments: midpoint mx, my, half extents hx = |dx| / 2, hy = |dy| / 2,
+                and dx, dy.
 
-        A segment meets a box iff its bounding box does and this test passes (separating
-        axes of a segment and a box: the box's two axes and the segment's normal).
+        Separating axes of a segment and a box: the box's two axes (the bounding boxes
+        overlap: ``|m - c| <= e + h`` per axis) and the segment's normal
+        (``|(c - m) x d| <= ex |dy| + ey |dx|``). One gather of the grown boxes (centre, half
+        extents) serves all three. The tests' rounding errors are a few ulps of the terms;
+        the boxes' slack (``_FILTER_SLACK``) and the normal test's tolerance are millions of
+        times more, so no pair within the radius is dropped.
         """
         cx, cy, ex, ey = np.take(self._centred, m, axis=1)
-        ax, ay, dx, dy, adx, ady = s
-        p = cy - ay  # (box centre - a) cross d = uy dx - ux dy
-        p *= dx
-        q = cx - ax
-        q *= dy
-        reach = ex * ady
-        ey *= adx
+        mx, my, hx, hy, dx, dy = s
+        ux = mx - cx
+        uy = my - cy
+        keep = np.abs(ux) <= ex + hx
+        keep &= np.abs(uy) <= ey + hy
+        # (c - m) x d = uy dx - ux dy, with u = m - c (the sign does not matter).
+        uy *= dx
+        ux *= dy
+        reach = ex * hy
+        ey *= hx
         reach += ey
-        tol = np.abs(p)
-        tol += np.abs(q)
+        reach *= 2.0
+        tol = np.abs(uy)
+        tol += np.abs(ux)
         tol += reach
         tol *= self._NORMAL_SLACK
-        p -= q
-        np.abs(p, out=p)
-        p -= reach
-        return p <= tol
+        uy -= ux
+        np.abs(uy, out=uy)
+        uy -= reach
+        keep &= uy <= tol
+        return keep
 
     # -- internals: exact distances of the pairs -----------------------------------------
 
