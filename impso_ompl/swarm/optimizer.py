@@ -141,6 +141,7 @@ class SwarmOptimizer:
         rng: the only source of randomness (None: ``default_rng(params.seed)``).
 
     Attributes:
+        initialised: whether the swarm exists (the first stage has run).
         iteration: completed iterations; ``rounds``: persistence rounds run;
             ``improve_rounds``: anytime rounds run.
         k: waypoints per particle: ``params.waypoints``, raised (at initialisation, by a
@@ -185,7 +186,7 @@ class SwarmOptimizer:
         self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
         self._light = False  # warm_start(added=...): the WARM_* initialisation and refinement
         self._t0: float | None = None
-        self._ready = False  # the swarm exists
+        self.initialised = False
         self._hist: dict[str, list[float]] = {key: [] for key in _HISTORY_KEYS}
         self._improved: dict[str, list[float]] = {key: [] for key in _IMPROVEMENT_KEYS}
         self._ring_scale = 1.0
@@ -408,11 +409,6 @@ class SwarmOptimizer:
     # ------------------------------------------------------------------ results
 
     @property
-    def initialised(self) -> bool:
-        """Whether the swarm exists (the first stage has run)."""
-        return self._ready
-
-    @property
     def feasible(self) -> bool:
         """Whether the reported best path is collision-free (violation 0)."""
         return self.best_violation <= 0.0
@@ -421,7 +417,7 @@ class SwarmOptimizer:
         """(L, D) reported best path including start and goal: ``L = K + 2`` (K =
         :attr:`k`) for a particle's or the archive's path; a polished incumbent (anytime)
         has as many vertices as its polishing gave it."""
-        if not (self._ready or self._best_is_line or hasattr(self, "best_x")):
+        if not (self.initialised or self._best_is_line or hasattr(self, "best_x")):
             raise RuntimeError("SwarmOptimizer.best_path: call run() or step() first")
         if self._best_is_line and self._line is not None:
             return self._line.copy()
@@ -532,7 +528,7 @@ class SwarmOptimizer:
         self.v = np.zeros_like(self.x)
         self.pb_x, self.pb_cost, self.pb_viol = self.x.copy(), self.cost.copy(), self.viol.copy()
         self._pb_fresh = np.ones(n, dtype=bool)  # personal bests not refined yet
-        self._ready = True
+        self.initialised = True
         self._update_gbest()
         for polys in self._pending:
             self._adopt(polys)
@@ -656,7 +652,7 @@ class SwarmOptimizer:
             else (REFINE_SCREEN, REFINE_TOP, SCREEN_SWEEPS, PULL_TOL)
         )
         pick = np.zeros(0, dtype=np.int64)  # before the swarm exists: the archive alone
-        if self._ready:
+        if self.initialised:
             feasible = np.nonzero((self.pb_viol <= 0.0) & (self._pb_fresh | (not fresh_only)))[0]
             order = feasible[np.argsort(self.pb_cost[feasible], kind="stable")]
             _, first = np.unique(np.round(self.pb_cost[order], 9), return_index=True)
@@ -840,7 +836,7 @@ class SwarmOptimizer:
         the personal bests, the archive and the polished incumbent; it never gets worse);
         a better feasible cost is logged in :attr:`improvements`."""
         a_x, a_cost, a_viol = self._archive
-        if self._ready:
+        if self.initialised:
             g = op.best_index(self.pb_cost, self.pb_viol)
             self.gbest_x = self.pb_x[g].copy()
             cost = np.concatenate(([self.pb_cost[g]], a_cost))
