@@ -591,14 +591,7 @@ class Roadmap:
         first_new = 1 + int(keep.sum())  # the new start is 0; new samples from here on
         joins = np.concatenate(([0], np.arange(first_new, nodes.shape[0]))).astype(np.int64)
         k = min(prm_star_neighbours(nodes.shape[0], d), nodes.shape[0] - 1)
-        dist = np.zeros((joins.size, nodes.shape[0]))  # (J, V) squared: the same order
-        for axis in range(d):  # (per coordinate: no (J, V, D) temporary)
-            dist += np.square(nodes[joins, axis][:, None] - nodes[None, :, axis])
-        dist[np.arange(joins.size), joins] = np.inf
-        near = np.argpartition(dist, k - 1, axis=1)[:, :k]  # the k nearest (a set: sorted below)
-        a = np.broadcast_to(joins[:, None], near.shape).ravel()
-        b = near.ravel().astype(np.int64)
-        new_codes = sorted_unique(np.minimum(a, b) * CODE_BASE + np.maximum(a, b))
+        new_codes = complete(_brute_pairs(nodes, joins, k))  # each join's k nearest
         cu, cv = new_codes // CODE_BASE, new_codes % CODE_BASE
         joined = violation(np.stack((nodes[cu], nodes[cv]), axis=1)) <= 0
         out.nodes = nodes
