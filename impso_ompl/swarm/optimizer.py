@@ -625,9 +625,7 @@ class SwarmOptimizer:
             yield from rm.expand()
             connected = yield from rm.connected()
             polys, corners = yield from (rm.paths if connected else rm.gap_paths)(n_seed)
-            need = int(corners.sum(axis=1).max()) - 2
-            if need > self.k:
-                self._raise_k(need)
+            self._raise_k(int(corners.sum(axis=1).max()) - 2)
             seeds = fit_waypoints(polys, corners, self.k)
         cost, viol = yield from self._evaluate(seeds)
         if connected:
@@ -735,9 +733,7 @@ class SwarmOptimizer:
             keys = None
         if polys.shape[0] == 0:
             return
-        need = int(corners.sum(axis=1).max()) - 2
-        if need > self.k:
-            self._raise_k(need)
+        self._raise_k(int(corners.sum(axis=1).max()) - 2)
         seeds = fit_waypoints(polys, corners, self.k)
         cost, viol = yield from self._evaluate(seeds)
         if keys is not None:
@@ -997,8 +993,7 @@ class SwarmOptimizer:
         tracing with K waypoints may round a nearly straight stretch)."""
         corners = np.ones(polys.shape[:2], dtype=bool)
         corners[:, 1:-1] = bends(polys)
-        if int(corners.sum(axis=1).max()) - 2 > self.k:
-            self._raise_k(int(corners.sum(axis=1).max()) - 2)
+        self._raise_k(int(corners.sum(axis=1).max()) - 2)
         x = fit_waypoints(polys, corners, self.k)
         self._archive_add(x, *complete(self._evaluate(x)))
         if self._path_violation is not None:
@@ -1016,8 +1011,10 @@ class SwarmOptimizer:
         self._a_fresh = np.concatenate((self._a_fresh, np.ones(x.shape[0], dtype=bool)))
 
     def _raise_k(self, k: int) -> None:
-        """Give every particle, personal best and archive path k > K waypoints (the same
-        polylines, re-traced exactly; re-evaluated); velocities are zeroed."""
+        """Give every particle, personal best and archive path k waypoints if k > K (the
+        same polylines, re-traced exactly; re-evaluated; velocities zeroed)."""
+        if k <= self.k:
+            return
 
         def retrace(x: FloatArray) -> FloatArray:
             paths = op.with_endpoints(self.start, x, self.goal)
