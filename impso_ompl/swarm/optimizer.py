@@ -504,8 +504,7 @@ class SwarmOptimizer:
                 cost, viol = yield from self._evaluate(seeded, partial=True)
             else:  # the paper's protocol as recorded (tests/test_golden.py)
                 cost, viol = complete(self._evaluate(seeded))
-            self._archive = (seeded, cost, viol)
-            self._a_fresh = np.ones(seeded.shape[0], dtype=bool)
+            self._archive_add(seeded, cost, viol)
         self._update_gbest()
 
     def _start_swarm(self) -> Work[None]:
