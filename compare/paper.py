@@ -221,11 +221,9 @@ def _terrain_table(p: Protocol, terrain: int) -> str:
 
 
 def _improvement(conventional: float, proposed: float) -> float:
-    from impso_ompl.metrics import improvement
+    from impso_ompl.metrics import improvement  # NaN in, NaN out
 
-    if not (math.isfinite(conventional) and math.isfinite(proposed)) or conventional == 0:
-        return math.nan
-    return float(improvement(conventional, proposed))
+    return math.nan if conventional == 0 else float(improvement(conventional, proposed))
 
 
 def _optimum_table(p: Protocol) -> str:
