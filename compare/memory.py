@@ -110,11 +110,8 @@ def benchmark_loop(
 
     bench.setPostRunEvent(post_run)
     req = ot.Request()
-    req.maxTime = time_limit
-    req.maxMem = 4096.0
-    req.runCount = solves
-    req.displayProgress = False
-    req.simplify = False
+    req.maxTime, req.maxMem, req.runCount = time_limit, 4096.0, solves
+    req.displayProgress = req.simplify = False
     req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
     bench.benchmark(req)
     # Drop the callback's cycle (Benchmark -> post_run -> samples) before returning.
