@@ -910,7 +910,7 @@ def test_shortest_tree_matches_dijkstra(seed: int) -> None:
     e = int(rng.integers(0, 3 * n))
     eu, ev = rng.integers(0, n, e), rng.integers(0, n, e)
     w = rng.uniform(0.0, 5.0, e)
-    dist, pred = complete(shortest_tree(Graph.from_edges(n, eu, ev, w), 0))
+    dist, pred = complete(shortest_tree(complete(Graph.build(n, eu, ev, w)), 0))
     ref = dijkstra(n, eu, ev, w, 0)
     np.testing.assert_allclose(dist, ref, rtol=1e-12)
     assert np.array_equal(np.isfinite(dist), np.isfinite(ref))

@@ -124,15 +124,11 @@ class Graph:
     wt: FloatArray
 
     @classmethod
-    def from_edges(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Graph:
-        """From (E,) undirected edges ``eu[e] - ev[e]`` of length ``w[e] >= 0``."""
-        return complete(cls.build(n_nodes, eu, ev, w))
-
-    @classmethod
     def build(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Work[Graph]:
-        """:meth:`from_edges` as a stage: the arcs grouped by source (a stable counting
-        sort) in blocks of :data:`ARC_BLOCK` arcs, one unit of work each (a 20,000-node
-        PRM* roadmap has ~1.5 million arcs: one sort of them all took 0.1-0.2 s)."""
+        """From (E,) undirected edges ``eu[e] - ev[e]`` of length ``w[e] >= 0``, a stage:
+        the arcs grouped by source (a stable counting sort) in blocks of :data:`ARC_BLOCK`
+        arcs, one unit of work each (a 20,000-node PRM* roadmap has ~1.5 million arcs: one
+        sort of them all took 0.1-0.2 s)."""
         u = np.concatenate((eu, ev))
         v = np.concatenate((ev, eu))
         yield
@@ -440,7 +436,7 @@ class Roadmap:
         self.eu = np.zeros(0, dtype=np.int64)
         self.ev = np.zeros(0, dtype=np.int64)
         self.w = np.zeros(0)
-        self._graph = Graph.from_edges(self.nodes.shape[0], self.eu, self.ev, self.w)
+        self._graph = complete(Graph.build(self.nodes.shape[0], self.eu, self.ev, self.w))
         self._trees: dict[int, tuple[FloatArray, IntArray]] = {}
         self._angles: dict[int, FloatArray] = {}  # per tree root, for the landmarks in use
 
