@@ -355,9 +355,10 @@ class SwarmOptimizer:
             if not kept:  # (a kept roadmap gives its paths again: the best path suffices)
                 old += list(self._paths(a_x[a_viol <= 0.0])) if a_x.shape[0] else []
             rerooted = [_rerooted(p, new.start) for p in old]
-            if rerooted:
+            if rerooted:  # padded to one width by repeating their last vertex
                 width = max(p.shape[0] for p in rerooted)
-                new.add_paths(np.stack([_padded(p, width) for p in rerooted]))
+                padded = [np.pad(p, ((0, width - len(p)), (0, 0)), "edge") for p in rerooted]
+                new.add_paths(np.stack(padded))
         return new
 
     def _search(self, unstopped: bool) -> Work[None]:
@@ -1050,12 +1051,9 @@ def _stacked(
 
     def pad(p: FloatArray, c: BoolArray) -> tuple[FloatArray, BoolArray]:
         extra = width - p.shape[1]
-        if extra == 0:
-            return p, c
-        p = np.concatenate((p, np.repeat(p[:, -1:], extra, axis=1)), axis=1)
-        c = np.concatenate((c, np.zeros((c.shape[0], extra), dtype=bool)), axis=1)
+        c = np.pad(c, ((0, 0), (0, extra)))  # (a copy)
         c[:, width - extra - 1], c[:, -1] = False, True  # the goal's last copy is the corner
-        return p, c
+        return np.pad(p, ((0, 0), (0, extra), (0, 0)), mode="edge"), c
 
     (a, ac), (b, bc) = pad(polys, corners), pad(more, more_c)
     return np.concatenate((a, b)), np.concatenate((ac, bc))
@@ -1073,11 +1071,6 @@ def _rerooted(path: FloatArray, start: FloatArray) -> FloatArray:
     foot = a + t[:, None] * ab
     k = int(np.argmin(np.linalg.norm(foot - start, axis=1)))
     return np.concatenate((start[None], foot[k][None], path[k + 1 :]), axis=0)
-
-
-def _padded(path: FloatArray, width: int) -> FloatArray:
-    """(width, D) ``path`` with its last vertex repeated."""
-    return np.concatenate((path, np.repeat(path[-1:], width - path.shape[0], axis=0)))
 
 
 def _rows(batch: Batch, x: FloatArray, partial: bool) -> Work[tuple[Any, int]]:
