@@ -17,6 +17,7 @@ results), which is real growth of a few kB per run, not a leak.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import json
 import sys
@@ -34,12 +35,10 @@ Samples = list[tuple[int, float]]  # (solves done, RSS MB)
 def rss_mb() -> float:
     """Resident set size of this process, MB: ``VmRSS`` of ``/proc/self/status`` (elsewhere the
     peak, ``ru_maxrss``)."""
-    try:
+    with contextlib.suppress(OSError):
         for line in Path("/proc/self/status").read_text().splitlines():
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
     import resource
 
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

@@ -17,6 +17,7 @@ addition and what the ablation measured.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import time
 from typing import Any
@@ -486,12 +487,10 @@ class SwarmOptimizer:
         p = self.params
         n_roadmap = round(p.init_roadmap * p.swarm_size) if self._path_violation is not None else 0
         polys, corners = np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
-        try:
+        with contextlib.suppress(Stop):
             if n_roadmap > 0:
                 polys, corners = yield from self._roadmap_paths(n_roadmap)
             yield
-        except Stop:
-            pass
         # K rises to the roadmap's corner count (formerly waypoints_auto: off moved the
         # ablation's medians by <= 0.1 point, but zig-zag worlds need it: golden corridor K = 21)
         if polys.shape[0]:
