@@ -275,12 +275,10 @@ def report(records: Sequence[SolveRecord], wall: float | None = None) -> str:
         f"{'collide':>8}{'gap med %':>11}{'gap max %':>11}{'t med s':>9}",
     ]
     groups: dict[str, list[SolveRecord]] = defaultdict(list)
-    for r in records:
+    for r in records:  # per kind, then per terrain or per (kind, size, M)
         groups[r.kind].append(r)
-        if r.kind != "terrain":
-            groups[f"  {r.kind} {r.size:g} M={r.n_obstacles}"].append(r)
-        else:
-            groups[f"  {r.world}"].append(r)
+        sub = r.world if r.kind == "terrain" else f"{r.kind} {r.size:g} M={r.n_obstacles}"
+        groups[f"  {sub}"].append(r)
     order = sorted(
         groups,
         key=lambda g: (g.strip().split()[0] if g.startswith("  ") else g, g.startswith("  "), g),
