@@ -17,6 +17,7 @@ results), which is real growth of a few kB per run, not a leak.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import json
 import sys
@@ -34,12 +35,10 @@ Samples = list[tuple[int, float]]  # (solves done, RSS MB)
 def rss_mb() -> float:
     """Resident set size of this process, MB: ``VmRSS`` of ``/proc/self/status`` (elsewhere the
     peak, ``ru_maxrss``)."""
-    try:
+    with contextlib.suppress(OSError):
         for line in Path("/proc/self/status").read_text().splitlines():
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
     import resource
 
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -110,11 +109,8 @@ def benchmark_loop(
 
     bench.setPostRunEvent(post_run)
     req = ot.Request()
-    req.maxTime = time_limit
-    req.maxMem = 4096.0
-    req.runCount = solves
-    req.displayProgress = False
-    req.simplify = False
+    req.maxTime, req.maxMem, req.runCount = time_limit, 4096.0, solves
+    req.displayProgress = req.simplify = False
     req.saveConsoleOutput = False  # no ompl_<host>_<date>.console files in the cwd
     bench.benchmark(req)
     # Drop the callback's cycle (Benchmark -> post_run -> samples) before returning.

@@ -17,6 +17,7 @@ addition and what the ablation measured.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import time
 from typing import Any
@@ -148,6 +149,7 @@ class SwarmOptimizer:
         rng: the only source of randomness (None: ``default_rng(params.seed)``).
 
     Attributes:
+        initialised: whether the swarm exists (the first stage has run).
         iteration: completed iterations; ``rounds``: persistence rounds run;
             ``improve_rounds``: anytime rounds run.
         k: waypoints per particle: ``params.waypoints``, raised (at initialisation, by a
@@ -192,7 +194,7 @@ class SwarmOptimizer:
         self._carried_roadmap: Roadmap | None = None  # warm_start's, used by the first growth
         self._light = False  # warm_start(added=...): the WARM_* initialisation and refinement
         self._t0: float | None = None
-        self._ready = False  # the swarm exists
+        self.initialised = False
         self._hist: dict[str, list[float]] = {key: [] for key in _HISTORY_KEYS}
         self._improved: dict[str, list[float]] = {key: [] for key in _IMPROVEMENT_KEYS}
         self._ring_scale = 1.0
@@ -364,9 +366,10 @@ class SwarmOptimizer:
             if not kept:  # (a kept roadmap gives its paths again: the best path suffices)
                 old += list(self._paths(a_x[a_viol <= 0.0])) if a_x.shape[0] else []
             rerooted = [_rerooted(p, new.start) for p in old]
-            if rerooted:
+            if rerooted:  # padded to one width by repeating their last vertex
                 width = max(p.shape[0] for p in rerooted)
-                new.add_paths(np.stack([_padded(p, width) for p in rerooted]))
+                padded = [np.pad(p, ((0, width - len(p)), (0, 0)), "edge") for p in rerooted]
+                new.add_paths(np.stack(padded))
         return new
 
     def _search(self, unstopped: bool) -> Work[None]:
@@ -419,11 +422,6 @@ class SwarmOptimizer:
     # ------------------------------------------------------------------ results
 
     @property
-    def initialised(self) -> bool:
-        """Whether the swarm exists (the first stage has run)."""
-        return self._ready
-
-    @property
     def feasible(self) -> bool:
         """Whether the reported best path is collision-free (violation 0)."""
         return self.best_violation <= 0.0
@@ -432,7 +430,7 @@ class SwarmOptimizer:
         """(L, D) reported best path including start and goal: ``L = K + 2`` (K =
         :attr:`k`) for a particle's or the archive's path; a polished incumbent (anytime)
         has as many vertices as its polishing gave it."""
-        if not (self._ready or self._best_is_line or hasattr(self, "best_x")):
+        if not (self.initialised or self._best_is_line or hasattr(self, "best_x")):
             raise RuntimeError("SwarmOptimizer.best_path: call run() or step() first")
         if self._best_is_line and self._line is not None:
             return self._line.copy()
@@ -502,12 +500,10 @@ class SwarmOptimizer:
         if self._expensive and p.anytime:
             n_roadmap = round(n_roadmap * EXPENSIVE_ARCHIVE)
         polys, corners = np.zeros((0, 2, self.dim)), np.ones((0, 2), dtype=bool)
-        try:
+        with contextlib.suppress(Stop):
             if n_roadmap > 0:
                 polys, corners = yield from self._roadmap_paths(n_roadmap)
             yield
-        except Stop:
-            pass
         # K rises to the roadmap's corner count (formerly waypoints_auto: off moved the
         # ablation's medians by <= 0.1 point, but zig-zag worlds need it: golden corridor K = 21)
         if polys.shape[0]:
@@ -521,8 +517,7 @@ class SwarmOptimizer:
                 cost, viol = yield from self._evaluate(seeded, partial=True)
             else:  # the paper's protocol as recorded (tests/test_golden.py)
                 cost, viol = complete(self._evaluate(seeded))
-            self._archive = (seeded, cost, viol)
-            self._a_fresh = np.ones(seeded.shape[0], dtype=bool)
+            self._archive_add(seeded, cost, viol)
         self._update_gbest()
 
     def _start_swarm(self) -> Work[None]:
@@ -554,7 +549,7 @@ class SwarmOptimizer:
         self.v = np.zeros_like(self.x)
         self.pb_x, self.pb_cost, self.pb_viol = self.x.copy(), self.cost.copy(), self.viol.copy()
         self._pb_fresh = fresh[keep].copy()  # personal bests not refined yet
-        self._ready = True
+        self.initialised = True
         self._update_gbest()
         for polys in self._pending:
             self._adopt(polys)
@@ -656,9 +651,7 @@ class SwarmOptimizer:
             yield from rm.expand()
             connected = yield from rm.connected()
             polys, corners = yield from (rm.paths if connected else rm.gap_paths)(n_seed)
-            need = int(corners.sum(axis=1).max()) - 2
-            if need > self.k:
-                self._raise_k(need)
+            self._raise_k(int(corners.sum(axis=1).max()) - 2)
             seeds = fit_waypoints(polys, corners, self.k)
         cost, viol = yield from self._evaluate(seeds)
         if connected:
@@ -683,7 +676,7 @@ class SwarmOptimizer:
             else (REFINE_SCREEN, REFINE_TOP, SCREEN_SWEEPS, PULL_TOL)
         )
         pick = np.zeros(0, dtype=np.int64)  # before the swarm exists: the archive alone
-        if self._ready:
+        if self.initialised:
             feasible = np.nonzero((self.pb_viol <= 0.0) & (self._pb_fresh | (not fresh_only)))[0]
             order = feasible[np.argsort(self.pb_cost[feasible], kind="stable")]
             _, first = np.unique(np.round(self.pb_cost[order], 9), return_index=True)
@@ -766,9 +759,7 @@ class SwarmOptimizer:
             keys = None
         if polys.shape[0] == 0:
             return
-        need = int(corners.sum(axis=1).max()) - 2
-        if need > self.k:
-            self._raise_k(need)
+        self._raise_k(int(corners.sum(axis=1).max()) - 2)
         seeds = fit_waypoints(polys, corners, self.k)
         cost, viol = yield from self._evaluate(seeds)
         if keys is not None:
@@ -867,7 +858,7 @@ class SwarmOptimizer:
         the personal bests, the archive and the polished incumbent; it never gets worse);
         a better feasible cost is logged in :attr:`improvements`."""
         a_x, a_cost, a_viol = self._archive
-        if self._ready:
+        if self.initialised:
             g = op.best_index(self.pb_cost, self.pb_viol)
             self.gbest_x = self.pb_x[g].copy()
             cost = np.concatenate(([self.pb_cost[g]], a_cost))
@@ -1036,8 +1027,7 @@ class SwarmOptimizer:
         tracing with K waypoints may round a nearly straight stretch)."""
         corners = np.ones(polys.shape[:2], dtype=bool)
         corners[:, 1:-1] = bends(polys)
-        if int(corners.sum(axis=1).max()) - 2 > self.k:
-            self._raise_k(int(corners.sum(axis=1).max()) - 2)
+        self._raise_k(int(corners.sum(axis=1).max()) - 2)
         x = fit_waypoints(polys, corners, self.k)
         self._archive_add(x, *complete(self._evaluate(x)))
         if self._path_violation is not None:
@@ -1055,8 +1045,10 @@ class SwarmOptimizer:
         self._a_fresh = np.concatenate((self._a_fresh, np.ones(x.shape[0], dtype=bool)))
 
     def _raise_k(self, k: int) -> None:
-        """Give every particle, personal best and archive path k > K waypoints (the same
-        polylines, re-traced exactly; re-evaluated); velocities are zeroed."""
+        """Give every particle, personal best and archive path k waypoints if k > K (the
+        same polylines, re-traced exactly; re-evaluated; velocities zeroed)."""
+        if k <= self.k:
+            return
 
         def retrace(x: FloatArray) -> FloatArray:
             paths = op.with_endpoints(self.start, x, self.goal)
@@ -1093,12 +1085,9 @@ def _stacked(
 
     def pad(p: FloatArray, c: BoolArray) -> tuple[FloatArray, BoolArray]:
         extra = width - p.shape[1]
-        if extra == 0:
-            return p, c
-        p = np.concatenate((p, np.repeat(p[:, -1:], extra, axis=1)), axis=1)
-        c = np.concatenate((c, np.zeros((c.shape[0], extra), dtype=bool)), axis=1)
+        c = np.pad(c, ((0, 0), (0, extra)))  # (a copy)
         c[:, width - extra - 1], c[:, -1] = False, True  # the goal's last copy is the corner
-        return p, c
+        return np.pad(p, ((0, 0), (0, extra), (0, 0)), mode="edge"), c
 
     (a, ac), (b, bc) = pad(polys, corners), pad(more, more_c)
     return np.concatenate((a, b)), np.concatenate((ac, bc))
@@ -1116,11 +1105,6 @@ def _rerooted(path: FloatArray, start: FloatArray) -> FloatArray:
     foot = a + t[:, None] * ab
     k = int(np.argmin(np.linalg.norm(foot - start, axis=1)))
     return np.concatenate((start[None], foot[k][None], path[k + 1 :]), axis=0)
-
-
-def _padded(path: FloatArray, width: int) -> FloatArray:
-    """(width, D) ``path`` with its last vertex repeated."""
-    return np.concatenate((path, np.repeat(path[-1:], width - path.shape[0], axis=0)))
 
 
 def _rows(batch: Batch, x: FloatArray, partial: bool) -> Work[tuple[Any, int]]:

@@ -124,15 +124,11 @@ class Graph:
     wt: FloatArray
 
     @classmethod
-    def from_edges(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Graph:
-        """From (E,) undirected edges ``eu[e] - ev[e]`` of length ``w[e] >= 0``."""
-        return complete(cls.build(n_nodes, eu, ev, w))
-
-    @classmethod
     def build(cls, n_nodes: int, eu: IntArray, ev: IntArray, w: FloatArray) -> Work[Graph]:
-        """:meth:`from_edges` as a stage: the arcs grouped by source (a stable counting
-        sort) in blocks of :data:`ARC_BLOCK` arcs, one unit of work each (a 20,000-node
-        PRM* roadmap has ~1.5 million arcs: one sort of them all took 0.1-0.2 s)."""
+        """From (E,) undirected edges ``eu[e] - ev[e]`` of length ``w[e] >= 0``, a stage:
+        the arcs grouped by source (a stable counting sort) in blocks of :data:`ARC_BLOCK`
+        arcs, one unit of work each (a 20,000-node PRM* roadmap has ~1.5 million arcs: one
+        sort of them all took 0.1-0.2 s)."""
         u = np.concatenate((eu, ev))
         v = np.concatenate((ev, eu))
         yield
@@ -440,7 +436,7 @@ class Roadmap:
         self.eu = np.zeros(0, dtype=np.int64)
         self.ev = np.zeros(0, dtype=np.int64)
         self.w = np.zeros(0)
-        self._graph = Graph.from_edges(self.nodes.shape[0], self.eu, self.ev, self.w)
+        self._graph = complete(Graph.build(self.nodes.shape[0], self.eu, self.ev, self.w))
         self._trees: dict[int, tuple[FloatArray, IntArray]] = {}
         self._angles: dict[int, FloatArray] = {}  # per tree root, for the landmarks in use
 
@@ -591,14 +587,7 @@ class Roadmap:
         first_new = 1 + int(keep.sum())  # the new start is 0; new samples from here on
         joins = np.concatenate(([0], np.arange(first_new, nodes.shape[0]))).astype(np.int64)
         k = min(prm_star_neighbours(nodes.shape[0], d), nodes.shape[0] - 1)
-        dist = np.zeros((joins.size, nodes.shape[0]))  # (J, V) squared: the same order
-        for axis in range(d):  # (per coordinate: no (J, V, D) temporary)
-            dist += np.square(nodes[joins, axis][:, None] - nodes[None, :, axis])
-        dist[np.arange(joins.size), joins] = np.inf
-        near = np.argpartition(dist, k - 1, axis=1)[:, :k]  # the k nearest (a set: sorted below)
-        a = np.broadcast_to(joins[:, None], near.shape).ravel()
-        b = near.ravel().astype(np.int64)
-        new_codes = sorted_unique(np.minimum(a, b) * CODE_BASE + np.maximum(a, b))
+        new_codes = complete(_brute_pairs(nodes, joins, k))  # each join's k nearest
         cu, cv = new_codes // CODE_BASE, new_codes % CODE_BASE
         joined = violation(np.stack((nodes[cu], nodes[cv]), axis=1)) <= 0
         out.nodes = nodes
