@@ -34,6 +34,15 @@ from compare.sweep import DEFAULT_BLOCK, Experiment, run_experiments
 PLANNERS = "IMPSO,PRM,RRT,RRTstar"
 
 
+def _planner_names() -> str:
+    """The planners the help lists; a broken ``$IMPSO_COMPARE_PLANNERS`` is reported by
+    ``--planners`` parsing (one line, exit 2), not by building the parser."""
+    try:
+        return ", ".join(available_planners())
+    except PlannerSpecError as exc:
+        return f"(unavailable: {exc})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser of ``python -m compare.bench``."""
     from impso_ompl.smoothing import METHODS
@@ -49,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="LIST",
         help=f"comma-separated planners (default {PLANNERS}); available: "
-        f"{', '.join(available_planners())}; IMPSO configurations as IMPSO:N=80,vrs=off "
+        f"{_planner_names()}; IMPSO configurations as IMPSO:N=80,vrs=off "
         "(keys of IMPSO.PARAMS, aliases N, K, it); repeatable",
     )
     parser.add_argument(

@@ -132,8 +132,12 @@ def _classes() -> dict[str, type]:
         if isinstance(cls, type) and issubclass(cls, ob.Planner) and cls is not ob.Planner
     }
     table["IMPSO"] = _guarded_impso()
-    for module in filter(None, os.environ.get(PLANNERS_ENV, "").split(",")):
-        for name, cls in importlib.import_module(module.strip()).PLANNERS.items():
+    for module in filter(None, (m.strip() for m in os.environ.get(PLANNERS_ENV, "").split(","))):
+        try:
+            planners = importlib.import_module(module).PLANNERS
+        except (ImportError, AttributeError) as exc:
+            raise PlannerSpecError(f"${PLANNERS_ENV}: module {module!r}: {exc}") from None
+        for name, cls in planners.items():
             table[name] = _guarded(cls)
     return table
 

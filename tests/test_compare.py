@@ -399,6 +399,21 @@ def test_bad_planner_and_world_exit_2(
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
+@pytest.mark.parametrize(
+    ("module", "needle"),
+    [("no_such_planner_module", "No module named"), ("json", "no attribute 'PLANNERS'")],
+)
+def test_a_broken_planner_registration_is_one_line_exit_2(
+    world_file: Path, tmp_path: Path, module: str, needle: str
+) -> None:
+    result = _bench(tmp_path / "out", world_file, env={PLANNERS_ENV: module})
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and PLANNERS_ENV in lines[0] and needle in lines[0], result.stderr
+    assert repr(module) in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
 # -- figures --------------------------------------------------------------------------------
 
 
