@@ -587,16 +587,14 @@ class SwarmOptimizer:
                 if not self.params.anytime:
                     return (yield from rm.paths(n))
                 polys, corners = yield from rm.paths(1)  # the shortest: the reference class
-                if self._marks is None:  # the first answer now, then the vias' paths
-                    self._set_line(polys[0][corners[0]])
-                    self._update_gbest()
-                    yield  # (a stop check: the answer can be published)
-                    return (yield from rm.paths(n))  # (paths(1) drew nothing: the same)
-                self._know(polys)
-                # the first answer now, not after the class search (a stop there keeps it)
+                # the first answer now, not after the vias' or classes' paths (a stop there
+                # keeps it)
                 self._set_line(polys[0][corners[0]])
                 self._update_gbest()
                 yield  # (a stop check: the answer can be published)
+                if self._marks is None:
+                    return (yield from rm.paths(n))  # (paths(1) drew nothing: the same)
+                self._know(polys)
                 more, more_c, keys = yield from rm.class_paths(
                     n - 1, self._marks, self._reference, self._classes
                 )
