@@ -686,9 +686,7 @@ class Roadmap:
             extra = np.full(max(n - 1, 0), 1)
         vias = np.concatenate(([1], extra))[:n]
         yield
-        to_start = tree_paths(ps, vias, v_n)[:, ::-1]  # start ... via (start-padded front)
-        to_goal = tree_paths(pg, vias, v_n)  # via ... goal (goal-padded end)
-        seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        seq = _through(ps, pg, vias, vias)
         if self.lazy:  # the first (shortest) is checked; the others only now
             ok = yield from self.settle(seq)
             ok[0] = True
@@ -728,10 +726,7 @@ class Roadmap:
         if not new:
             return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys[:0]
         vias = eligible[np.asarray(new)]
-        v_n = self.nodes.shape[0]
-        to_start = tree_paths(ps, vias, v_n)[:, ::-1]
-        to_goal = tree_paths(pg, vias, v_n)
-        seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        seq = _through(ps, pg, vias, vias)
         keys = keys[np.asarray(new)]
         if self.lazy:
             ok = yield from self.settle(seq)
@@ -758,7 +753,6 @@ class Roadmap:
             ``(paths (n, L, D), corners (n, L) bool)``, shortcut (the jump is kept).
         """
         nodes = self.nodes
-        v_n = nodes.shape[0]
         ds, ps = yield from self.tree(0)
         dg, pg = yield from self.tree(1)
         s_nodes = np.flatnonzero(np.isfinite(ds))
@@ -782,9 +776,7 @@ class Roadmap:
             jump[r0 : r0 + rows] = dist2[np.arange(blk.size), j]
         pick = np.resize(np.argsort(jump, kind="stable")[:n], n)
         yield
-        to_start = tree_paths(ps, s_nodes[pick], v_n)[:, ::-1]  # start ... a
-        to_goal = tree_paths(pg, partner[pick], v_n)  # b ... goal
-        seq = np.concatenate((to_start, to_goal), axis=1)
+        seq = _through(ps, pg, s_nodes[pick], partner[pick])
         return (yield from self._simplified(self._polylines(seq)))
 
     # ------------------------------------------------------------------ internals
@@ -808,6 +800,13 @@ class Roadmap:
             return (yield from simplify(polys, check, lazy))
         except Stop:
             return first
+
+
+def _through(ps: IntArray, pg: IntArray, a: IntArray, b: IntArray) -> IntArray:
+    """(B, W) node sequences ``start ... a[i]`` then ``b[i] ... goal`` along the shortest-path
+    trees of the start (predecessors ``ps``) and of the goal (``pg``), start-padded in front
+    and goal-padded at the end (a via ``a == b`` appears twice in a row: no edge)."""
+    return np.concatenate((tree_paths(ps, a, ps.size)[:, ::-1], tree_paths(pg, b, pg.size)), 1)
 
 
 def _graph(
