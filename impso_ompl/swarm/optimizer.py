@@ -956,7 +956,7 @@ class SwarmOptimizer:
         b = x.shape[0]
         checked = np.zeros(b, dtype=bool)
         if not self._lazy:  # an objective without lengths: the whole objective, row chunks
-            out, m = yield from _rows(self._evaluate_rows, x, partial)
+            out, m = yield from self._evaluate_rows.prefix(x, partial)
             cost, viol = np.full(b, np.inf), np.full(b, UNKNOWN)
             if m:
                 cost[:m] = np.asarray(out[0], dtype=np.float64).reshape(m)
@@ -981,7 +981,7 @@ class SwarmOptimizer:
                 viol[rows[done]], checked[rows[done]] = values[done], True
             else:
                 assert self._violation_rows is not None
-                out, m = yield from _rows(self._violation_rows, paths, partial)
+                out, m = yield from self._violation_rows.prefix(paths, partial)
                 if m:
                     viol[rows[:m]] = np.asarray(out, dtype=np.float64).reshape(m)
                     checked[rows[:m]] = True
@@ -1001,7 +1001,7 @@ class SwarmOptimizer:
         flat = np.concatenate((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2 * d)
         unique, inverse = np.unique(flat, axis=0, return_inverse=True)  # (S, 2 D) segments
         assert self._segment_rows is not None
-        out, m = yield from _rows(self._segment_rows, unique.reshape(-1, 2, d), partial)
+        out, m = yield from self._segment_rows.prefix(unique.reshape(-1, 2, d), partial)
         values = np.full(unique.shape[0], np.nan)
         if m:
             values[:m] = np.asarray(out, dtype=np.float64).reshape(m)
@@ -1103,14 +1103,6 @@ def _rerooted(path: FloatArray, start: FloatArray) -> FloatArray:
     foot = a + t[:, None] * ab
     k = int(np.argmin(np.linalg.norm(foot - start, axis=1)))
     return np.concatenate((start[None], foot[k][None], path[k + 1 :]), axis=0)
-
-
-def _rows(batch: Batch, x: FloatArray, partial: bool) -> Work[tuple[Any, int]]:
-    """``(out, m)``: ``batch`` of the rows ``0 .. m-1`` of ``x``, all of them unless
-    ``partial``, where a stop ends it with the rows done (:meth:`Batch.prefix`)."""
-    if partial:
-        return (yield from batch.prefix(x))
-    return (yield from batch(x)), x.shape[0]
 
 
 def _vector(name: str, value: ArrayLike) -> FloatArray:

@@ -130,11 +130,12 @@ class Batch:
         out, _ = yield from self._chunks(x, keep=False, prepare=prepare)
         return out
 
-    def prefix(self, x: Any) -> Work[tuple[Any, int]]:
-        """Like calling the batch, but a :class:`Stop` ends it with the rows done so far:
-        ``(out, m)``, ``out`` the results of rows ``0 .. m-1`` (None when m = 0). Whoever
-        catches the stop must then finish without yielding (see the module docstring)."""
-        return (yield from self._chunks(x, keep=True))
+    def prefix(self, x: Any, partial: bool = True) -> Work[tuple[Any, int]]:
+        """Like calling the batch, but ``(out, m)``: ``out`` the results of rows ``0 .. m-1``
+        (None when m = 0), all of them unless ``partial``, where a :class:`Stop` ends it
+        with the rows done so far. Whoever catches the stop must then finish without
+        yielding (see the module docstring)."""
+        return (yield from self._chunks(x, keep=partial))
 
     def _chunks(
         self, x: Any, keep: bool, prepare: Callable[[Any], Any] | None = None
