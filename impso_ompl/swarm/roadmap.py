@@ -721,18 +721,14 @@ class Roadmap:
         order = np.argsort(detour[eligible], kind="stable")
         _, first = np.unique(_row_hash(keys[order]), return_index=True)
         best = order[np.sort(first)]  # one via per class, shortest detour first
-        new = [i for i in best if keys[i].tobytes() not in known][:n]
-        d = self.nodes.shape[1]
-        if not new:
-            return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys[:0]
-        vias = eligible[np.asarray(new)]
-        seq = _through(ps, pg, vias, vias)
-        keys = keys[np.asarray(new)]
-        if self.lazy:
+        new = np.array([i for i in best if keys[i].tobytes() not in known][:n], dtype=np.int64)
+        seq, keys = _through(ps, pg, eligible[new], eligible[new]), keys[new]
+        if self.lazy:  # (no sequence: nothing to settle)
             ok = yield from self.settle(seq)
             seq, keys = seq[ok], keys[ok]
-            if seq.shape[0] == 0:
-                return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys
+        if seq.shape[0] == 0:
+            d = self.nodes.shape[1]
+            return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys
         polys, corners = yield from self._simplified(self._polylines(seq))
         return polys, corners, keys[: polys.shape[0]]
 
