@@ -651,10 +651,7 @@ class SwarmOptimizer:
             polys, corners = yield from (rm.paths if connected else rm.gap_paths)(n_seed)
             self._raise_k(int(corners.sum(axis=1).max()) - 2)
             seeds = fit_waypoints(polys, corners, self.k)
-        cost, viol = yield from self._evaluate(seeds)
-        if connected:
-            self._archive_add(seeds, cost, viol)
-        self._reseed(seeds, cost, viol)
+        yield from self._reseed(seeds, archive=connected)
 
     def _refine(self, fresh_only: bool = False) -> Work[None]:
         """The refinement (an addition): the :data:`REFINE_SCREEN` best distinct feasible
@@ -759,11 +756,9 @@ class SwarmOptimizer:
             return
         self._raise_k(int(corners.sum(axis=1).max()) - 2)
         seeds = fit_waypoints(polys, corners, self.k)
-        cost, viol = yield from self._evaluate(seeds)
+        yield from self._reseed(seeds, archive=True)
         if keys is not None:
             self._classes.update(key_bytes(keys))
-        self._archive_add(seeds, cost, viol)
-        self._reseed(seeds, cost, viol)
 
     def _polish(self) -> Work[None]:
         """The incumbent's class optimum, more finely: its bends split in two
@@ -916,9 +911,13 @@ class SwarmOptimizer:
         if length < self._line_cost:
             self._line, self._line_cost = poly.copy(), length
 
-    def _reseed(self, seeds: FloatArray, cost: FloatArray, viol: FloatArray) -> None:
-        """(B, K, D) evaluated seeds in place of the B worst personal bests (positions and
-        personal bests; velocities zeroed)."""
+    def _reseed(self, seeds: FloatArray, archive: bool) -> Work[None]:
+        """(B, K, D) seeds, evaluated (``archive``: and added to the archive), in place of the
+        B worst personal bests (positions and personal bests; velocities zeroed). A stop
+        during the evaluation changes nothing."""
+        cost, viol = yield from self._evaluate(seeds)
+        if archive:
+            self._archive_add(seeds, cost, viol)
         worst = np.lexsort(op.order_key(self.pb_cost, self.pb_viol))[::-1][: seeds.shape[0]]
         self.x[worst], self.v[worst] = seeds, 0.0
         self.cost[worst], self.viol[worst] = cost, viol
