@@ -391,8 +391,11 @@ class SwarmOptimizer:
                 yield from self._persist_round()  # no path yet: more roadmap, new seeds
                 rounds += 1
             elif self.iteration > 0 or self.improve_rounds > 0 or turn > 0:
-                yield from self._improve()  # polish, grow the roadmap, new classes
-            # (not right after the initialisation, which has just polished and refined)
+                # (not right after the initialisation, which has just polished and refined)
+                self.improve_rounds += 1
+                yield from self._polish()  # the incumbent's class optimum, finer
+                if self._path_violation is not None:
+                    yield from self._new_classes()  # grow the roadmap, seed new classes
             for _ in range(IMPROVE_ITERATIONS):
                 yield from self._iteration()  # lines 2-17: the paper's loop, in blocks
             yield from self._refine(fresh_only=True)  # the new candidates shortened
@@ -718,16 +721,6 @@ class SwarmOptimizer:
         self._update_gbest()
 
     # ------------------------------------------------------------------ anytime stages
-
-    def _improve(self) -> Work[None]:
-        """The improvement of an anytime round (after ``params.iterations`` iterations):
-        polish the incumbent (:meth:`_polish`), grow the roadmap and seed the swarm from
-        classes not seen yet (:meth:`_new_classes`); the round's iterations and refinement
-        follow in :meth:`_search`."""
-        self.improve_rounds += 1
-        yield from self._polish()
-        if self._path_violation is not None:
-            yield from self._new_classes()
 
     def _new_classes(self) -> Work[None]:
         """The roadmap grows (PRM*'s neighbour count, up to :data:`ANYTIME_MAX_SAMPLES`
