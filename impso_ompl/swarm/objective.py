@@ -116,20 +116,19 @@ class PathObjective:
 
     def path_violation(self, paths: FloatArray) -> FloatArray:
         """(N,) violation of arbitrary (N, L, D) polylines (used by the refinement)."""
-        out = np.asarray(self.violation_fn(paths), dtype=np.float64).reshape(paths.shape[0])
-        self.evaluations += paths.shape[0]  # (counted after the call: it may be rerun)
-        self.segments += paths.shape[0] * max(paths.shape[1] - 1, 1)
-        return out
+        return self._counted(self.violation_fn, paths)
 
     def path_verdict(self, paths: FloatArray) -> FloatArray:
         """(N,) 0 where (N, L, D) polylines are valid, > 0 elsewhere, for callers that need
         no grade (the refinement's and the roadmap's checks): the violation function's
         ``verdict`` where it has one (fewer checks), else :meth:`path_violation`."""
-        verdict = getattr(self.violation_fn, "verdict", None)
-        if verdict is None:
-            return self.path_violation(paths)
-        out = np.asarray(verdict(paths), dtype=np.float64).reshape(paths.shape[0])
-        self.evaluations += paths.shape[0]
+        return self._counted(getattr(self.violation_fn, "verdict", self.violation_fn), paths)
+
+    def _counted(self, fn: ViolationFn, paths: FloatArray) -> FloatArray:
+        """(N,) ``fn`` of (N, L, D) polylines, counted in :attr:`evaluations` and
+        :attr:`segments`."""
+        out = np.asarray(fn(paths), dtype=np.float64).reshape(paths.shape[0])
+        self.evaluations += paths.shape[0]  # (counted after the call: it may be rerun)
         self.segments += paths.shape[0] * max(paths.shape[1] - 1, 1)
         return out
 
