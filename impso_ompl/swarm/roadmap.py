@@ -239,10 +239,10 @@ def roadmap_samples(
     return unique_rows(pts)  # clipping can repeat a point
 
 
-def sorted_unique(a: IntArray) -> IntArray:
+def sorted_unique(a: IntArray, kind: str | None = None) -> IntArray:
     """``np.unique`` of a 1-D integer array (sorted), by one sort (faster than the hash
-    table ``np.unique`` uses for large arrays)."""
-    a = np.sort(a)
+    table ``np.unique`` uses for large arrays; ``kind="stable"`` merges sorted runs fast)."""
+    a = np.sort(a, kind=kind)  # type: ignore[arg-type]
     return a[np.concatenate(([True], a[1:] != a[:-1]))] if a.size else a
 
 
@@ -854,8 +854,7 @@ class _Codes:
         runs = self.runs
         while len(runs) > 1:
             yield
-            a = np.sort(np.concatenate((runs[-2], runs[-1])), kind="stable")
-            runs[-2:] = [a[np.concatenate(([True], a[1:] != a[:-1]))]]
+            runs[-2:] = [sorted_unique(np.concatenate((runs[-2], runs[-1])), kind="stable")]
             runs.sort(key=len, reverse=True)  # (the two shortest are merged next)
         return runs[0]
 
