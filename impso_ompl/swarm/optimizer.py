@@ -704,15 +704,14 @@ class SwarmOptimizer:
             stopped = True  # keep what was reached
         refined = paths[:, 1:-1]
         cost, viol = path_lengths(paths), np.zeros(paths.shape[0])  # feasible as checked
+        # each result replaces its original where better: the personal bests, the archive
+        stores = [(self._archive, a_ok, slice(n_pb, None))]
         if pick.size:
-            win = op.better(cost[:n_pb], viol[:n_pb], self.pb_cost[pick], self.pb_viol[pick])
-            self.pb_x[pick[win]] = refined[:n_pb][win]
-            self.pb_cost[pick[win]] = cost[:n_pb][win]
-            self.pb_viol[pick[win]] = viol[:n_pb][win]
-        a_x, a_cost, a_viol = self._archive
-        a_win = op.better(cost[n_pb:], viol[n_pb:], a_cost[a_ok], a_viol[a_ok])
-        a_x[a_ok[a_win]] = refined[n_pb:][a_win]
-        a_cost[a_ok[a_win]], a_viol[a_ok[a_win]] = cost[n_pb:][a_win], viol[n_pb:][a_win]
+            stores.append(((self.pb_x, self.pb_cost, self.pb_viol), pick, slice(0, n_pb)))
+        for (s_x, s_cost, s_viol), rows, part in stores:
+            win = op.better(cost[part], viol[part], s_cost[rows], s_viol[rows])
+            s_x[rows[win]] = refined[part][win]
+            s_cost[rows[win]], s_viol[rows[win]] = cost[part][win], viol[part][win]
         if not stopped:
             if pick.size:
                 self._pb_fresh[pick] = False
