@@ -391,8 +391,11 @@ class SwarmOptimizer:
                 yield from self._persist_round()  # no path yet: more roadmap, new seeds
                 rounds += 1
             elif self.iteration > 0 or self.improve_rounds > 0 or turn > 0:
-                yield from self._improve()  # polish, grow the roadmap, new classes
-            # (not right after the initialisation, which has just polished and refined)
+                # (not right after the initialisation, which has just polished and refined)
+                self.improve_rounds += 1
+                yield from self._polish()  # the incumbent's class optimum, finer
+                if self._path_violation is not None:
+                    yield from self._new_classes()  # grow the roadmap, seed new classes
             for _ in range(IMPROVE_ITERATIONS):
                 yield from self._iteration()  # lines 2-17: the paper's loop, in blocks
             yield from self._refine(fresh_only=True)  # the new candidates shortened
@@ -587,16 +590,14 @@ class SwarmOptimizer:
                 if not self.params.anytime:
                     return (yield from rm.paths(n))
                 polys, corners = yield from rm.paths(1)  # the shortest: the reference class
-                if self._marks is None:  # the first answer now, then the vias' paths
-                    self._set_line(polys[0][corners[0]])
-                    self._update_gbest()
-                    yield  # (a stop check: the answer can be published)
-                    return (yield from rm.paths(n))  # (paths(1) drew nothing: the same)
-                self._know(polys)
-                # the first answer now, not after the class search (a stop there keeps it)
+                # the first answer now, not after the vias' or classes' paths (a stop there
+                # keeps it)
                 self._set_line(polys[0][corners[0]])
                 self._update_gbest()
                 yield  # (a stop check: the answer can be published)
+                if self._marks is None:
+                    return (yield from rm.paths(n))  # (paths(1) drew nothing: the same)
+                self._know(polys)
                 more, more_c, keys = yield from rm.class_paths(
                     n - 1, self._marks, self._reference, self._classes
                 )
@@ -653,10 +654,7 @@ class SwarmOptimizer:
             polys, corners = yield from (rm.paths if connected else rm.gap_paths)(n_seed)
             self._raise_k(int(corners.sum(axis=1).max()) - 2)
             seeds = fit_waypoints(polys, corners, self.k)
-        cost, viol = yield from self._evaluate(seeds)
-        if connected:
-            self._archive_add(seeds, cost, viol)
-        self._reseed(seeds, cost, viol)
+        yield from self._reseed(seeds, archive=connected)
 
     def _refine(self, fresh_only: bool = False) -> Work[None]:
         """The refinement (an addition): the :data:`REFINE_SCREEN` best distinct feasible
@@ -706,15 +704,14 @@ class SwarmOptimizer:
             stopped = True  # keep what was reached
         refined = paths[:, 1:-1]
         cost, viol = path_lengths(paths), np.zeros(paths.shape[0])  # feasible as checked
+        # each result replaces its original where better: the personal bests, the archive
+        stores = [(self._archive, a_ok, slice(n_pb, None))]
         if pick.size:
-            win = op.better(cost[:n_pb], viol[:n_pb], self.pb_cost[pick], self.pb_viol[pick])
-            self.pb_x[pick[win]] = refined[:n_pb][win]
-            self.pb_cost[pick[win]] = cost[:n_pb][win]
-            self.pb_viol[pick[win]] = viol[:n_pb][win]
-        a_x, a_cost, a_viol = self._archive
-        a_win = op.better(cost[n_pb:], viol[n_pb:], a_cost[a_ok], a_viol[a_ok])
-        a_x[a_ok[a_win]] = refined[n_pb:][a_win]
-        a_cost[a_ok[a_win]], a_viol[a_ok[a_win]] = cost[n_pb:][a_win], viol[n_pb:][a_win]
+            stores.append(((self.pb_x, self.pb_cost, self.pb_viol), pick, slice(0, n_pb)))
+        for (s_x, s_cost, s_viol), rows, part in stores:
+            win = op.better(cost[part], viol[part], s_cost[rows], s_viol[rows])
+            s_x[rows[win]] = refined[part][win]
+            s_cost[rows[win]], s_viol[rows[win]] = cost[part][win], viol[part][win]
         if not stopped:
             if pick.size:
                 self._pb_fresh[pick] = False
@@ -723,16 +720,6 @@ class SwarmOptimizer:
         self._update_gbest()
 
     # ------------------------------------------------------------------ anytime stages
-
-    def _improve(self) -> Work[None]:
-        """The improvement of an anytime round (after ``params.iterations`` iterations):
-        polish the incumbent (:meth:`_polish`), grow the roadmap and seed the swarm from
-        classes not seen yet (:meth:`_new_classes`); the round's iterations and refinement
-        follow in :meth:`_search`."""
-        self.improve_rounds += 1
-        yield from self._polish()
-        if self._path_violation is not None:
-            yield from self._new_classes()
 
     def _new_classes(self) -> Work[None]:
         """The roadmap grows (PRM*'s neighbour count, up to :data:`ANYTIME_MAX_SAMPLES`
@@ -761,11 +748,9 @@ class SwarmOptimizer:
             return
         self._raise_k(int(corners.sum(axis=1).max()) - 2)
         seeds = fit_waypoints(polys, corners, self.k)
-        cost, viol = yield from self._evaluate(seeds)
+        yield from self._reseed(seeds, archive=True)
         if keys is not None:
             self._classes.update(key_bytes(keys))
-        self._archive_add(seeds, cost, viol)
-        self._reseed(seeds, cost, viol)
 
     def _polish(self) -> Work[None]:
         """The incumbent's class optimum, more finely: its bends split in two
@@ -918,9 +903,13 @@ class SwarmOptimizer:
         if length < self._line_cost:
             self._line, self._line_cost = poly.copy(), length
 
-    def _reseed(self, seeds: FloatArray, cost: FloatArray, viol: FloatArray) -> None:
-        """(B, K, D) evaluated seeds in place of the B worst personal bests (positions and
-        personal bests; velocities zeroed)."""
+    def _reseed(self, seeds: FloatArray, archive: bool) -> Work[None]:
+        """(B, K, D) seeds, evaluated (``archive``: and added to the archive), in place of the
+        B worst personal bests (positions and personal bests; velocities zeroed). A stop
+        during the evaluation changes nothing."""
+        cost, viol = yield from self._evaluate(seeds)
+        if archive:
+            self._archive_add(seeds, cost, viol)
         worst = np.lexsort(op.order_key(self.pb_cost, self.pb_viol))[::-1][: seeds.shape[0]]
         self.x[worst], self.v[worst] = seeds, 0.0
         self.cost[worst], self.viol[worst] = cost, viol
@@ -958,7 +947,7 @@ class SwarmOptimizer:
         b = x.shape[0]
         checked = np.zeros(b, dtype=bool)
         if not self._lazy:  # an objective without lengths: the whole objective, row chunks
-            out, m = yield from _rows(self._evaluate_rows, x, partial)
+            out, m = yield from self._evaluate_rows.prefix(x, partial)
             cost, viol = np.full(b, np.inf), np.full(b, UNKNOWN)
             if m:
                 cost[:m] = np.asarray(out[0], dtype=np.float64).reshape(m)
@@ -983,7 +972,7 @@ class SwarmOptimizer:
                 viol[rows[done]], checked[rows[done]] = values[done], True
             else:
                 assert self._violation_rows is not None
-                out, m = yield from _rows(self._violation_rows, paths, partial)
+                out, m = yield from self._violation_rows.prefix(paths, partial)
                 if m:
                     viol[rows[:m]] = np.asarray(out, dtype=np.float64).reshape(m)
                     checked[rows[:m]] = True
@@ -1003,7 +992,7 @@ class SwarmOptimizer:
         flat = np.concatenate((paths[:, :-1], paths[:, 1:]), axis=2).reshape(-1, 2 * d)
         unique, inverse = np.unique(flat, axis=0, return_inverse=True)  # (S, 2 D) segments
         assert self._segment_rows is not None
-        out, m = yield from _rows(self._segment_rows, unique.reshape(-1, 2, d), partial)
+        out, m = yield from self._segment_rows.prefix(unique.reshape(-1, 2, d), partial)
         values = np.full(unique.shape[0], np.nan)
         if m:
             values[:m] = np.asarray(out, dtype=np.float64).reshape(m)
@@ -1105,14 +1094,6 @@ def _rerooted(path: FloatArray, start: FloatArray) -> FloatArray:
     foot = a + t[:, None] * ab
     k = int(np.argmin(np.linalg.norm(foot - start, axis=1)))
     return np.concatenate((start[None], foot[k][None], path[k + 1 :]), axis=0)
-
-
-def _rows(batch: Batch, x: FloatArray, partial: bool) -> Work[tuple[Any, int]]:
-    """``(out, m)``: ``batch`` of the rows ``0 .. m-1`` of ``x``, all of them unless
-    ``partial``, where a stop ends it with the rows done (:meth:`Batch.prefix`)."""
-    if partial:
-        return (yield from batch.prefix(x))
-    return (yield from batch(x)), x.shape[0]
 
 
 def _vector(name: str, value: ArrayLike) -> FloatArray:

@@ -239,10 +239,10 @@ def roadmap_samples(
     return unique_rows(pts)  # clipping can repeat a point
 
 
-def sorted_unique(a: IntArray) -> IntArray:
+def sorted_unique(a: IntArray, kind: str | None = None) -> IntArray:
     """``np.unique`` of a 1-D integer array (sorted), by one sort (faster than the hash
-    table ``np.unique`` uses for large arrays)."""
-    a = np.sort(a)
+    table ``np.unique`` uses for large arrays; ``kind="stable"`` merges sorted runs fast)."""
+    a = np.sort(a, kind=kind)  # type: ignore[arg-type]
     return a[np.concatenate(([True], a[1:] != a[:-1]))] if a.size else a
 
 
@@ -686,9 +686,7 @@ class Roadmap:
             extra = np.full(max(n - 1, 0), 1)
         vias = np.concatenate(([1], extra))[:n]
         yield
-        to_start = tree_paths(ps, vias, v_n)[:, ::-1]  # start ... via (start-padded front)
-        to_goal = tree_paths(pg, vias, v_n)  # via ... goal (goal-padded end)
-        seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
+        seq = _through(ps, pg, vias, vias)
         if self.lazy:  # the first (shortest) is checked; the others only now
             ok = yield from self.settle(seq)
             ok[0] = True
@@ -723,21 +721,14 @@ class Roadmap:
         order = np.argsort(detour[eligible], kind="stable")
         _, first = np.unique(_row_hash(keys[order]), return_index=True)
         best = order[np.sort(first)]  # one via per class, shortest detour first
-        new = [i for i in best if keys[i].tobytes() not in known][:n]
-        d = self.nodes.shape[1]
-        if not new:
-            return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys[:0]
-        vias = eligible[np.asarray(new)]
-        v_n = self.nodes.shape[0]
-        to_start = tree_paths(ps, vias, v_n)[:, ::-1]
-        to_goal = tree_paths(pg, vias, v_n)
-        seq = np.concatenate((to_start, to_goal[:, 1:]), axis=1)
-        keys = keys[np.asarray(new)]
-        if self.lazy:
+        new = np.array([i for i in best if keys[i].tobytes() not in known][:n], dtype=np.int64)
+        seq, keys = _through(ps, pg, eligible[new], eligible[new]), keys[new]
+        if self.lazy:  # (no sequence: nothing to settle)
             ok = yield from self.settle(seq)
             seq, keys = seq[ok], keys[ok]
-            if seq.shape[0] == 0:
-                return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys
+        if seq.shape[0] == 0:
+            d = self.nodes.shape[1]
+            return np.zeros((0, 2, d)), np.ones((0, 2), dtype=bool), keys
         polys, corners = yield from self._simplified(self._polylines(seq))
         return polys, corners, keys[: polys.shape[0]]
 
@@ -758,7 +749,6 @@ class Roadmap:
             ``(paths (n, L, D), corners (n, L) bool)``, shortcut (the jump is kept).
         """
         nodes = self.nodes
-        v_n = nodes.shape[0]
         ds, ps = yield from self.tree(0)
         dg, pg = yield from self.tree(1)
         s_nodes = np.flatnonzero(np.isfinite(ds))
@@ -782,9 +772,7 @@ class Roadmap:
             jump[r0 : r0 + rows] = dist2[np.arange(blk.size), j]
         pick = np.resize(np.argsort(jump, kind="stable")[:n], n)
         yield
-        to_start = tree_paths(ps, s_nodes[pick], v_n)[:, ::-1]  # start ... a
-        to_goal = tree_paths(pg, partner[pick], v_n)  # b ... goal
-        seq = np.concatenate((to_start, to_goal), axis=1)
+        seq = _through(ps, pg, s_nodes[pick], partner[pick])
         return (yield from self._simplified(self._polylines(seq)))
 
     # ------------------------------------------------------------------ internals
@@ -808,6 +796,13 @@ class Roadmap:
             return (yield from simplify(polys, check, lazy))
         except Stop:
             return first
+
+
+def _through(ps: IntArray, pg: IntArray, a: IntArray, b: IntArray) -> IntArray:
+    """(B, W) node sequences ``start ... a[i]`` then ``b[i] ... goal`` along the shortest-path
+    trees of the start (predecessors ``ps``) and of the goal (``pg``), start-padded in front
+    and goal-padded at the end (a via ``a == b`` appears twice in a row: no edge)."""
+    return np.concatenate((tree_paths(ps, a, ps.size)[:, ::-1], tree_paths(pg, b, pg.size)), 1)
 
 
 def _graph(
@@ -859,8 +854,7 @@ class _Codes:
         runs = self.runs
         while len(runs) > 1:
             yield
-            a = np.sort(np.concatenate((runs[-2], runs[-1])), kind="stable")
-            runs[-2:] = [a[np.concatenate(([True], a[1:] != a[:-1]))]]
+            runs[-2:] = [sorted_unique(np.concatenate((runs[-2], runs[-1])), kind="stable")]
             runs.sort(key=len, reverse=True)  # (the two shortest are merged next)
         return runs[0]
 
