@@ -1,8 +1,9 @@
 """IMPSO with a validity checker the project did not build: a plain Python ``isValid`` of a
 fixed cost in 6-D (issue #10, docs/algorithm.md section 11). The work between two stop
-checks stays a few milliseconds (chunks end at a wall-clock deadline), the solve returns
-within 10 ms of its limit, the swarm iterates within a second of CPU, and the fallback
-objective's verdict-only checks agree with its graded violation with fewer OMPL calls."""
+checks stays a few milliseconds (chunks end at a wall-clock deadline; the overshoot itself
+is measured by the benchmark, ``compare.anytime --generic``), the swarm iterates within a
+second of CPU, and the fallback objective's verdict-only checks agree with its graded
+violation with fewer OMPL calls."""
 
 from __future__ import annotations
 
@@ -159,7 +160,15 @@ def test_the_verdict_agrees_with_the_graded_violation_with_fewer_calls() -> None
     assert not verdict.known_free(paths[blocked, j], paths[blocked, j + 1])
 
 
-def test_a_slow_python_checker_in_6d_returns_within_10_ms_of_its_limit() -> None:
+#: CPU bounds of the stop test. compare.anytime --generic measures the real figures on an
+#: idle core (longest unit 3-4 ms, worst overshoot 2.8 ms); on a shared CI machine the same
+#: work takes up to 2-3x the CPU time (8.6 ms seen for a unit), so the test's bounds are set
+#: to catch what was fixed, a stretch of work with no stop check (19-24 ms before), not noise.
+LONGEST_UNIT_CPU = 15e-3
+OVERSHOOT_CPU = 20e-3
+
+
+def test_a_slow_python_checker_in_6d_checks_its_stop_condition_every_few_ms() -> None:
     for limit in (0.15, 0.4):
         ss, calls, _ = slow_setup(3)
         planner = IMPSO(ss.getSpaceInformation(), seed=4)
@@ -175,8 +184,8 @@ def test_a_slow_python_checker_in_6d_returns_within_10_ms_of_its_limit() -> None
         # share of a core the process gets (measured on an idle core by compare.anytime
         # --generic; here the tests share the machine).
         assert clock.fired is not None and end_wall - t0 >= limit
-        assert clock.longest < 6e-3, clock.longest
-        assert clock.longest + (end_cpu - clock.fired) < 10e-3, (clock.longest, end_cpu)
+        assert clock.longest < LONGEST_UNIT_CPU, clock.longest
+        assert clock.longest + (end_cpu - clock.fired) < OVERSHOOT_CPU, (clock.longest, end_cpu)
         assert calls[0] > 0
         if status == ob.PlannerStatus.EXACT_SOLUTION:  # (a busy machine may give no CPU)
             path = og.PathGeometric(ss.getSolutionPath())
