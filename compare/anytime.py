@@ -47,7 +47,7 @@ import math
 import sys
 import time
 import zlib
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -518,16 +518,19 @@ GENERIC_RADIUS = 0.22
 GENERIC_BUDGETS = (0.2, 0.5, 1.0)
 
 
-def generic_setup(seed: int) -> tuple[Any, list[int]]:
+def generic_setup(
+    seed: int, balls: int = GENERIC_BALLS, on_call: Callable[[], None] | None = None
+) -> tuple[Any, list[int]]:
     """A 6-D ``SimpleSetup`` with a plain Python ``isValid`` (balls of radius
     :data:`GENERIC_RADIUS`: one at the cube's centre on the diagonal from 0.05 to 0.95, and
-    :data:`GENERIC_BALLS` drawn from ``seed``); returns the setup and its call counter."""
+    ``balls`` drawn from ``seed``); returns the setup and its call counter. ``on_call`` runs
+    in every ``isValid`` call (the tests give it a fixed cost)."""
     from ompl import base as ob
     from ompl import geometric as og
 
     rng = np.random.default_rng(seed)
     d = GENERIC_DIM
-    centres = [[0.5] * d, *rng.uniform(0.2, 0.8, (GENERIC_BALLS, d)).tolist()]
+    centres = [[0.5] * d, *rng.uniform(0.2, 0.8, (balls, d)).tolist()]
     r2 = GENERIC_RADIUS**2
     space = ob.RealVectorStateSpace(d)
     space.setBounds(0.0, 1.0)
@@ -536,6 +539,8 @@ def generic_setup(seed: int) -> tuple[Any, list[int]]:
 
     def valid(state: Any) -> bool:
         calls[0] += 1
+        if on_call is not None:
+            on_call()
         x = [state[i] for i in range(d)]
         return all(sum((x[i] - c[i]) ** 2 for i in range(d)) >= r2 for c in centres)
 

@@ -74,7 +74,7 @@ def _slow_run(seed: int) -> dict[str, list]:
 
     from impso_ompl.ompl_objective import SpaceInformationViolation
 
-    ss, calls, _ = slow_setup(seed)
+    ss, calls = slow_setup(seed)
     si = ss.getSpaceInformation()
     si.setup()
     start, goal = np.full(DIM, 0.05), np.full(DIM, 0.95)

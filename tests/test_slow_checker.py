@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 
 import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from compare.anytime import GENERIC_DIM, generic_setup
 from impso_ompl.ompl_objective import SpaceInformationViolation
 from impso_ompl.planner import IMPSO
 from impso_ompl.swarm import work as work_module
@@ -23,7 +23,7 @@ from impso_ompl.swarm.work import Batch, Overrun, check_deadline, complete
 
 ou.setLogLevel(ou.LOG_ERROR)
 
-DIM = 6
+DIM = GENERIC_DIM
 #: CPU seconds each isValid call spends (a busy wait), on top of its ball test.
 CALL_SECONDS = 20e-6
 
@@ -34,30 +34,11 @@ def spin(seconds: float) -> None:
         pass
 
 
-def slow_setup(seed: int = 0) -> tuple[og.SimpleSetup, list[int], Callable[..., bool]]:
-    """The unit 6-cube, a ball of radius 0.22 at its centre (on the start-goal diagonal
-    0.05 -> 0.95) and 8 more drawn from ``seed``; an isValid of fixed cost that counts."""
-    rng = np.random.default_rng(seed)
-    centres = [[0.5] * DIM, *rng.uniform(0.2, 0.8, (8, DIM)).tolist()]
-    space = ob.RealVectorStateSpace(DIM)
-    space.setBounds(0.0, 1.0)
-    ss = og.SimpleSetup(space)
-    calls = [0]
-
-    def valid(state: ob.State) -> bool:
-        calls[0] += 1
-        spin(CALL_SECONDS)
-        x = [state[i] for i in range(DIM)]
-        return all(sum((x[i] - c[i]) ** 2 for i in range(DIM)) >= 0.22**2 for c in centres)
-
-    ss.setStateValidityChecker(valid)
-    si = ss.getSpaceInformation()
-    start, goal = si.allocState(), si.allocState()
-    for i in range(DIM):
-        start[i], goal[i] = 0.05, 0.95
-    ss.setStartAndGoalStates(start, goal)
-    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-    return ss, calls, valid
+def slow_setup(seed: int = 0) -> tuple[og.SimpleSetup, list[int]]:
+    """compare.anytime's generic 6-D setup (the unit 6-cube, a ball of radius 0.22 at its
+    centre on the start-goal diagonal 0.05 -> 0.95) with 8 more balls drawn from ``seed`` and
+    an isValid of fixed cost (:data:`CALL_SECONDS`) that counts."""
+    return generic_setup(seed, balls=8, on_call=lambda: spin(CALL_SECONDS))
 
 
 class Clock:
@@ -130,7 +111,7 @@ def test_a_chunk_past_its_deadline_is_rerun_from_what_it_kept() -> None:
 
 
 def test_the_verdict_agrees_with_the_graded_violation_with_fewer_calls() -> None:
-    ss, calls, _ = slow_setup(1)
+    ss, calls = slow_setup(1)
     si = ss.getSpaceInformation()
     si.setup()
     rng = np.random.default_rng(2)
@@ -170,7 +151,7 @@ OVERSHOOT_CPU = 20e-3
 
 def test_a_slow_python_checker_in_6d_checks_its_stop_condition_every_few_ms() -> None:
     for limit in (0.15, 0.4):
-        ss, calls, _ = slow_setup(3)
+        ss, calls = slow_setup(3)
         planner = IMPSO(ss.getSpaceInformation(), seed=4)
         ss.setPlanner(planner)
         ss.setup()
@@ -195,7 +176,7 @@ def test_a_slow_python_checker_in_6d_checks_its_stop_condition_every_few_ms() ->
 
 
 def test_a_slow_python_checker_in_6d_lets_the_swarm_iterate_within_a_cpu_second() -> None:
-    ss, calls, _ = slow_setup(5)
+    ss, calls = slow_setup(5)
     planner = IMPSO(ss.getSpaceInformation(), seed=6)
     ss.setPlanner(planner)
     ss.setup()
