@@ -40,7 +40,6 @@ __all__ = [
     "MIN_LENGTH",
     "RELATIVE_TOLERANCE",
     "RESOLUTION",
-    "check_seconds",
     "rounding_tolerance",
     "world_magnitude",
 ]
@@ -93,20 +92,3 @@ def rounding_tolerance(magnitude: float, robot_radius: float, floor: float) -> f
     at least 1e-6 the result is ``floor`` itself.
     """
     return max(min(floor, 1e-3 * robot_radius), RELATIVE_TOLERANCE * magnitude)
-
-
-def check_seconds(value: float, what: str) -> float:
-    """``value`` as a time limit in (0, :data:`MAX_SECONDS`] seconds.
-
-    Raises:
-        ValueError: naming ``what`` and the value, for NaN, inf, <= 0 or above the limit.
-    """
-    seconds = float(value)
-    if not (math.isfinite(seconds) and seconds > 0.0):
-        raise ValueError(f"{what}: must be a finite number of seconds > 0, got {value!r}")
-    if seconds > MAX_SECONDS:
-        raise ValueError(
-            f"{what}: must be at most {MAX_SECONDS:g} seconds (about 31.7 years; OMPL's clock "
-            f"overflows beyond about 7.4e9 s), got {value!r}"
-        )
-    return seconds
