@@ -355,7 +355,7 @@ def _cell(value: float) -> str:
 def summary_markdown(table: Mapping[tuple[str, float, str], Mapping[str, float]]) -> str:
     """Per world kind: budget x planner, ``median / p95`` gap in %."""
     kinds = sorted({k for k, _, _ in table}, key=lambda k: ((*KINDS, k)).index(k))
-    planners = sorted({p for _, _, p in table}, key=lambda p: (not p.startswith("IMPSO"), p))
+    planners = _ordered(p for _, _, p in table)
     lines = []
     for kind in kinds:
         budgets = sorted({b for k, b, _ in table if k == kind})
@@ -392,11 +392,14 @@ def clock_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
             o_cells.append(f"{np.median(ms):.1f} / {max(ms):.0f}" if g else "-")
         checks.append(f"| {b:g} s | " + " | ".join(c_cells) + " |")
         over.append(f"| {b:g} s | " + " | ".join(o_cells) + " |")
-    shares = [
-        f"{p} {np.median([float(r['cpu_share']) for r in rows if r['planner'] == p]):.2f}"
-        for p in planners
+    shares = (
+        [
+            f"{p} {np.median([float(r['cpu_share']) for r in rows if r['planner'] == p]):.2f}"
+            for p in planners
+        ]
         if all("cpu_share" in r for r in rows)
-    ]
+        else []
+    )
     text = "\nMedian collision checks per solve (all worlds):\n\n" + "\n".join(checks)
     text += "\n\nOvershoot of the budget, median / worst (ms):\n\n" + "\n".join(over) + "\n"
     if shares:
@@ -449,7 +452,7 @@ def figures(rows: Sequence[Mapping[str, Any]], out: Path) -> list[Path]:
 
     table = summary(rows)
     kinds = [k for k in KINDS if any(r["kind"] == k for r in rows)]
-    planners = sorted({r["planner"] for r in rows}, key=lambda p: (not p.startswith("IMPSO"), p))
+    planners = _ordered(r["planner"] for r in rows)
     colors = planner_colors(planners)
     written = []
     fig = Figure(figsize=(3.4 * len(kinds), 3.2), layout="constrained")
