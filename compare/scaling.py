@@ -361,22 +361,22 @@ def planner_rows(world: Any, settings: Settings) -> dict[str, Any]:
     first: list[_Solve] = []
     budget: list[_Solve] = []
     others: dict[str, list[_Solve]] = {name: [] for name in settings.planners}
-    limits: dict[str, list[float]] = {name: [] for name in settings.planners}
+    limits: list[float] = []  # every planner's limit: IMPSO's paper-protocol time
     for i in range(settings.solves):
         seed = settings.seed + i
         paper.append(_impso(world, seed, settings.time_limit, anytime=False))
         first.append(_impso(world, seed, settings.time_limit, anytime=True))
         limit = max(paper[-1].wall, 1e-3)
+        limits.append(limit)
         budget.append(_impso(world, seed, limit, anytime=True, first=False))
         for name in settings.planners:
-            limits[name].append(limit)
             others[name].append(_ompl(world, name, limit))
     row = _summary("impso", paper) | _summary("first", first)
     row |= _summary("anytime", budget, times=False)
     for name, runs in others.items():
         key = name.lower()
         row |= _summary(key, runs, times=False)
-        row[f"{key}_limit_s"] = statistics.median(limits[name])
+        row[f"{key}_limit_s"] = statistics.median(limits)
     return row
 
 
