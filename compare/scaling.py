@@ -49,13 +49,9 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
-import json
 import math
 import os
-import pickle
-import resource
 import statistics
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -88,8 +84,6 @@ STEP = 3.0
 #: Swarm-like batch of the checker: paths x vertices (an IMPSO iteration's 40 x 12).
 WALKS = (40, 12)
 EDGES = 2000
-#: The child's answer starts with this tag on its own line of stdout.
-_TAG = "SCALING-OPTIMUM "
 
 #: Columns of ``scaling.csv``, in order.
 COLUMNS = (
@@ -214,74 +208,26 @@ def checker_costs(world: Any, seed: int, repeat: int) -> dict[str, float]:
 
 
 def optimum_row(world: Any, timeout: float, memory_gb: float) -> dict[str, Any]:
-    """The exact optimum of ``world`` in a child process (``--optimum-child``) limited to
-    ``memory_gb`` of address space and ``timeout`` s: status (``ok``, ``timeout``,
-    ``memory``, ``no path``, ``failed``), wall and CPU seconds, peak MB, bounds."""
-    limit = int(memory_gb * (1 << 30))
-    cmd = [sys.executable, "-m", "compare.scaling", "--optimum-child", str(limit)]
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    env |= dict.fromkeys(("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"), "1")
-    row: dict[str, Any] = {"optimum_status": "failed"}
-    t0 = time.perf_counter()
-    try:
-        proc = subprocess.run(
-            cmd,
-            input=pickle.dumps(world, protocol=pickle.HIGHEST_PROTOCOL),
-            capture_output=True,
-            cwd=ROOT,
-            env=env,
-            timeout=timeout,
-            check=False,
-        )
-    except subprocess.TimeoutExpired:
-        return {"optimum_status": "timeout", "optimum_s": time.perf_counter() - t0}
-    answers = [ln for ln in proc.stdout.decode().splitlines() if ln.startswith(_TAG)]
-    if answers:
-        row = json.loads(answers[-1][len(_TAG) :])
-    elif b"MemoryError" in proc.stderr:
-        row = {"optimum_status": "memory"}
-    row.setdefault("optimum_s", time.perf_counter() - t0)
+    """The exact optimum of ``world`` through :func:`impso_ompl.optimum_budget.bounded_optimum`
+    (a child process limited to ``memory_gb`` of address space and ``timeout`` s): status
+    (``ok``, ``timeout``, ``memory``, ``no path``, ``failed``), the solve's wall and CPU
+    seconds and the child's peak MB, bounds."""
+    from impso_ompl.optimum_budget import bounded_optimum
+
+    out = bounded_optimum(world, seconds=timeout, memory_bytes=int(memory_gb * (1 << 30)))
+    status = out.status
+    if status == "failed" and out.usage:  # the solve raised: name the exception
+        status = f"failed: {out.reason.split(':', 1)[0]}"
+    row: dict[str, Any] = {"optimum_status": status}
+    if out.usage:
+        row["optimum_s"] = out.usage["solve_seconds"]
+        row["optimum_cpu_s"] = out.usage["cpu_seconds"]
+        row["optimum_peak_mb"] = out.usage["peak_mb"]
+    else:  # no answer from the child (timeout, killed): the wall time spent
+        row["optimum_s"] = out.seconds
+    if out.optimum is not None:
+        row |= {"lower": out.optimum.lower, "upper": out.optimum.upper}
     return row
-
-
-def _optimum_child(limit: int) -> int:
-    """The child's side: world pickled on stdin; one tagged JSON line on stdout."""
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    world = pickle.loads(sys.stdin.buffer.read())
-    from impso_ompl.optimal import NoPathError, shortest_path
-
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    cpu0, t0 = usage.ru_utime + usage.ru_stime, time.perf_counter()
-    row: dict[str, Any] = {}
-    try:
-        opt = shortest_path(world)
-        row = {"optimum_status": "ok", "lower": opt.lower, "upper": opt.upper}
-    except NoPathError:
-        row = {"optimum_status": "no path"}
-    except MemoryError:
-        row = {"optimum_status": "memory"}
-    except Exception as exc:  # one line in the table, not a lost sweep
-        row = {"optimum_status": f"failed: {type(exc).__name__}"}
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    row["optimum_s"] = time.perf_counter() - t0
-    row["optimum_cpu_s"] = usage.ru_utime + usage.ru_stime - cpu0
-    row["optimum_peak_mb"] = _peak_mb(usage)
-    print(_TAG + json.dumps(row), flush=True)
-    return 0
-
-
-def _peak_mb(usage: Any) -> float:
-    """This process's peak resident memory (MB): Linux's ``VmHWM``, the high-water mark of
-    this program alone (``ru_maxrss`` also counts the pages of the process that forked it,
-    e.g. a Dask worker that has solved big maps); ``ru_maxrss`` elsewhere."""
-    try:
-        with open("/proc/self/status", encoding="ascii") as status:
-            for line in status:
-                if line.startswith("VmHWM:"):
-                    return int(line.split()[1]) / 1024.0
-    except (OSError, ValueError, IndexError):
-        pass
-    return usage.ru_maxrss / 1024.0
 
 
 # --------------------------------------------------------------------------- the planners
@@ -569,7 +515,6 @@ def build_parser() -> Parser:
     add("--out", type=out_dir, default=Path("results/scaling"), help="output directory")
     add("--plot", type=out_file, default=None, help="the figure (default OUT/scaling.png)")
     add("--replot", action="store_true", help="redraw the table and figure from OUT's CSV")
-    add("--optimum-child", type=int, help=argparse.SUPPRESS)
     executor.add_arguments(parser)
     parser.set_defaults(jobs=1)  # timed solves: one at a time unless asked
     return parser
@@ -592,8 +537,6 @@ def _worlds(parser: Parser, sizes: Sequence[int], maps: str, seed: int) -> list[
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.optimum_child is not None:
-        return _optimum_child(args.optimum_child)
     out: Path = args.out
     if not args.replot:
         by_lower = {p.lower(): p for p in PLANNERS}

@@ -22,7 +22,8 @@ import pickle
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
@@ -30,6 +31,7 @@ __all__ = [
     "OptimumOutcome",
     "bounded_optimum",
     "default_memory_limit",
+    "peak_mb",
 ]
 
 #: Share of the memory available at call time that the child may use by default.
@@ -55,6 +57,9 @@ class OptimumOutcome:
         reason: one line saying why there is no optimum ("" when there is one).
         seconds: wall time spent, child start-up included.
         budget: the time budget in seconds (``inf``: none).
+        usage: what the child measured when it answered (empty when it did not):
+            ``solve_seconds`` (wall time of ``shortest_path`` alone), ``cpu_seconds`` (its
+            CPU time) and ``peak_mb`` (the child's peak resident memory, :func:`peak_mb`).
     """
 
     status: str
@@ -62,6 +67,7 @@ class OptimumOutcome:
     reason: str = ""
     seconds: float = 0.0
     budget: float = math.inf
+    usage: Mapping[str, float] = field(default_factory=dict)
 
 
 def default_memory_limit() -> int:
@@ -105,8 +111,11 @@ def bounded_optimum(
     limit = default_memory_limit() if memory_bytes is None else int(memory_bytes)
     t0 = time.perf_counter()
 
-    def outcome(status: str, reason: str = "", optimum: Any = None) -> OptimumOutcome:
-        return OptimumOutcome(status, optimum, _one_line(reason), time.perf_counter() - t0, seconds)
+    def outcome(
+        status: str, reason: str = "", optimum: Any = None, usage: Any = None
+    ) -> OptimumOutcome:
+        spent = time.perf_counter() - t0
+        return OptimumOutcome(status, optimum, _one_line(reason), spent, seconds, usage or {})
 
     try:
         payload = pickle.dumps(world, protocol=pickle.HIGHEST_PROTOCOL)
@@ -144,14 +153,14 @@ def bounded_optimum(
             why = f"the optimum process failed: {last[-1] if last else child.returncode}"
         return outcome("failed", why)
     try:
-        status, value = pickle.loads(out)
+        status, value, usage = pickle.loads(out)
     except Exception as exc:
         return outcome("failed", f"unreadable answer from the optimum process: {exc}")
     if status == "ok":
-        return outcome("ok", optimum=value)
+        return outcome("ok", optimum=value, usage=usage)
     if status == "memory":
         value = f"needs more than the {limit / 2**30:.3g} GiB memory limit ({value})"
-    return outcome(status, value)
+    return outcome(status, value, usage=usage)
 
 
 def _looks_like_memory(line: str) -> bool:
@@ -161,8 +170,39 @@ def _looks_like_memory(line: str) -> bool:
     return "memoryerror" in low or "memory allocation" in low or "out of memory" in low
 
 
+def peak_mb() -> float:
+    """This process's peak resident memory (MB): Linux's ``VmHWM``, the high-water mark of
+    this program alone (``ru_maxrss`` also counts the pages of the process that forked it,
+    e.g. a Dask worker that has solved big maps); ``ru_maxrss`` elsewhere (0 without
+    ``resource``)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        import resource
+    except ImportError:
+        return 0.0
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _cpu_seconds() -> float:
+    """This process's CPU time (user + system, s; ``getrusage``'s microseconds where there is
+    ``resource``, ``os.times``' clock ticks elsewhere)."""
+    try:
+        import resource
+    except ImportError:
+        times = os.times()
+        return times.user + times.system
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def _child(limit: int) -> int:
-    """The child's side: read the world, solve, write ``(status, value)``."""
+    """The child's side: read the world, solve, write ``(status, value, usage)``."""
     try:
         import resource
 
@@ -170,10 +210,12 @@ def _child(limit: int) -> int:
     except (ImportError, ValueError, OSError):  # not POSIX or not allowed: run unlimited
         pass
     answer: tuple[str, Any]
+    cpu0, t0 = _cpu_seconds(), time.perf_counter()
     try:
         world = pickle.loads(sys.stdin.buffer.read())
         from impso_ompl.optimal import NoPathError, shortest_path
 
+        cpu0, t0 = _cpu_seconds(), time.perf_counter()
         try:
             answer = ("ok", shortest_path(world))
         except NoPathError as exc:
@@ -182,7 +224,12 @@ def _child(limit: int) -> int:
         answer = ("memory", _one_line(exc) or "MemoryError")
     except Exception as exc:
         answer = ("failed", f"{type(exc).__name__}: {_one_line(exc)}")
-    sys.stdout.buffer.write(pickle.dumps(answer, protocol=pickle.HIGHEST_PROTOCOL))
+    usage = {
+        "solve_seconds": time.perf_counter() - t0,
+        "cpu_seconds": _cpu_seconds() - cpu0,
+        "peak_mb": peak_mb(),
+    }
+    sys.stdout.buffer.write(pickle.dumps((*answer, usage), protocol=pickle.HIGHEST_PROTOCOL))
     sys.stdout.buffer.flush()
     return 0
 

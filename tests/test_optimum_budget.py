@@ -29,6 +29,9 @@ def test_ok_outcome_equals_the_direct_optimum() -> None:
     assert outcome.status == "ok" and outcome.reason == "" and outcome.budget == 60.0
     assert outcome.optimum.lower == direct.lower and outcome.optimum.upper == direct.upper
     assert outcome.seconds >= outcome.optimum.seconds > 0.0
+    usage = outcome.usage  # what the child measured of its own solve
+    assert outcome.seconds > usage["solve_seconds"] > 0.0 and usage["cpu_seconds"] > 0.0
+    assert usage["peak_mb"] > 10.0  # numpy and shapely are loaded
 
 
 def test_no_path_timeout_memory_and_failure_are_one_line() -> None:
