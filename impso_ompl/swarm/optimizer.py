@@ -30,13 +30,12 @@ from impso_ompl.swarm.classes import class_keys, key_bytes, landmarks, path_angl
 from impso_ompl.swarm.init import fit_waypoints, initial_positions
 from impso_ompl.swarm.objective import Objective, ViolationFn, path_lengths
 from impso_ompl.swarm.params import IMPSOParams
-from impso_ompl.swarm.refine import PULL_TOL, pull, shortcut, split_bends
+from impso_ompl.swarm.refine import PULL_TOL, bends, pull, shortcut, split_bends
 from impso_ompl.swarm.roadmap import (
     ROADMAP_ATTEMPTS,
     ROADMAP_MAX_SAMPLES,
     ROADMAP_SAMPLES,
     Roadmap,
-    bends,
 )
 from impso_ompl.swarm.work import Batch, Stop, StopFn, Work, complete, drive
 

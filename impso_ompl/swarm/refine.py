@@ -198,7 +198,7 @@ def _pull_half_sweep(
     prev, cur, nxt, chord, now = prev[pb, pm], cur[pb, pm], nxt[pb, pm], chord[pb, pm], now[pb, pm]
     # a pull must gain 1e-12 of max(the bend, the unit), the unit shrunk to the path's length
     # on tiny worlds (else nothing there could gain enough)
-    unit = np.minimum(norms(np.diff(paths, axis=1)).sum(axis=1), 1.0)[pb]  # (P,)
+    unit = np.minimum(path_lengths(paths), 1.0)[pb]  # (P,)
     below = now - 1e-12 * np.maximum(now, unit)
     cc = np.sum(chord * chord, axis=1, keepdims=True)
     u = np.clip(np.sum((cur - prev) * chord, axis=1, keepdims=True) / np.maximum(cc, 1e-300), 0, 1)
@@ -345,11 +345,11 @@ def bends(paths: FloatArray) -> BoolArray:
     repeat, not a turn: 1e-12 on any path at least a unit long, and relative on the tiny
     worlds the limits allow (``impso_ompl.limits.MIN_EXTENT``), where a fixed 1e-12 would
     take every vertex for a repeat and every path for its chord."""
-    a = paths[:, 1:-1] - paths[:, :-2]
-    b = paths[:, 2:] - paths[:, 1:-1]
-    la = norms(a)
-    lb = norms(b)
-    total = norms(np.diff(paths, axis=1)).sum(axis=1, keepdims=True)  # (B, 1)
+    seg = np.diff(paths, axis=1)  # (B, L-1, D)
+    a, b = seg[:, :-1], seg[:, 1:]
+    lengths = norms(seg)
+    la, lb = lengths[:, :-1], lengths[:, 1:]
+    total = lengths.sum(axis=1, keepdims=True)  # (B, 1)
     repeat = 1e-12 * np.minimum(total, 1.0)
     cos = np.sum(a * b, axis=2) / np.maximum(la * lb, 1e-300)
     return (la > repeat) & (lb > repeat) & (cos < 1.0 - 1e-9)
