@@ -514,8 +514,7 @@ class SwarmOptimizer:
         self._a_fresh = np.zeros(0, dtype=bool)
         if polys.shape[0]:
             seeded = fit_waypoints(polys, corners, self.k)
-            if p.anytime:
-                self._set_line(polys[0][corners[0]])
+            if p.anytime:  # (the shortest path is already the incumbent: _roadmap_paths)
                 cost, viol = yield from self._evaluate(seeded, partial=True)
             else:  # the paper's protocol as recorded (tests/test_golden.py)
                 cost, viol = complete(self._evaluate(seeded))
